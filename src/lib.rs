@@ -1,0 +1,10 @@
+//! hcr-explorer: mesh stiffness and coupled gearbox dynamics of standard and high contact ratio
+//! (HCR) spur gear pairs.
+//!
+//! - [`sim`]: the pure numerical core (SI units, no I/O).
+//! - [`io`]: configuration files, reports and the command line.
+//! - [`units`]: the one place where engineering units meet SI.
+
+pub mod io;
+pub mod sim;
+pub mod units;

@@ -1,0 +1,13 @@
+//! `hcr-explorer`: see `hcr-explorer --help` and the README.
+
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    match hcr_explorer::io::cli::run() {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! Unit conversions at the edges of the program.
+//!
+//! Everything inside [`crate::sim`] is SI (m, kg, s, N, rad, Pa). Files, the command line and the
+//! GUI speak engineering units (mm, degrees, GPa, rpm, N/mm, N/(mm·µm)); this module is the only
+//! place that converts between the two.
+
+use std::f64::consts::PI;
+
+/// Millimetres to metres.
+pub fn mm_to_m(mm: f64) -> f64 {
+    mm * 1e-3
+}
+
+/// Metres to millimetres.
+pub fn m_to_mm(m: f64) -> f64 {
+    m * 1e3
+}
+
+/// Degrees to radians.
+pub fn deg_to_rad(deg: f64) -> f64 {
+    deg * PI / 180.0
+}
+
+/// Radians to degrees.
+pub fn rad_to_deg(rad: f64) -> f64 {
+    rad * 180.0 / PI
+}
+
+/// Gigapascals to pascals.
+pub fn gpa_to_pa(gpa: f64) -> f64 {
+    gpa * 1e9
+}
+
+/// Pascals to gigapascals.
+pub fn pa_to_gpa(pa: f64) -> f64 {
+    pa * 1e-9
+}
+
+/// Stiffness N/m to N/mm (the unit of the paper's Table 2).
+pub fn n_per_m_to_n_per_mm(k: f64) -> f64 {
+    k * 1e-3
+}
+
+/// Stiffness N/mm to N/m.
+pub fn n_per_mm_to_n_per_m(k: f64) -> f64 {
+    k * 1e3
+}
+
+/// Stiffness per face width N/(mm·µm) (ISO 6336's unit for c' and c_γα) to N/m².
+pub fn n_per_mm_um_to_n_per_m2(c: f64) -> f64 {
+    c * 1e9
+}
+
+/// Stiffness per face width N/m² to N/(mm·µm).
+pub fn n_per_m2_to_n_per_mm_um(c: f64) -> f64 {
+    c * 1e-9
+}
+
+/// Revolutions per minute to rad/s.
+pub fn rpm_to_rad_s(rpm: f64) -> f64 {
+    rpm * 2.0 * PI / 60.0
+}
+
+/// rad/s to revolutions per minute.
+pub fn rad_s_to_rpm(w: f64) -> f64 {
+    w * 60.0 / (2.0 * PI)
+}
+
+/// Relative difference in per cent, `(ours - reference) / reference * 100`.
+pub fn percent_difference(ours: f64, reference: f64) -> f64 {
+    (ours - reference) / reference * 100.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trips() {
+        assert!((rad_to_deg(deg_to_rad(24.0)) - 24.0).abs() < 1e-12);
+        assert!((rad_s_to_rpm(rpm_to_rad_s(3000.0)) - 3000.0).abs() < 1e-9);
+        assert!((m_to_mm(mm_to_m(2.75)) - 2.75).abs() < 1e-12);
+    }
+}
