@@ -2,6 +2,7 @@
 
 mod sim {
     pub mod common;
+    mod dynamics;
     mod geometry;
     mod iso6336;
     mod properties;

@@ -26,7 +26,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::io::gearbox_config::{GearboxConfig, SimulationConfig, SweepConfig};
+use crate::sim::gearbox::{GearboxModel, GearboxSpec, ModelError, RunSettings};
 use crate::sim::geometry::{GearPair, GearPairSpec, GeometryError};
+use crate::sim::tvms::MeshStiffnessLookup;
 use crate::sim::stiffness::{FoundationUf, RootModel, StiffnessOptions};
 use crate::sim::tvms::DEFAULT_SAMPLES_PER_CYCLE;
 use crate::units::{deg_to_rad, gpa_to_pa, mm_to_m};
@@ -109,6 +112,30 @@ pub enum ConfigError {
         pair: String,
         /// The failed check.
         source: GeometryError,
+    },
+    /// A value of the `[gearbox]`, `[simulation]` or `[sweep]` section outside its range.
+    #[error("{file}: [{section}] {field} = {value} is outside the allowed range [{min}, {max}]")]
+    SectionOutOfRange {
+        /// The file.
+        file: PathBuf,
+        /// The section.
+        section: &'static str,
+        /// The field.
+        field: String,
+        /// The value given.
+        value: f64,
+        /// Smallest allowed.
+        min: f64,
+        /// Largest allowed.
+        max: f64,
+    },
+    /// The gearbox cannot be built.
+    #[error("{file}: [gearbox]: {source}")]
+    Gearbox {
+        /// The file.
+        file: PathBuf,
+        /// Why.
+        source: crate::sim::gearbox::ModelError,
     },
     /// A study with no pairs, or two pairs with one name.
     #[error("{file}: {message}")]
@@ -247,6 +274,15 @@ pub struct StudyConfig {
     /// The gear pairs.
     #[serde(rename = "pair")]
     pub pairs: Vec<PairConfig>,
+    /// The gearbox (default: the reference gearbox).
+    #[serde(default)]
+    pub gearbox: GearboxConfig,
+    /// Time integration settings.
+    #[serde(default)]
+    pub simulation: SimulationConfig,
+    /// The speed sweep.
+    #[serde(default)]
+    pub sweep: SweepConfig,
 }
 
 /// A validated pair: its name, its geometry and the paper's values if any.
@@ -271,6 +307,14 @@ pub struct Study {
     pub mesh_stiffness: MeshStiffnessConfig,
     /// The pairs, in file order.
     pub pairs: Vec<NamedPair>,
+    /// The gearbox, SI.
+    pub gearbox: GearboxSpec,
+    /// The gearbox as written.
+    pub gearbox_config: GearboxConfig,
+    /// Time integration settings.
+    pub run_settings: RunSettings,
+    /// The speed sweep.
+    pub sweep: SweepConfig,
 }
 
 impl Study {
@@ -334,10 +378,52 @@ impl Study {
                 config: p,
             });
         }
+        let section_err = |section: &'static str, (field, value, min, max): (&str, f64, f64, f64)| {
+            ConfigError::SectionOutOfRange {
+                file: file.clone(),
+                section,
+                field: field.to_string(),
+                value,
+                min,
+                max,
+            }
+        };
+        if let Some(bad) = raw.simulation.check() {
+            return Err(section_err("simulation", bad));
+        }
+        if let Some(bad) = raw.sweep.check() {
+            return Err(section_err("sweep", bad));
+        }
+        let gearbox = raw.gearbox.to_spec();
+        // Build the model once with a constant mesh stiffness: every gearbox error shows now.
+        let pair = &pairs[0].pair;
+        let probe = MeshStiffnessLookup::constant(1e9, pair.base_pitch, pair.pinion().base_radius);
+        if let Err(source) = GearboxModel::new(&gearbox, pair, probe) {
+            return Err(match source {
+                ModelError::OutOfRange {
+                    field,
+                    value,
+                    min,
+                    max,
+                } => ConfigError::SectionOutOfRange {
+                    file,
+                    section: "gearbox",
+                    field,
+                    value,
+                    min,
+                    max,
+                },
+                source => ConfigError::Gearbox { file, source },
+            });
+        }
         Ok(Self {
             source: file,
             mesh_stiffness: raw.mesh_stiffness,
             pairs,
+            gearbox,
+            gearbox_config: raw.gearbox,
+            run_settings: raw.simulation.to_settings(),
+            sweep: raw.sweep,
         })
     }
 

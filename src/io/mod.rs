@@ -2,5 +2,6 @@
 
 pub mod cli;
 pub mod config;
+pub mod gearbox_config;
 pub mod report;
 pub mod write;

@@ -1,0 +1,443 @@
+//! Newmark-β time integration of M ü + (C₀ + c_m v vᵀ) u̇ + (K₀ + k(Ωt) v vᵀ) u = f, with one
+//! factorization for every step.
+//!
+//! With a₀ = 1/(βΔt²), a₁ = γ/(βΔt), a₂ = 1/(βΔt), a₃ = 1/(2β) − 1, a₄ = γ/β − 1,
+//! a₅ = Δt (γ/(2β) − 1), each step solves
+//!
+//! (A + κ v vᵀ) u₊ = f + M (a₀ u + a₂ u̇ + a₃ ü) + C (a₁ u + a₄ u̇ + a₅ ü),
+//! A = K₀ + a₀ M + a₁ C₀ (constant, factored once by sparse Cholesky), κ = k(Ω t₊) + a₁ c_m,
+//!
+//! by Sherman–Morrison: x = A⁻¹ r, w = A⁻¹ v (once), u₊ = x − w κ (vᵀ x) / (1 + κ vᵀ w); then
+//! ü₊ = a₀ (u₊ − u) − a₂ u̇ − a₃ ü and u̇₊ = u̇ + Δt ((1 − γ) ü + γ ü₊). γ = 1/2, β = 1/4 is the
+//! unconditionally stable average-acceleration rule (no numerical damping; its period error is
+//! ω̄Δt = 2 atan(ωΔt/2)).
+
+use std::collections::BTreeMap;
+
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, LltRef, SymbolicCholesky, SymmetricOrdering,
+};
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Conj, MatMut, Par, Side};
+
+use super::model::{spmv_add, MeshElement};
+use super::spec::ContactLaw;
+use crate::sim::tvms::MeshStiffnessLookup;
+
+/// Newmark parameters γ and β.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NewmarkParams {
+    /// γ.
+    pub gamma: f64,
+    /// β.
+    pub beta: f64,
+}
+
+impl NewmarkParams {
+    /// Average acceleration (trapezoidal): γ = 1/2, β = 1/4.
+    pub const AVERAGE_ACCELERATION: Self = Self {
+        gamma: 0.5,
+        beta: 0.25,
+    };
+    /// Linear acceleration: γ = 1/2, β = 1/6 (conditionally stable).
+    pub const LINEAR_ACCELERATION: Self = Self {
+        gamma: 0.5,
+        beta: 1.0 / 6.0,
+    };
+}
+
+impl Default for NewmarkParams {
+    fn default() -> Self {
+        Self::AVERAGE_ACCELERATION
+    }
+}
+
+/// The state of the system: time, displacement, velocity, acceleration (SI).
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    /// Time, s.
+    pub t: f64,
+    /// Displacements u.
+    pub u: Vec<f64>,
+    /// Velocities u̇.
+    pub v: Vec<f64>,
+    /// Accelerations ü.
+    pub a: Vec<f64>,
+}
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SimError {
+    /// The state became non-finite (an unstable step or a bad model).
+    #[error("the state became non-finite at t = {t:.6e} s (DOF {dof})")]
+    NonFinite {
+        /// Time, s.
+        t: f64,
+        /// First non-finite DOF.
+        dof: usize,
+    },
+    /// A matrix that must be positive definite is not.
+    #[error("{what} is not positive definite: {detail}")]
+    NotPositiveDefinite {
+        /// Which matrix.
+        what: &'static str,
+        /// The solver's message.
+        detail: String,
+    },
+    /// A bad integration setting.
+    #[error("{field} = {value} is outside the allowed range [{min}, {max}]")]
+    OutOfRange {
+        /// Field name.
+        field: &'static str,
+        /// Value.
+        value: f64,
+        /// Smallest allowed.
+        min: f64,
+        /// Largest allowed.
+        max: f64,
+    },
+}
+
+/// A sparse symmetric positive definite matrix, factored once, solved many times without
+/// allocating.
+pub struct SparseCholesky {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    mem: MemBuffer,
+    n: usize,
+}
+
+impl SparseCholesky {
+    /// Factors `a` (both triangles stored; the lower one is read).
+    pub fn new(a: &SparseColMat<usize, f64>, what: &'static str) -> Result<Self, SimError> {
+        let err = |e: String| SimError::NotPositiveDefinite { what, detail: e };
+        let symbolic = factorize_symbolic_cholesky(
+            a.symbolic(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            Default::default(),
+        )
+        .map_err(|e| err(format!("{e:?}")))?;
+        let mut values = vec![0.0; symbolic.len_val()];
+        let req = StackReq::any_of(&[
+            symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default()),
+            symbolic.solve_in_place_scratch::<f64>(1, Par::Seq),
+        ]);
+        let mut mem = MemBuffer::new(req);
+        symbolic
+            .factorize_numeric_llt::<f64>(
+                &mut values,
+                a.as_ref(),
+                Side::Lower,
+                LltRegularization::default(),
+                Par::Seq,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .map_err(|e| err(format!("{e:?}")))?;
+        Ok(Self {
+            symbolic,
+            values,
+            mem,
+            n: a.nrows(),
+        })
+    }
+
+    /// Solves A x = b in place (`b` becomes x).
+    pub fn solve_in_place(&mut self, b: &mut [f64]) {
+        let llt = LltRef::<'_, usize, f64>::new(&self.symbolic, &self.values);
+        let rhs = MatMut::from_column_major_slice_mut(b, self.n, 1);
+        llt.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.mem));
+    }
+}
+
+impl std::fmt::Debug for SparseCholesky {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SparseCholesky")
+            .field("n", &self.n)
+            .field("factor_len", &self.values.len())
+            .finish_non_exhaustive()
+    }
+}
+
+/// Σ sᵢ Aᵢ for sparse matrices of one size.
+pub fn sparse_sum(terms: &[(f64, &SparseColMat<usize, f64>)]) -> SparseColMat<usize, f64> {
+    let n = terms.first().map_or(0, |t| t.1.nrows());
+    let mut acc: BTreeMap<(usize, usize), f64> = BTreeMap::new();
+    for (s, a) in terms {
+        let r = a.as_ref();
+        let (cp, ri, vals) = (r.col_ptr(), r.row_idx(), r.val());
+        for j in 0..a.ncols() {
+            for k in cp[j]..cp[j + 1] {
+                *acc.entry((j, ri[k])).or_insert(0.0) += s * vals[k];
+            }
+        }
+    }
+    let triplets: Vec<_> = acc
+        .into_iter()
+        .map(|((j, i), v)| Triplet::new(i, j, v))
+        .collect();
+    match SparseColMat::try_new_from_triplets(n, n, &triplets) {
+        Ok(m) => m,
+        Err(e) => unreachable!("indices come from valid matrices: {e:?}"),
+    }
+}
+
+/// The linear system Newmark integrates: M ü + (C₀ + c_m v vᵀ) u̇ + (K₀ + k(Ωt) v vᵀ) u = f,
+/// borrowed from a model (the gearbox, or a test's own small system).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearSystem<'a> {
+    /// M.
+    pub mass: &'a SparseColMat<usize, f64>,
+    /// K₀ (without the mesh).
+    pub stiffness: &'a SparseColMat<usize, f64>,
+    /// C₀ (without the mesh).
+    pub damping: &'a SparseColMat<usize, f64>,
+    /// The rank-one mesh term.
+    pub mesh: &'a MeshElement,
+    /// The constant load f.
+    pub force: &'a [f64],
+    /// Contact law of the mesh.
+    pub contact: ContactLaw,
+}
+
+/// What one step produced at its end time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutput {
+    /// Mesh deflection δ, m.
+    pub delta: f64,
+    /// Mesh stiffness k(Ωt), N/m.
+    pub stiffness: f64,
+    /// Mesh force F_m = k δ + c_m δ̇ (0 while separated with the nonlinear law), N.
+    pub force: f64,
+    /// Whether the teeth are separated (F_m < 0 linear, δ < 0 nonlinear).
+    pub separated: bool,
+}
+
+/// The integrator and its workspace for one model, speed and time step.
+#[derive(Debug)]
+pub struct Newmark<'m> {
+    sys: LinearSystem<'m>,
+    omega: f64,
+    dt: f64,
+    params: NewmarkParams,
+    c: [f64; 6],
+    a_chol: SparseCholesky,
+    w: Vec<f64>,
+    vtw: f64,
+    rhs: Vec<f64>,
+    tmp_m: Vec<f64>,
+    tmp_c: Vec<f64>,
+    u_new: Vec<f64>,
+    in_contact: bool,
+}
+
+impl<'m> Newmark<'m> {
+    /// Prepares the integration of `sys` at pinion speed `omega` (rad/s) with step `dt` (s).
+    pub fn new(
+        sys: LinearSystem<'m>,
+        omega: f64,
+        dt: f64,
+        params: NewmarkParams,
+    ) -> Result<Self, SimError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SimError::OutOfRange {
+                field: "time step",
+                value: dt,
+                min: f64::MIN_POSITIVE,
+                max: f64::INFINITY,
+            });
+        }
+        if !(params.gamma >= 0.5 && params.gamma <= 1.0) {
+            return Err(SimError::OutOfRange {
+                field: "newmark_gamma",
+                value: params.gamma,
+                min: 0.5,
+                max: 1.0,
+            });
+        }
+        if !(params.beta > 0.0 && params.beta <= 0.5) {
+            return Err(SimError::OutOfRange {
+                field: "newmark_beta",
+                value: params.beta,
+                min: 0.0,
+                max: 0.5,
+            });
+        }
+        let (g, b) = (params.gamma, params.beta);
+        let c = [
+            1.0 / (b * dt * dt),
+            g / (b * dt),
+            1.0 / (b * dt),
+            1.0 / (2.0 * b) - 1.0,
+            g / b - 1.0,
+            dt * (g / (2.0 * b) - 1.0),
+        ];
+        let a = sparse_sum(&[
+            (1.0, sys.stiffness),
+            (c[0], sys.mass),
+            (c[1], sys.damping),
+        ]);
+        let mut a_chol = SparseCholesky::new(&a, "the effective stiffness K₀ + a₀M + a₁C₀")?;
+        let n = sys.force.len();
+        let mut w = sys.mesh.dense_v(n);
+        a_chol.solve_in_place(&mut w);
+        let vtw = sys.mesh.deflection(&w);
+        Ok(Self {
+            sys,
+            omega,
+            dt,
+            params,
+            c,
+            a_chol,
+            w,
+            vtw,
+            rhs: vec![0.0; n],
+            tmp_m: vec![0.0; n],
+            tmp_c: vec![0.0; n],
+            u_new: vec![0.0; n],
+            in_contact: true,
+        })
+    }
+
+    /// Time step, s.
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+
+    /// The mesh stiffness lookup in use.
+    pub fn lookup(&self) -> &MeshStiffnessLookup {
+        &self.sys.mesh.stiffness
+    }
+
+    /// The state at t = 0 from displacements `u0` at rest: ü₀ = M⁻¹ (f − K(0) u₀).
+    pub fn initial_state(&self, u0: Vec<f64>) -> Result<State, SimError> {
+        let sys = self.sys;
+        let n = sys.force.len();
+        let mut r = sys.force.to_vec();
+        spmv_add(sys.stiffness, &u0, -1.0, &mut r);
+        let delta = sys.mesh.deflection(&u0);
+        let k0 = sys.mesh.stiffness.at(0.0);
+        for (&i, vi) in sys.mesh.dofs.iter().zip(&sys.mesh.v) {
+            r[i] -= k0 * delta * vi;
+        }
+        let mut m_chol = SparseCholesky::new(sys.mass, "the mass matrix")?;
+        m_chol.solve_in_place(&mut r);
+        Ok(State {
+            t: 0.0,
+            u: u0,
+            v: vec![0.0; n],
+            a: r,
+        })
+    }
+
+    /// Mesh force and deflection of a state.
+    pub fn mesh_output(&self, s: &State) -> StepOutput {
+        let mesh = self.sys.mesh;
+        let delta = mesh.deflection(&s.u);
+        let k = mesh.stiffness.at(self.omega * s.t);
+        let force = k * delta + mesh.damping * mesh.deflection(&s.v);
+        StepOutput {
+            delta,
+            stiffness: k,
+            force,
+            separated: force < 0.0,
+        }
+    }
+
+    /// Advances `s` by one step.
+    pub fn step(&mut self, s: &mut State) -> Result<StepOutput, SimError> {
+        self.step_forced(s, None)
+    }
+
+    /// Advances `s` by one step with `extra_force` (the value at the step's end time) added to
+    /// the constant load.
+    pub fn step_forced(
+        &mut self,
+        s: &mut State,
+        extra_force: Option<&[f64]>,
+    ) -> Result<StepOutput, SimError> {
+        let sys = self.sys;
+        let mesh = sys.mesh;
+        let c = self.c;
+        let n = s.u.len();
+        let t1 = s.t + self.dt;
+        let k1 = mesh.stiffness.at(self.omega * t1);
+        for i in 0..n {
+            self.tmp_m[i] = c[0] * s.u[i] + c[2] * s.v[i] + c[3] * s.a[i];
+            self.tmp_c[i] = c[1] * s.u[i] + c[4] * s.v[i] + c[5] * s.a[i];
+        }
+        self.rhs.copy_from_slice(sys.force);
+        if let Some(extra) = extra_force {
+            for (r, e) in self.rhs.iter_mut().zip(extra) {
+                *r += e;
+            }
+        }
+        spmv_add(sys.mass, &self.tmp_m, 1.0, &mut self.rhs);
+        spmv_add(sys.damping, &self.tmp_c, 1.0, &mut self.rhs);
+        self.a_chol.solve_in_place(&mut self.rhs);
+        // x = A⁻¹ r₀ (+ c_m (vᵀ tmp_c) w while in contact).
+        let damp_term = mesh.damping * mesh.deflection(&self.tmp_c);
+        let x_v = mesh.deflection(&self.rhs);
+        let solve = |on: bool| -> (f64, f64) {
+            // Returns (scale of w in u₊ = rhs + scale w, δ₊).
+            let (kappa, extra) = if on {
+                (k1 + c[1] * mesh.damping, damp_term)
+            } else {
+                (0.0, 0.0)
+            };
+            let xv = x_v + extra * self.vtw;
+            let corr = kappa * xv / (1.0 + kappa * self.vtw);
+            let scale = extra - corr;
+            (scale, x_v + scale * self.vtw)
+        };
+        let mut on = true;
+        let (mut scale, mut delta) = solve(on);
+        if sys.contact == ContactLaw::Nonlinear {
+            on = self.in_contact;
+            (scale, delta) = solve(on);
+            for _ in 0..4 {
+                let want = delta >= 0.0;
+                if want == on {
+                    break;
+                }
+                on = want;
+                (scale, delta) = solve(on);
+            }
+            self.in_contact = on;
+        }
+        for i in 0..n {
+            self.u_new[i] = self.rhs[i] + scale * self.w[i];
+        }
+        let (g, dt) = (self.params.gamma, self.dt);
+        for i in 0..n {
+            let a_new = c[0] * (self.u_new[i] - s.u[i]) - c[2] * s.v[i] - c[3] * s.a[i];
+            s.v[i] += dt * ((1.0 - g) * s.a[i] + g * a_new);
+            s.a[i] = a_new;
+        }
+        std::mem::swap(&mut s.u, &mut self.u_new);
+        s.t = t1;
+        let ddelta = mesh.deflection(&s.v);
+        let force = if on {
+            k1 * delta + mesh.damping * ddelta
+        } else {
+            0.0
+        };
+        if !force.is_finite() || !s.a[mesh.dofs[0]].is_finite() {
+            let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(SimError::NonFinite { t: t1, dof });
+        }
+        Ok(StepOutput {
+            delta,
+            stiffness: k1,
+            force,
+            separated: if sys.contact == ContactLaw::Nonlinear {
+                !on
+            } else {
+                force < 0.0
+            },
+        })
+    }
+}

@@ -1,0 +1,92 @@
+//! The speed sweep: every speed of a range for every design, in parallel over speeds (rayon).
+//!
+//! Each (design, speed) run is independent and deterministic, and results are collected in
+//! input order, so a sweep gives bit-identical results from run to run whatever the thread
+//! count.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use super::model::GearboxModel;
+use super::modes::Modes;
+use super::newmark::SimError;
+use super::response::{static_state, steady_state, RunSettings, StaticState, SteadyState};
+
+/// One design ready to run: its model, modes and static state.
+#[derive(Debug, Clone)]
+pub struct PreparedDesign {
+    /// Design name.
+    pub name: String,
+    /// The model.
+    pub model: GearboxModel,
+    /// Its modes at mean mesh stiffness.
+    pub modes: Modes,
+    /// Its static state.
+    pub static_state: StaticState,
+}
+
+impl PreparedDesign {
+    /// Computes the modes and the static state of `model`.
+    pub fn new(name: &str, model: GearboxModel) -> Result<Self, SimError> {
+        let modes = Modes::compute(&model).map_err(|e| SimError::NotPositiveDefinite {
+            what: "the mass matrix",
+            detail: e.to_string(),
+        })?;
+        let static_state = static_state(&model, &modes)?;
+        Ok(Self {
+            name: name.to_string(),
+            model,
+            modes,
+            static_state,
+        })
+    }
+}
+
+/// The speeds from `min` to `max` (inclusive when on the grid) every `step`, rpm.
+pub fn speed_grid(min: f64, max: f64, step: f64) -> Vec<f64> {
+    let n = ((max - min) / step + 1e-9).floor() as usize;
+    (0..=n).map(|i| min + step * i as f64).collect()
+}
+
+/// Results of one design over the speeds.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DesignSweep {
+    /// Design name.
+    pub name: String,
+    /// One result per speed, in order; a failed run carries its error.
+    pub points: Vec<Result<SteadyState, String>>,
+}
+
+/// Runs every design at every speed; `progress(done, total)` is called after each run.
+pub fn sweep(
+    designs: &[PreparedDesign],
+    speeds: &[f64],
+    settings: &RunSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Vec<DesignSweep> {
+    let jobs: Vec<(usize, f64)> = (0..designs.len())
+        .flat_map(|d| speeds.iter().map(move |&s| (d, s)))
+        .collect();
+    let total = jobs.len();
+    let done = AtomicUsize::new(0);
+    let results: Vec<Result<SteadyState, String>> = jobs
+        .par_iter()
+        .map(|&(d, speed)| {
+            let p = &designs[d];
+            let r = steady_state(&p.model, &p.modes, &p.static_state, speed, settings, false)
+                .map(|(s, _)| s)
+                .map_err(|e| e.to_string());
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            r
+        })
+        .collect();
+    let mut it = results.into_iter();
+    designs
+        .iter()
+        .map(|d| DesignSweep {
+            name: d.name.clone(),
+            points: it.by_ref().take(speeds.len()).collect(),
+        })
+        .collect()
+}
