@@ -175,3 +175,150 @@ fn a_failed_geometry_check_and_a_typo_are_clear_errors() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/study.toml"));
 }
+
+#[test]
+fn modes_lists_frequencies_and_critical_speeds() {
+    let out = bin()
+        .args(["modes", "--pair", "HCR", "--format", "json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let d = &v[0];
+    assert_eq!(d["name"], "HCR");
+    assert_eq!(d["rigid_body_modes"], 1);
+    let f: Vec<f64> = d["modes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m["frequency_hz"].as_f64().unwrap())
+        .collect();
+    assert!(f.windows(2).all(|w| w[0] <= w[1]) && f[0] > 10.0);
+    for c in d["critical_speeds"].as_array().unwrap() {
+        let (rpm, h, hz) = (
+            c["speed_rpm"].as_f64().unwrap(),
+            c["harmonic"].as_f64().unwrap(),
+            c["frequency_hz"].as_f64().unwrap(),
+        );
+        // h z₁ n / 60 = f with z₁ = 36.
+        assert!((h * 36.0 * rpm / 60.0 - hz).abs() < 1e-6 * hz);
+        assert!((1000.0..=15000.0).contains(&rpm));
+    }
+    let table = bin().args(["modes"]).output().unwrap();
+    let text = String::from_utf8(table.stdout).unwrap();
+    assert!(text.contains("Standard") && text.contains("HCR") && text.contains("critical speeds"));
+}
+
+#[test]
+fn run_writes_a_time_history_with_units() {
+    let path = tmp("run.csv");
+    let out = bin()
+        .args(["run", "--pair", "hcr", "--speed", "9000", "--out"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        summary.contains("HCR at 9000 rpm") && summary.contains("DMF RMS"),
+        "{summary}"
+    );
+    let text = std::fs::read_to_string(&path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with("t_s,delta_um,k_n_per_m,mesh_force_n,dmf_n,m1_x_m_s2"),
+        "{header}"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!(
+        rows.len() >= 20 * 64,
+        "a window of at least 20 mesh periods of 64 steps"
+    );
+    // DMF is the mesh force minus its window mean: it averages to zero.
+    let mean_dmf = rows.iter().map(|r| r[4]).sum::<f64>() / rows.len() as f64;
+    assert!(mean_dmf.abs() < 1e-2, "{mean_dmf}");
+    // Time advances by a fixed step.
+    let dt = rows[1][0] - rows[0][0];
+    assert!(rows
+        .windows(2)
+        .all(|w| ((w[1][0] - w[0][0]) - dt).abs() < 1e-6 * dt));
+}
+
+#[test]
+fn run_refuses_a_bad_speed_and_an_unknown_pair() {
+    let out = bin()
+        .args(["run", "--pair", "HCR", "--speed=-5"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("--speed = -5") && err.contains("[10, 100000]"),
+        "{err}"
+    );
+    let out = bin()
+        .args(["run", "--pair", "Helical", "--speed", "3000"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("Helical") && err.contains("Standard, HCR"),
+        "{err}"
+    );
+}
+
+#[test]
+fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
+    let dir = tmp("sweep");
+    let out = bin()
+        .args([
+            "sweep",
+            "--from",
+            "9800",
+            "--to",
+            "10000",
+            "--step",
+            "200",
+            "--out-dir",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = String::from_utf8(out.stdout).unwrap();
+    for needle in [
+        "Table 3",
+        "Table 4",
+        "Table 5",
+        "188.3",
+        "largest DMF RMS peaks",
+    ] {
+        assert!(report.contains(needle), "missing {needle}:\n{report}");
+    }
+    let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("design,speed_rpm,status,periods,steps_per_period,mean_force_n,dmf_rms_n,dmf_pp_n,m1_x_rms_m_s2"));
+    assert_eq!(lines.count(), 4, "2 designs × 2 speeds");
+    for name in ["dmf_rms.png", "dmf_pp.png", "m1x_rms.png", "m4y_rms.png"] {
+        let bytes = std::fs::read(dir.join(name)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{name}");
+        assert!(bytes.len() > 10_000, "{name} has content");
+    }
+}

@@ -11,9 +11,16 @@ use anyhow::Context;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use crate::io::config::Study;
+use crate::io::dynamics_report::{
+    history_csv, modes_json, modes_table, run_summary, sweep_csv, sweep_json, sweep_plots,
+    sweep_table,
+};
+use crate::io::plot::render_png;
 use crate::io::report::{tvms_csv, tvms_json, tvms_table, PairTvms};
 use crate::io::write::write_atomic;
+use crate::sim::gearbox::{speed_grid, steady_state, sweep, GearboxModel, PreparedDesign};
 use crate::sim::stiffness::{FoundationUf, RootModel};
+use crate::sim::tvms::Tvms;
 
 /// Mesh stiffness and gearbox dynamics of standard and high contact ratio spur gears.
 #[derive(Debug, Parser)]
@@ -29,6 +36,99 @@ pub struct Cli {
 pub enum Command {
     /// Time-varying mesh stiffness of every pair of the study: the paper's Table 2 beside ours.
     Tvms(TvmsArgs),
+    /// Natural frequencies, mode labels and predicted critical speeds of the gearbox.
+    Modes(ModesArgs),
+    /// One run at one speed to steady state: summary, and the time history as CSV.
+    Run(RunArgs),
+    /// The speed sweep of every pair: the paper's Tables 3–5 beside ours, CSV and PNG plots.
+    Sweep(SweepArgs),
+}
+
+/// `hcr-explorer modes`.
+#[derive(Debug, clap::Args)]
+pub struct ModesArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Only this pair (default: every pair of the study).
+    #[arg(long)]
+    pub pair: Option<String>,
+    /// List modes up to this frequency, Hz.
+    #[arg(long, default_value_t = 30_000.0)]
+    pub max_freq: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
+    pub format: ReportFormat,
+    /// Write to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `hcr-explorer run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// The pair to run (a name from the study, e.g. Standard or HCR).
+    #[arg(long)]
+    pub pair: String,
+    /// Pinion speed, rpm.
+    #[arg(long)]
+    pub speed: f64,
+    /// `csv`: the time history of the recorded window; `json`: the measured steady state.
+    #[arg(long, value_enum, default_value_t = RunFormat::Csv)]
+    pub format: RunFormat,
+    /// Write to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `hcr-explorer sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Only these pairs (repeat the option; default: every pair of the study).
+    #[arg(long)]
+    pub pair: Vec<String>,
+    /// Lowest speed, rpm (default: the study's, 1,000).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// Highest speed, rpm (default: the study's, 15,000).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Speed step, rpm (default: the study's, 100).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Folder for sweep.csv and the PNG plots (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "sweep-output")]
+    pub out_dir: PathBuf,
+    /// Output format of the report on standard output.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
+    pub format: ReportFormat,
+    /// Do not draw the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Formats of the modes and sweep reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReportFormat {
+    /// Aligned text.
+    Table,
+    /// JSON.
+    Json,
+}
+
+/// Formats of `run`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RunFormat {
+    /// Time history.
+    Csv,
+    /// Steady-state summary.
+    Json,
 }
 
 /// Options shared by the commands that read a study.
@@ -133,6 +233,9 @@ pub fn run() -> anyhow::Result<ExitCode> {
     let cli = Cli::parse();
     match cli.command {
         Some(Command::Tvms(args)) => tvms(&args),
+        Some(Command::Modes(args)) => modes(&args),
+        Some(Command::Run(args)) => run_one(&args),
+        Some(Command::Sweep(args)) => sweep_cmd(&args),
         None => {
             use clap::CommandFactory;
             Cli::command().print_help()?;
@@ -180,4 +283,147 @@ pub fn emit(text: &str, out: Option<&PathBuf>) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// Builds the gearbox of `study` for each named pair (all when `names` is empty).
+pub fn prepare_designs(study: &Study, names: &[String]) -> anyhow::Result<Vec<PreparedDesign>> {
+    let pairs: Vec<&crate::io::config::NamedPair> = if names.is_empty() {
+        study.pairs.iter().collect()
+    } else {
+        names
+            .iter()
+            .map(|n| {
+                study.pair(n).with_context(|| {
+                    format!(
+                        "no pair named \"{n}\" in the study; its pairs are: {}",
+                        study
+                            .pairs
+                            .iter()
+                            .map(|p| p.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })
+            })
+            .collect::<anyhow::Result<_>>()?
+    };
+    let options = study.mesh_stiffness.options();
+    pairs
+        .into_iter()
+        .map(|p| {
+            let t = Tvms::compute(&p.pair, &options, study.mesh_stiffness.samples_per_cycle)
+                .with_context(|| format!("pair \"{}\"", p.name))?;
+            let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup())
+                .with_context(|| format!("gearbox with pair \"{}\"", p.name))?;
+            PreparedDesign::new(&p.name, model).with_context(|| format!("pair \"{}\"", p.name))
+        })
+        .collect()
+}
+
+fn check_speed(name: &str, v: f64) -> anyhow::Result<()> {
+    if v.is_finite() && (10.0..=100_000.0).contains(&v) {
+        Ok(())
+    } else {
+        anyhow::bail!("{name} = {v} rpm is outside the allowed range [10, 100000] rpm")
+    }
+}
+
+fn modes(args: &ModesArgs) -> anyhow::Result<ExitCode> {
+    let study = args.study.load()?;
+    let names: Vec<String> = args.pair.iter().cloned().collect();
+    let designs = prepare_designs(&study, &names)?;
+    let text = match args.format {
+        ReportFormat::Table => designs
+            .iter()
+            .map(|d| modes_table(d, args.max_freq))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        ReportFormat::Json => modes_json(&designs, args.max_freq),
+    };
+    emit(&text, args.out.as_ref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    check_speed("--speed", args.speed)?;
+    let study = args.study.load()?;
+    let designs = prepare_designs(&study, std::slice::from_ref(&args.pair))?;
+    let d = &designs[0];
+    let (ss, history) = steady_state(
+        &d.model,
+        &d.modes,
+        &d.static_state,
+        args.speed,
+        &study.run_settings,
+        args.format == RunFormat::Csv,
+    )?;
+    eprint!("{}", run_summary(&d.name, &ss, d.model.static_mesh_force()));
+    let text = match (args.format, history) {
+        (RunFormat::Csv, Some(h)) => history_csv(&h)?,
+        _ => serde_json::to_string_pretty(&ss)? + "\n",
+    };
+    emit(&text, args.out.as_ref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
+    let study = args.study.load()?;
+    let from = args.from.unwrap_or(study.sweep.speed_min_rpm);
+    let to = args.to.unwrap_or(study.sweep.speed_max_rpm);
+    let step = args.step.unwrap_or(study.sweep.speed_step_rpm);
+    check_speed("--from", from)?;
+    check_speed("--to", to)?;
+    if !(step.is_finite() && step >= 1.0) {
+        anyhow::bail!(
+            "--step = {step} rpm is outside the allowed range [1, {}] rpm",
+            to - from
+        );
+    }
+    if to < from {
+        anyhow::bail!("--to = {to} rpm must not be below --from = {from} rpm");
+    }
+    let designs = prepare_designs(&study, &args.pair)?;
+    let speeds = speed_grid(from, to, step);
+    let total = speeds.len() * designs.len();
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(total as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, ~{eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message("sweep");
+    let started = std::time::Instant::now();
+    let results = sweep(&designs, &speeds, &study.run_settings, &|done, _| {
+        bar.set_position(done as u64)
+    });
+    bar.finish_and_clear();
+    eprintln!(
+        "swept {} speeds × {} designs in {:.1} s",
+        speeds.len(),
+        designs.len(),
+        started.elapsed().as_secs_f64()
+    );
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let csv_path = args.out_dir.join("sweep.csv");
+    write_atomic(&csv_path, sweep_csv(&results)?.as_bytes())?;
+    eprintln!("wrote {}", csv_path.display());
+    if !args.no_plots {
+        for (name, plot) in sweep_plots(&results, &designs) {
+            let path = args.out_dir.join(name);
+            write_atomic(&path, &render_png(&plot, 1100, 650)?)?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    let text = match args.format {
+        ReportFormat::Table => sweep_table(&results, &speeds, &designs),
+        ReportFormat::Json => sweep_json(&results, &designs),
+    };
+    emit(&text, None)?;
+    Ok(ExitCode::SUCCESS)
 }

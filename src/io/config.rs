@@ -29,8 +29,8 @@ use serde::{Deserialize, Serialize};
 use crate::io::gearbox_config::{GearboxConfig, SimulationConfig, SweepConfig};
 use crate::sim::gearbox::{GearboxModel, GearboxSpec, ModelError, RunSettings};
 use crate::sim::geometry::{GearPair, GearPairSpec, GeometryError};
-use crate::sim::tvms::MeshStiffnessLookup;
 use crate::sim::stiffness::{FoundationUf, RootModel, StiffnessOptions};
+use crate::sim::tvms::MeshStiffnessLookup;
 use crate::sim::tvms::DEFAULT_SAMPLES_PER_CYCLE;
 use crate::units::{deg_to_rad, gpa_to_pa, mm_to_m};
 
@@ -378,16 +378,17 @@ impl Study {
                 config: p,
             });
         }
-        let section_err = |section: &'static str, (field, value, min, max): (&str, f64, f64, f64)| {
-            ConfigError::SectionOutOfRange {
-                file: file.clone(),
-                section,
-                field: field.to_string(),
-                value,
-                min,
-                max,
-            }
-        };
+        let section_err =
+            |section: &'static str, (field, value, min, max): (&str, f64, f64, f64)| {
+                ConfigError::SectionOutOfRange {
+                    file: file.clone(),
+                    section,
+                    field: field.to_string(),
+                    value,
+                    min,
+                    max,
+                }
+            };
         if let Some(bad) = raw.simulation.check() {
             return Err(section_err("simulation", bad));
         }

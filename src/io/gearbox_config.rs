@@ -321,12 +321,32 @@ impl SimulationConfig {
     /// Checks the ranges; returns (field, value, min, max) of the first bad one.
     pub fn check(&self) -> Option<(&'static str, f64, f64, f64)> {
         let checks = [
-            ("steps_per_mesh_period", self.steps_per_mesh_period as f64, 16.0, 100_000.0),
-            ("steps_per_mode_period", self.steps_per_mode_period as f64, 4.0, 10_000.0),
+            (
+                "steps_per_mesh_period",
+                self.steps_per_mesh_period as f64,
+                16.0,
+                100_000.0,
+            ),
+            (
+                "steps_per_mode_period",
+                self.steps_per_mode_period as f64,
+                4.0,
+                10_000.0,
+            ),
             ("newmark_gamma", self.newmark_gamma, 0.5, 1.0),
             ("newmark_beta", self.newmark_beta, 0.1, 0.5),
-            ("steady_state_tolerance", self.steady_state_tolerance, 1e-8, 0.1),
-            ("min_window_periods", self.min_window_periods as f64, 1.0, 100_000.0),
+            (
+                "steady_state_tolerance",
+                self.steady_state_tolerance,
+                1e-8,
+                0.1,
+            ),
+            (
+                "min_window_periods",
+                self.min_window_periods as f64,
+                1.0,
+                100_000.0,
+            ),
             ("extra_time_s", self.extra_time_s, 0.0, 1000.0),
         ];
         checks
@@ -362,7 +382,12 @@ impl SweepConfig {
     pub fn check(&self) -> Option<(&'static str, f64, f64, f64)> {
         let checks = [
             ("speed_min_rpm", self.speed_min_rpm, 10.0, 100_000.0),
-            ("speed_max_rpm", self.speed_max_rpm, self.speed_min_rpm, 100_000.0),
+            (
+                "speed_max_rpm",
+                self.speed_max_rpm,
+                self.speed_min_rpm,
+                100_000.0,
+            ),
             ("speed_step_rpm", self.speed_step_rpm, 1.0, 100_000.0),
         ];
         checks

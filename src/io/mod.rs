@@ -2,6 +2,8 @@
 
 pub mod cli;
 pub mod config;
+pub mod dynamics_report;
 pub mod gearbox_config;
+pub mod plot;
 pub mod report;
 pub mod write;

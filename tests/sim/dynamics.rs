@@ -62,7 +62,10 @@ fn cantilever_tip_deflection_with_bending_and_shear_is_exact() {
     let (g, kappa) = (sec.shear_modulus(), sec.shear_coefficient());
     let p = 1000.0;
     let bend = p * len.powi(3) / (3.0 * e * i) + p * len / (kappa * g * a);
-    assert!(p * len / (kappa * g * a) > 0.05 * bend, "shear must matter in this case");
+    assert!(
+        p * len / (kappa * g * a) > 0.05 * bend,
+        "shear must matter in this case"
+    );
     for n in [1, 7] {
         let (k, _) = beam_matrices(&sec, len, n);
         let kr = reduce(&k, &[0, 1, 2, 3, 4, 5]);
@@ -76,7 +79,10 @@ fn cantilever_tip_deflection_with_bending_and_shear_is_exact() {
             let mut f = DVector::zeros(kr.nrows());
             f[tip + dof] = p;
             let u = kr.clone().lu().solve(&f).unwrap();
-            assert!((u[tip + dof] - want).abs() / want < 1e-10, "n={n} dof={dof}");
+            assert!(
+                (u[tip + dof] - want).abs() / want < 1e-10,
+                "n={n} dof={dof}"
+            );
         }
         // Sign convention: a +x tip load turns the tip about +y, a +y load about −x.
         let mut f = DVector::zeros(kr.nrows());
@@ -93,7 +99,12 @@ fn cantilever_tip_deflection_with_bending_and_shear_is_exact() {
 /// First bending frequencies of a simply supported Timoshenko beam (rad/s): the lower root of
 /// (ρAω² − κGAk²)(ρIω² − EIk² − κGA) = (κGAk)², k = jπ/L.
 fn timoshenko_pinned_frequency(sec: &BeamSection, len: f64, j: usize) -> f64 {
-    let (e, i, a, rho) = (sec.youngs_modulus, sec.second_moment(), sec.area(), sec.density);
+    let (e, i, a, rho) = (
+        sec.youngs_modulus,
+        sec.second_moment(),
+        sec.area(),
+        sec.density,
+    );
     let kga = sec.shear_coefficient() * sec.shear_modulus() * a;
     let k = j as f64 * PI / len;
     // Quadratic in x = ω²: (ρA)(ρI) x² − [ρA(EIk² + κGA) + ρI κGA k²] x + κGA k² EI k² = 0.
@@ -130,7 +141,11 @@ fn simply_supported_beam_frequencies_converge_to_timoshenko_theory() {
             // Monotone convergence, at second order once in the asymptotic range: the error
             // drops by ≥ 3.7 per halving of the element length from 8 to 16 to 32 elements.
             let factor = if n >= 16 { 3.7 } else { 1.0 };
-            assert!(err * factor < last_err[j - 1], "n={n} j={j}: {err} after {}", last_err[j - 1]);
+            assert!(
+                err * factor < last_err[j - 1],
+                "n={n} j={j}: {err} after {}",
+                last_err[j - 1]
+            );
             if n == 32 {
                 // Richardson extrapolation of the last two meshes lands on the theory.
                 let extrapolated = got + (got - last_got[j - 1]) / 3.0;
@@ -179,7 +194,11 @@ fn gearbox_matrices_are_symmetric_semidefinite_with_one_rigid_mode() {
     }
     let eig = k.clone().symmetric_eigenvalues();
     let kmax = eig.max();
-    assert!(eig.min() > -1e-9 * kmax, "K must be positive semi-definite: {}", eig.min());
+    assert!(
+        eig.min() > -1e-9 * kmax,
+        "K must be positive semi-definite: {}",
+        eig.min()
+    );
     // Exactly one rigid-body mode: the drivetrain's rotation, pinion against gear as
     // θz₂ / θz₁ = −r_b1 / r_b2, everything else still.
     assert_eq!(d.modes.rigid.len(), 1);
@@ -188,7 +207,10 @@ fn gearbox_matrices_are_symmetric_semidefinite_with_one_rigid_mode() {
     let g = model.dofs.shaft(model.gear_nodes[1], Dof::Rz);
     let ratio = phi[g] / phi[p];
     let want = -model.base_radii[0] / model.base_radii[1];
-    assert!((ratio - want).abs() < 1e-6 * want.abs(), "{ratio} vs {want}");
+    assert!(
+        (ratio - want).abs() < 1e-6 * want.abs(),
+        "{ratio} vs {want}"
+    );
     let x = model.dofs.shaft(model.gear_nodes[0], Dof::X);
     assert!(phi[x].abs() < 1e-9 * phi[p].abs() * model.base_radii[0]);
     // The modes are M-orthonormal and satisfy K φ = ω² M φ.
@@ -208,7 +230,11 @@ fn static_mesh_force_equals_torque_over_base_radius() {
         let d = design(i);
         let want = 200.0 / d.model.base_radii[0];
         let s = &d.static_state;
-        assert!((s.mesh_force - want).abs() / want < 1e-9, "{} vs {want}", s.mesh_force);
+        assert!(
+            (s.mesh_force - want).abs() / want < 1e-9,
+            "{} vs {want}",
+            s.mesh_force
+        );
         assert!((s.deflection - want / d.model.mesh.mean_stiffness).abs() < 1e-15);
         // The static solution balances the loads: K̄ u = f.
         let k = d.model.dense_stiffness(d.model.mesh.mean_stiffness);
@@ -234,14 +260,23 @@ fn modes_report_the_mesh_mode_and_critical_speeds() {
     assert!((mesh_mode.frequency_hz / f_est - 1.0).abs() < 0.3);
     for mode in &d.modes.elastic {
         let l = mode.label;
-        let ke = l.lateral[0] + l.lateral[1] + l.axial[0] + l.axial[1] + l.torsional[0]
+        let ke = l.lateral[0]
+            + l.lateral[1]
+            + l.axial[0]
+            + l.axial[1]
+            + l.torsional[0]
             + l.torsional[1]
             + l.housing;
-        assert!((ke - 1.0).abs() < 1e-9, "kinetic energy shares sum to one: {ke}");
+        assert!(
+            (ke - 1.0).abs() < 1e-9,
+            "kinetic energy shares sum to one: {ke}"
+        );
         assert!((0.0..=1.0).contains(&l.mesh_strain));
     }
     let crit = d.modes.critical_speeds(36, 1000.0, 15000.0, 3, 0.05);
-    let first = crit.iter().find(|c| c.harmonic == 1 && c.frequency_hz == mesh_mode.frequency_hz);
+    let first = crit
+        .iter()
+        .find(|c| c.harmonic == 1 && c.frequency_hz == mesh_mode.frequency_hz);
     let c = first.expect("the mesh mode's first-harmonic critical speed is in range");
     assert!((c.speed_rpm - 60.0 * mesh_mode.frequency_hz / 36.0).abs() < 1e-9);
 }
@@ -299,7 +334,8 @@ fn newmark_period_error_of_the_average_acceleration_rule() {
     let sdof = Sdof::new(m, 0.0, k);
     for steps_per_period in [10.0, 20.0, 40.0] {
         let dt = 2.0 * PI / w / steps_per_period;
-        let mut nm = Newmark::new(sdof.system(), 1.0, dt, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
+        let mut nm =
+            Newmark::new(sdof.system(), 1.0, dt, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
         let mut s = nm.initial_state(vec![1e-3]).unwrap();
         let mut crossings = vec![];
         let mut amp: f64 = 0.0;
@@ -315,7 +351,10 @@ fn newmark_period_error_of_the_average_acceleration_rule() {
         let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
         let h = w * dt / 2.0;
         let want = 2.0 * PI / w * h / h.atan();
-        assert!((period - want).abs() / want < 2e-4, "{steps_per_period}: {period} vs {want}");
+        assert!(
+            (period - want).abs() / want < 2e-4,
+            "{steps_per_period}: {period} vs {want}"
+        );
         // No numerical damping: the amplitude stays (to the sampling of the peak).
         assert!((amp - 1e-3).abs() < 1e-3 * 0.06);
     }
@@ -333,20 +372,25 @@ fn newmark_matches_the_damped_oscillator_under_harmonic_force() {
         let big_w = ratio * wn;
         let want = f0 / ((k - m * big_w * big_w).powi(2) + (c * big_w).powi(2)).sqrt();
         let dt = 2.0 * PI / big_w / 400.0;
-        let mut nm = Newmark::new(sdof.system(), 1.0, dt, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
+        let mut nm =
+            Newmark::new(sdof.system(), 1.0, dt, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
         let mut s = nm.initial_state(vec![0.0]).unwrap();
         // Transients decay as e^(−ζ ω_n t): run 30 time constants, then measure 5 periods.
         let settle = 30.0 / (zeta * wn);
         let mut peak: f64 = 0.0;
         while s.t < settle + 5.0 * 2.0 * PI / big_w {
             let t1 = s.t + dt;
-            nm.step_forced(&mut s, Some(&[f0 * (big_w * t1).sin()])).unwrap();
+            nm.step_forced(&mut s, Some(&[f0 * (big_w * t1).sin()]))
+                .unwrap();
             if s.t > settle {
                 peak = peak.max(s.u[0].abs());
             }
         }
         // O(Δt²) integration and peak sampling at 400 steps per period: 1e-3.
-        assert!((peak - want).abs() / want < 1e-3, "Ω/ω = {ratio}: {peak} vs {want}");
+        assert!(
+            (peak - want).abs() / want < 1e-3,
+            "Ω/ω = {ratio}: {peak} vs {want}"
+        );
     }
 }
 
@@ -385,7 +429,13 @@ fn undamped_linear_gearbox_conserves_energy() {
     let mut u0 = vec![0.0; model.len()];
     u0[model.dofs.shaft(model.gear_nodes[0], Dof::X)] = 1e-5;
     u0[model.dofs.shaft(model.gear_nodes[0], Dof::Rz)] = 2e-4;
-    let mut nm = Newmark::new(model.system(), 1000.0, 2e-6, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
+    let mut nm = Newmark::new(
+        model.system(),
+        1000.0,
+        2e-6,
+        NewmarkParams::AVERAGE_ACCELERATION,
+    )
+    .unwrap();
     let mut s = nm.initial_state(u0).unwrap();
     let e0 = energy(&s);
     let mut worst: f64 = 0.0;
@@ -423,7 +473,15 @@ fn constant_mesh_stiffness_gives_no_dynamic_mesh_force() {
     assert!((ss.mean_force - f_static).abs() < 1e-4 * f_static);
     // The same gearbox with the real k(θ) has a DMF of tens of per cent of the static force.
     let real = design(0);
-    let (r, _) = steady_state(&real.model, &real.modes, &real.static_state, 8000.0, &RunSettings::default(), false).unwrap();
+    let (r, _) = steady_state(
+        &real.model,
+        &real.modes,
+        &real.static_state,
+        8000.0,
+        &RunSettings::default(),
+        false,
+    )
+    .unwrap();
     assert!(r.dmf.rms > 0.05 * f_static);
 }
 

@@ -303,7 +303,12 @@ impl GearboxModel {
         check("poisson_ratio", spec.poisson_ratio, 0.0, 0.49)?;
         check("density", spec.density, 100.0, 1e5)?;
         check("mesh_damping_ratio", spec.mesh_damping_ratio, 0.0, 1.0)?;
-        check("rayleigh_damping_ratio", spec.rayleigh_damping_ratio, 0.0, 1.0)?;
+        check(
+            "rayleigh_damping_ratio",
+            spec.rayleigh_damping_ratio,
+            0.0,
+            1.0,
+        )?;
         check("input_torque", spec.input_torque, 0.0, 1e7)?;
         let [f1, f2] = spec.rayleigh_frequencies_hz;
         check("rayleigh_frequencies_hz[0]", f1, 1e-3, 1e6)?;

@@ -169,7 +169,11 @@ impl Modes {
             let omega = omega2.sqrt();
             let mode = Mode {
                 frequency_hz: omega / (2.0 * std::f64::consts::PI),
-                damping_ratio: if omega2 > tol { modal_c / (2.0 * omega) } else { 0.0 },
+                damping_ratio: if omega2 > tol {
+                    modal_c / (2.0 * omega)
+                } else {
+                    0.0
+                },
                 shape,
                 label,
             };

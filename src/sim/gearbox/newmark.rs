@@ -275,11 +275,7 @@ impl<'m> Newmark<'m> {
             g / b - 1.0,
             dt * (g / (2.0 * b) - 1.0),
         ];
-        let a = sparse_sum(&[
-            (1.0, sys.stiffness),
-            (c[0], sys.mass),
-            (c[1], sys.damping),
-        ]);
+        let a = sparse_sum(&[(1.0, sys.stiffness), (c[0], sys.mass), (c[1], sys.damping)]);
         let mut a_chol = SparseCholesky::new(&a, "the effective stiffness K₀ + a₀M + a₁C₀")?;
         let n = sys.force.len();
         let mut w = sys.mesh.dense_v(n);

@@ -40,10 +40,9 @@ pub struct StaticState {
 pub fn static_state(model: &GearboxModel, modes: &Modes) -> Result<StaticState, SimError> {
     let m = model.dense_mass();
     let mut k = model.dense_stiffness(model.mesh.mean_stiffness);
-    let scale = modes
-        .elastic
-        .first()
-        .map_or(1.0, |e| (2.0 * std::f64::consts::PI * e.frequency_hz).powi(2));
+    let scale = modes.elastic.first().map_or(1.0, |e| {
+        (2.0 * std::f64::consts::PI * e.frequency_hz).powi(2)
+    });
     for r in &modes.rigid {
         let phi = DVector::from_column_slice(&r.shape);
         let mphi = &m * phi;
@@ -309,7 +308,11 @@ pub fn steady_state(
         history = h;
         // Growth: the RMS rising block after block past many times the static load.
         if let Some(p) = prev.last() {
-            growing = if dmf.rms > p.rms * 1.01 { growing + 1 } else { 0 };
+            growing = if dmf.rms > p.rms * 1.01 {
+                growing + 1
+            } else {
+                0
+            };
         }
         prev.push(dmf);
         if dmf.rms > 100.0 * static_force || (growing >= 10 && dmf.rms > 2.0 * static_force) {

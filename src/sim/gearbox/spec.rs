@@ -66,9 +66,7 @@ pub enum Housing {
 }
 
 /// The linear or piecewise-linear contact law of the mesh.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactLaw {
     /// F = k δ + c δ̇ always (the paper's model); separations are counted.
