@@ -6,5 +6,6 @@
 //! - [`units`]: the one place where engineering units meet SI.
 
 pub mod io;
+pub mod runner;
 pub mod sim;
 pub mod units;

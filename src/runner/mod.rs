@@ -1,0 +1,317 @@
+//! The background simulation thread and its channels.
+//!
+//! The UI talks to the simulation only through a [`RunnerHandle`]:
+//!
+//! - commands go on a bounded channel; a parameter change is a *latest-value slot* plus a wake-up,
+//!   so a slider drag that configures a thousand times runs only the last configuration;
+//! - events come back on a bounded channel, each with the `run_id` of the run it belongs to, so
+//!   the UI drops stale ones after a restart; sample batches that do not fit are dropped and
+//!   counted, never queued without bound;
+//! - scene frames go to a latest-value slot (newest wins).
+//!
+//! The thread paces the live simulation to wall time × time scale, within a CPU budget per
+//! slice, and answers commands between slices. Steady-state statistics (RMS, P-P) of a run and
+//! speed sweeps are computed at full speed on worker threads and reported as events. The runner
+//! knows nothing of egui, winit or wgpu: a waker closure tells the UI that something arrived.
+
+mod thread;
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
+
+use crate::sim::gearbox::{GearboxSpec, RunSettings, SteadyState};
+use crate::sim::geometry::GearPair;
+use crate::sim::stiffness::StiffnessOptions;
+
+/// Identifies one run: every configuration change starts a new one.
+pub type RunId = u64;
+
+/// One design in one gearbox at one speed: what the sim thread runs.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Design name (shown in the UI).
+    pub name: String,
+    /// The validated gear pair.
+    pub pair: GearPair,
+    /// The gearbox.
+    pub gearbox: GearboxSpec,
+    /// Mesh stiffness options.
+    pub stiffness: StiffnessOptions,
+    /// Samples per mesh cycle of the TVMS.
+    pub samples_per_cycle: usize,
+    /// Time integration settings.
+    pub settings: RunSettings,
+    /// Pinion speed, rpm.
+    pub speed_rpm: f64,
+}
+
+/// A speed sweep request.
+#[derive(Debug, Clone)]
+pub struct SweepRequest {
+    /// Designs to sweep.
+    pub designs: Vec<RunConfig>,
+    /// Speeds, rpm.
+    pub speeds: Vec<f64>,
+}
+
+/// Commands to the sim thread.
+#[derive(Debug)]
+pub enum Command {
+    /// A new configuration is in the slot: restart.
+    Reconfigure,
+    /// Run or pause the live simulation.
+    SetRunning(bool),
+    /// Simulated seconds per wall second (slow motion below 1).
+    SetTimeScale(f64),
+    /// Start a speed sweep (replaces a running one).
+    StartSweep(SweepRequest),
+    /// Cancel the running sweep.
+    CancelSweep,
+    /// Stop the thread.
+    Shutdown,
+}
+
+/// What a run is, once built.
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// Design name.
+    pub name: String,
+    /// Pinion speed, rpm.
+    pub speed_rpm: f64,
+    /// Mesh period, s.
+    pub mesh_period: f64,
+    /// Static mesh force, N.
+    pub static_force: f64,
+    /// Mean mesh stiffness, N/m.
+    pub mean_stiffness: f64,
+    /// Lowest elastic natural frequencies (Hz), ascending.
+    pub frequencies_hz: Vec<f64>,
+}
+
+/// A batch of live samples.
+#[derive(Debug, Clone, Default)]
+pub struct SampleBatch {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Mesh force, N.
+    pub force: Vec<f64>,
+    /// Mesh stiffness, N/m.
+    pub stiffness: Vec<f64>,
+    /// Housing accelerations at M1…M4, x and y (`accel[point * 2 + axis]`), m/s².
+    pub accel: [Vec<f64>; 8],
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone)]
+pub struct SweepPoint {
+    /// Index of the design in the request.
+    pub design: usize,
+    /// Speed, rpm.
+    pub speed_rpm: f64,
+    /// The result or the error.
+    pub result: Result<SteadyState, String>,
+}
+
+/// Events from the sim thread.
+#[derive(Debug, Clone)]
+pub enum Event {
+    /// A run was built and started.
+    Started {
+        /// Run.
+        run_id: RunId,
+        /// What it is.
+        info: RunInfo,
+    },
+    /// Live samples.
+    Samples {
+        /// Run.
+        run_id: RunId,
+        /// The samples.
+        batch: SampleBatch,
+    },
+    /// The steady state of the run, computed at full speed.
+    Stats {
+        /// Run.
+        run_id: RunId,
+        /// The measured steady state.
+        steady: SteadyState,
+    },
+    /// A sweep point.
+    SweepPoint {
+        /// Sweep number (increments per request).
+        sweep_id: u64,
+        /// The point.
+        point: SweepPoint,
+        /// Points done so far.
+        done: usize,
+        /// Points in all.
+        total: usize,
+    },
+    /// The sweep finished or was cancelled.
+    SweepFinished {
+        /// Sweep number.
+        sweep_id: u64,
+        /// Whether it was cancelled.
+        cancelled: bool,
+    },
+    /// The run failed (bad configuration, non-finite state); the previous good state stays in
+    /// the UI.
+    Failed {
+        /// Run.
+        run_id: RunId,
+        /// What went wrong.
+        error: String,
+    },
+    /// The sim thread panicked; restart it from the UI.
+    Panicked {
+        /// The panic message.
+        message: String,
+    },
+}
+
+/// Plain data for the 3D view, built by the sim thread (newest wins).
+#[derive(Debug, Clone, Default)]
+pub struct Frame {
+    /// Run.
+    pub run_id: RunId,
+    /// Simulated time, s.
+    pub t: f64,
+    /// Rigid rotation of the pinion (Ω t), rad; the gear turns by −θ z₁/z₂.
+    pub pinion_angle: f64,
+    /// Lateral displacements (x, y) of the shaft nodes, m: `[shaft][node]`.
+    pub shaft_xy: [Vec<[f64; 2]>; 2],
+    /// Node positions along each shaft, m.
+    pub node_z: [Vec<f64>; 2],
+    /// Elastic torsion θz of the gear nodes, rad.
+    pub gear_twist: [f64; 2],
+    /// Mesh force, N.
+    pub mesh_force: f64,
+    /// The pairs in contact: position along the line of action from T₁ (m) and the share of the
+    /// mesh force each carries.
+    pub contacts: Vec<(f64, f64)>,
+}
+
+/// Sizes of the channels.
+pub const COMMAND_CAPACITY: usize = 64;
+/// Events kept before sample batches are dropped.
+pub const EVENT_CAPACITY: usize = 256;
+
+/// Shared between the handle and the thread.
+#[derive(Debug, Default)]
+pub(crate) struct Shared {
+    pub(crate) config: Mutex<Option<RunConfig>>,
+    pub(crate) frame: Mutex<Option<Frame>>,
+    pub(crate) dropped_batches: AtomicU64,
+    pub(crate) current_run: AtomicU64,
+    pub(crate) sweep_cancel: AtomicBool,
+}
+
+/// The UI's side of the runner.
+pub struct RunnerHandle {
+    commands: Sender<Command>,
+    events: Receiver<Event>,
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl std::fmt::Debug for RunnerHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RunnerHandle").finish_non_exhaustive()
+    }
+}
+
+impl RunnerHandle {
+    /// Starts the named sim thread; `waker` is called when events or a frame arrive.
+    pub fn spawn(waker: Box<dyn Fn() + Send + Sync>) -> std::io::Result<Self> {
+        let (ctx, crx) = bounded(COMMAND_CAPACITY);
+        let (etx, erx) = bounded(EVENT_CAPACITY);
+        let shared = Arc::new(Shared::default());
+        let s2 = shared.clone();
+        let thread = std::thread::Builder::new()
+            .name("hcr-sim".into())
+            .spawn(move || thread::main(crx, etx, s2, waker))?;
+        Ok(Self {
+            commands: ctx,
+            events: erx,
+            shared,
+            thread: Some(thread),
+        })
+    }
+
+    /// Puts `config` in the slot and wakes the thread: the run restarts with it. Calls during a
+    /// drag coalesce: only the newest configuration is ever built.
+    pub fn configure(&self, config: RunConfig) {
+        if let Ok(mut slot) = self.shared.config.lock() {
+            *slot = Some(config);
+        }
+        self.send(Command::Reconfigure);
+    }
+
+    /// Sends a command without blocking; a full queue drops wake-ups only (they are redundant).
+    pub fn send(&self, command: Command) {
+        match self.commands.try_send(command) {
+            Ok(()) | Err(TrySendError::Disconnected(_)) => {}
+            Err(TrySendError::Full(c)) => {
+                if !matches!(c, Command::Reconfigure) {
+                    // Block briefly for a real command; the thread drains every slice.
+                    let _ = self.commands.send_timeout(c, Duration::from_millis(50));
+                }
+            }
+        }
+    }
+
+    /// Events received so far (non-blocking).
+    pub fn drain_events(&self) -> Vec<Event> {
+        self.events.try_iter().collect()
+    }
+
+    /// Waits up to `timeout` for the next event.
+    pub fn next_event(&self, timeout: Duration) -> Option<Event> {
+        self.events.recv_timeout(timeout).ok()
+    }
+
+    /// The newest scene frame, if a new one arrived since the last call.
+    pub fn take_frame(&self) -> Option<Frame> {
+        self.shared.frame.lock().ok().and_then(|mut f| f.take())
+    }
+
+    /// The run the thread is on now.
+    pub fn current_run(&self) -> RunId {
+        self.shared.current_run.load(Ordering::Relaxed)
+    }
+
+    /// Sample batches dropped because the UI did not keep up.
+    pub fn dropped_batches(&self) -> u64 {
+        self.shared.dropped_batches.load(Ordering::Relaxed)
+    }
+
+    /// Whether the thread is still alive.
+    pub fn is_alive(&self) -> bool {
+        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+    }
+
+    /// Stops the thread and waits for it.
+    pub fn shutdown(mut self) {
+        self.stop();
+    }
+
+    fn stop(&mut self) {
+        self.shared.sweep_cancel.store(true, Ordering::Relaxed);
+        let _ = self
+            .commands
+            .send_timeout(Command::Shutdown, Duration::from_millis(200));
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+impl Drop for RunnerHandle {
+    fn drop(&mut self) {
+        self.stop();
+    }
+}

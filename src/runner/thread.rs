@@ -1,0 +1,529 @@
+//! The sim thread's loop: wait for a configuration, build it, run it live paced to wall time,
+//! answer commands between slices.
+
+use std::panic::AssertUnwindSafe;
+use std::sync::atomic::Ordering;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
+use rayon::prelude::*;
+
+use super::{
+    Command, Event, Frame, RunConfig, RunId, RunInfo, SampleBatch, Shared, SweepPoint, SweepRequest,
+};
+use crate::sim::gearbox::{
+    steady_state, Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ShaftId, State,
+};
+use crate::sim::tvms::Tvms;
+use crate::units::rpm_to_rad_s;
+
+/// CPU time the live simulation may use per slice.
+const SLICE_BUDGET: Duration = Duration::from_millis(8);
+/// Wall time between slices (about one display frame).
+const SLICE_PERIOD: Duration = Duration::from_millis(16);
+/// Most samples in one batch (decimated beyond).
+const MAX_BATCH: usize = 512;
+/// A run must live this long before its steady state is computed (a drag restarts runs).
+const STATS_DEBOUNCE: Duration = Duration::from_millis(150);
+
+struct Controls {
+    running: bool,
+    time_scale: f64,
+    sweep_id: u64,
+}
+
+enum Flow {
+    Continue,
+    Restart,
+    Exit,
+}
+
+/// A built run: the design, its TVMS, and what the UI is told.
+struct Built {
+    design: PreparedDesign,
+    tvms: Tvms,
+    info: RunInfo,
+}
+
+pub(crate) fn main(
+    rx: Receiver<Command>,
+    tx: Sender<Event>,
+    shared: Arc<Shared>,
+    waker: Box<dyn Fn() + Send + Sync>,
+) {
+    let result = std::panic::catch_unwind(AssertUnwindSafe(|| {
+        run_loop(&rx, &tx, &shared, &*waker);
+    }));
+    if let Err(p) = result {
+        let message = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let _ = tx.try_send(Event::Panicked { message });
+        waker();
+    }
+}
+
+fn send(tx: &Sender<Event>, shared: &Shared, e: Event) {
+    match tx.try_send(e) {
+        Ok(()) | Err(TrySendError::Disconnected(_)) => {}
+        Err(TrySendError::Full(e)) => {
+            if matches!(e, Event::Samples { .. }) {
+                shared.dropped_batches.fetch_add(1, Ordering::Relaxed);
+            } else {
+                // Control events matter: wait a little for the UI to drain.
+                let _ = tx.send_timeout(e, Duration::from_millis(100));
+            }
+        }
+    }
+}
+
+fn handle(
+    cmd: Command,
+    c: &mut Controls,
+    tx: &Sender<Event>,
+    shared: &Arc<Shared>,
+    waker: &(dyn Fn() + Send + Sync),
+) -> Flow {
+    match cmd {
+        // A wake-up whose configuration was already taken (the one running) restarts nothing.
+        Command::Reconfigure => {
+            let pending = shared.config.lock().map(|s| s.is_some()).unwrap_or(false);
+            if pending {
+                return Flow::Restart;
+            }
+        }
+        Command::SetRunning(r) => c.running = r,
+        Command::SetTimeScale(s) => {
+            if s.is_finite() && s > 0.0 {
+                c.time_scale = s.clamp(1e-7, 10.0);
+            }
+        }
+        Command::StartSweep(req) => {
+            c.sweep_id += 1;
+            start_sweep(c.sweep_id, req, tx.clone(), shared.clone());
+            waker();
+        }
+        Command::CancelSweep => shared.sweep_cancel.store(true, Ordering::Relaxed),
+        Command::Shutdown => return Flow::Exit,
+    }
+    Flow::Continue
+}
+
+fn take_config(shared: &Shared) -> Option<RunConfig> {
+    shared.config.lock().ok().and_then(|mut s| s.take())
+}
+
+/// Builds the model, modes and static state of a configuration.
+pub(crate) fn build(config: &RunConfig) -> Result<(PreparedDesign, Tvms), String> {
+    if !(config.speed_rpm.is_finite() && (10.0..=100_000.0).contains(&config.speed_rpm)) {
+        return Err(format!(
+            "speed = {} rpm is outside the allowed range [10, 100000] rpm",
+            config.speed_rpm
+        ));
+    }
+    let tvms = Tvms::compute(&config.pair, &config.stiffness, config.samples_per_cycle)
+        .map_err(|e| e.to_string())?;
+    let model = GearboxModel::new(&config.gearbox, &config.pair, tvms.lookup())
+        .map_err(|e| e.to_string())?;
+    let design = PreparedDesign::new(&config.name, model).map_err(|e| e.to_string())?;
+    Ok((design, tvms))
+}
+
+fn run_loop(
+    rx: &Receiver<Command>,
+    tx: &Sender<Event>,
+    shared: &Arc<Shared>,
+    waker: &(dyn Fn() + Send + Sync),
+) {
+    let mut c = Controls {
+        running: true,
+        time_scale: 1e-3,
+        sweep_id: 0,
+    };
+    let mut run_id: RunId = 0;
+    loop {
+        // Wait for a configuration.
+        let config = loop {
+            if let Some(cfg) = take_config(shared) {
+                break cfg;
+            }
+            match rx.recv() {
+                Ok(cmd) => {
+                    if let Flow::Exit = handle(cmd, &mut c, tx, shared, waker) {
+                        return;
+                    }
+                }
+                Err(_) => return,
+            }
+        };
+        run_id += 1;
+        shared.current_run.store(run_id, Ordering::Relaxed);
+        let built = match build(&config) {
+            Ok((design, tvms)) => {
+                let m = &design.model;
+                let omega = rpm_to_rad_s(config.speed_rpm);
+                let info = RunInfo {
+                    name: config.name.clone(),
+                    speed_rpm: config.speed_rpm,
+                    mesh_period: m.mesh_period(omega),
+                    static_force: m.static_mesh_force(),
+                    mean_stiffness: m.mesh.mean_stiffness,
+                    frequencies_hz: design
+                        .modes
+                        .elastic
+                        .iter()
+                        .take(60)
+                        .map(|m| m.frequency_hz)
+                        .collect(),
+                };
+                Built { design, tvms, info }
+            }
+            Err(error) => {
+                send(tx, shared, Event::Failed { run_id, error });
+                waker();
+                continue;
+            }
+        };
+        send(
+            tx,
+            shared,
+            Event::Started {
+                run_id,
+                info: built.info.clone(),
+            },
+        );
+        waker();
+        match live(
+            run_id,
+            &config,
+            Arc::new(built),
+            rx,
+            tx,
+            shared,
+            waker,
+            &mut c,
+        ) {
+            Flow::Exit => return,
+            Flow::Restart | Flow::Continue => {}
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn live(
+    run_id: RunId,
+    config: &RunConfig,
+    built: Arc<Built>,
+    rx: &Receiver<Command>,
+    tx: &Sender<Event>,
+    shared: &Arc<Shared>,
+    waker: &(dyn Fn() + Send + Sync),
+    c: &mut Controls,
+) -> Flow {
+    let d = &built.design;
+    let omega = rpm_to_rad_s(config.speed_rpm);
+    let steps = config
+        .settings
+        .steps_at(&d.modes, d.model.teeth[0], config.speed_rpm);
+    let dt = d.model.mesh_period(omega) / steps as f64;
+    let mut nm = match Newmark::new(d.model.system(), omega, dt, config.settings.newmark) {
+        Ok(nm) => nm,
+        Err(e) => {
+            send(
+                tx,
+                shared,
+                Event::Failed {
+                    run_id,
+                    error: e.to_string(),
+                },
+            );
+            waker();
+            return Flow::Continue;
+        }
+    };
+    let mut state = match nm.initial_state(d.static_state.u.clone()) {
+        Ok(s) => s,
+        Err(e) => {
+            send(
+                tx,
+                shared,
+                Event::Failed {
+                    run_id,
+                    error: e.to_string(),
+                },
+            );
+            waker();
+            return Flow::Continue;
+        }
+    };
+    let started = Instant::now();
+    let mut stats_started = false;
+    let mut last = Instant::now();
+    let mut sim_debt = 0.0;
+    loop {
+        for cmd in rx.try_iter() {
+            match handle(cmd, c, tx, shared, waker) {
+                Flow::Exit => return Flow::Exit,
+                Flow::Restart => return Flow::Restart,
+                Flow::Continue => {}
+            }
+        }
+        if !stats_started && started.elapsed() >= STATS_DEBOUNCE {
+            stats_started = true;
+            start_stats(
+                run_id,
+                config.clone(),
+                built.clone(),
+                tx.clone(),
+                shared.clone(),
+            );
+        }
+        if !c.running {
+            match rx.recv_timeout(Duration::from_millis(50)) {
+                Ok(cmd) => match handle(cmd, c, tx, shared, waker) {
+                    Flow::Exit => return Flow::Exit,
+                    Flow::Restart => return Flow::Restart,
+                    Flow::Continue => {}
+                },
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return Flow::Exit,
+            }
+            last = Instant::now();
+            continue;
+        }
+        let slice_start = Instant::now();
+        sim_debt += (slice_start - last).as_secs_f64() * c.time_scale;
+        last = slice_start;
+        let wanted = (sim_debt / dt).floor().max(0.0) as usize;
+        let mut batch = SampleBatch::default();
+        let stride = wanted.div_ceil(MAX_BATCH).max(1);
+        let mut done = 0;
+        while done < wanted {
+            match nm.step(&mut state) {
+                Ok(out) => {
+                    if done % stride == 0 {
+                        batch.t.push(state.t);
+                        batch.force.push(out.force);
+                        batch.stiffness.push(out.stiffness);
+                        for (p, dofs) in d.model.measurement_dofs.iter().enumerate() {
+                            batch.accel[2 * p].push(state.a[dofs[0]]);
+                            batch.accel[2 * p + 1].push(state.a[dofs[1]]);
+                        }
+                    }
+                }
+                Err(e) => {
+                    send(
+                        tx,
+                        shared,
+                        Event::Failed {
+                            run_id,
+                            error: e.to_string(),
+                        },
+                    );
+                    waker();
+                    // Keep the thread alive: wait for the next configuration.
+                    return wait_for_restart(rx, tx, shared, waker, c);
+                }
+            }
+            done += 1;
+            if done % 64 == 0 && slice_start.elapsed() > SLICE_BUDGET {
+                break;
+            }
+        }
+        // What the budget did not allow is dropped, not owed: the view slows down instead of
+        // falling ever further behind.
+        sim_debt = 0.0_f64.max(sim_debt - done as f64 * dt).min(dt);
+        if !batch.t.is_empty() {
+            send(tx, shared, Event::Samples { run_id, batch });
+        }
+        if let Ok(mut f) = shared.frame.lock() {
+            *f = Some(frame(run_id, &built, omega, &state));
+        }
+        waker();
+        let used = slice_start.elapsed();
+        if used < SLICE_PERIOD {
+            match rx.recv_timeout(SLICE_PERIOD - used) {
+                Ok(cmd) => match handle(cmd, c, tx, shared, waker) {
+                    Flow::Exit => return Flow::Exit,
+                    Flow::Restart => return Flow::Restart,
+                    Flow::Continue => {}
+                },
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => return Flow::Exit,
+            }
+        }
+    }
+}
+
+fn wait_for_restart(
+    rx: &Receiver<Command>,
+    tx: &Sender<Event>,
+    shared: &Arc<Shared>,
+    waker: &(dyn Fn() + Send + Sync),
+    c: &mut Controls,
+) -> Flow {
+    loop {
+        match rx.recv() {
+            Ok(cmd) => match handle(cmd, c, tx, shared, waker) {
+                Flow::Continue => {}
+                other => return other,
+            },
+            Err(_) => return Flow::Exit,
+        }
+    }
+}
+
+/// The scene frame of a state.
+fn frame(run_id: RunId, built: &Built, omega: f64, state: &State) -> Frame {
+    let m = &built.design.model;
+    let mut shaft_xy: [Vec<[f64; 2]>; 2] = [vec![], vec![]];
+    for (s, xy) in shaft_xy.iter_mut().enumerate() {
+        for index in 0..m.dofs.nodes(ShaftId(s)) {
+            let node = NodeId {
+                shaft: ShaftId(s),
+                index,
+            };
+            xy.push([
+                state.u[m.dofs.shaft(node, Dof::X)],
+                state.u[m.dofs.shaft(node, Dof::Y)],
+            ]);
+        }
+    }
+    let theta = omega * state.t;
+    let t = &built.tvms;
+    let sigma = t.cycle_position(theta);
+    let ks = t.pairs_stiffness_at(theta);
+    let total: f64 = ks.iter().sum();
+    let contacts = ks
+        .iter()
+        .enumerate()
+        .map(|(j, k)| (t.path_start + sigma + j as f64 * t.base_pitch, k / total))
+        .collect();
+    let out_force = m.mesh.stiffness.at(theta) * m.mesh.deflection(&state.u)
+        + m.mesh.damping * m.mesh.deflection(&state.v);
+    Frame {
+        run_id,
+        t: state.t,
+        pinion_angle: theta,
+        shaft_xy,
+        node_z: m.dofs.node_positions.clone(),
+        gear_twist: [
+            state.u[m.dofs.shaft(m.gear_nodes[0], Dof::Rz)],
+            state.u[m.dofs.shaft(m.gear_nodes[1], Dof::Rz)],
+        ],
+        mesh_force: out_force,
+        contacts,
+    }
+}
+
+/// Computes the steady state of a run at full speed on a worker thread; the result is sent
+/// only if the run is still current.
+fn start_stats(
+    run_id: RunId,
+    config: RunConfig,
+    built: Arc<Built>,
+    tx: Sender<Event>,
+    shared: Arc<Shared>,
+) {
+    let tx_err = tx.clone();
+    let spawned = std::thread::Builder::new()
+        .name("hcr-stats".into())
+        .spawn(move || {
+            let d = &built.design;
+            let r = steady_state(
+                &d.model,
+                &d.modes,
+                &d.static_state,
+                config.speed_rpm,
+                &config.settings,
+                false,
+            );
+            if shared.current_run.load(Ordering::Relaxed) != run_id {
+                return;
+            }
+            let e = match r {
+                Ok((steady, _)) => Event::Stats { run_id, steady },
+                Err(e) => Event::Failed {
+                    run_id,
+                    error: e.to_string(),
+                },
+            };
+            send(&tx, &shared, e);
+        });
+    if let Err(e) = spawned {
+        let _ = tx_err.try_send(Event::Failed {
+            run_id,
+            error: format!("cannot start a worker thread: {e}"),
+        });
+    }
+}
+
+/// Runs a sweep on a worker thread (rayon inside), one event per point.
+fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<Shared>) {
+    shared.sweep_cancel.store(false, Ordering::Relaxed);
+    let tx_err = tx.clone();
+    let spawned = std::thread::Builder::new()
+        .name("hcr-sweep".into())
+        .spawn(move || {
+            let built: Vec<Result<PreparedDesign, String>> = req
+                .designs
+                .iter()
+                .map(|c| build(c).map(|(d, _)| d))
+                .collect();
+            let jobs: Vec<(usize, f64)> = (0..req.designs.len())
+                .flat_map(|d| req.speeds.iter().map(move |&s| (d, s)))
+                .collect();
+            let total = jobs.len();
+            let done = std::sync::atomic::AtomicUsize::new(0);
+            jobs.par_iter().for_each(|&(di, speed)| {
+                if shared.sweep_cancel.load(Ordering::Relaxed) {
+                    return;
+                }
+                let result = match &built[di] {
+                    Ok(d) => steady_state(
+                        &d.model,
+                        &d.modes,
+                        &d.static_state,
+                        speed,
+                        &req.designs[di].settings,
+                        false,
+                    )
+                    .map(|(s, _)| s)
+                    .map_err(|e| e.to_string()),
+                    Err(e) => Err(e.clone()),
+                };
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                send(
+                    &tx,
+                    &shared,
+                    Event::SweepPoint {
+                        sweep_id,
+                        point: SweepPoint {
+                            design: di,
+                            speed_rpm: speed,
+                            result,
+                        },
+                        done: n,
+                        total,
+                    },
+                );
+            });
+            let cancelled = shared.sweep_cancel.load(Ordering::Relaxed);
+            send(
+                &tx,
+                &shared,
+                Event::SweepFinished {
+                    sweep_id,
+                    cancelled,
+                },
+            );
+        });
+    if let Err(e) = spawned {
+        let _ = tx_err.try_send(Event::Panicked {
+            message: format!("cannot start the sweep thread: {e}"),
+        });
+    }
+}
