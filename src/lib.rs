@@ -5,7 +5,13 @@
 //! - [`io`]: configuration files, reports and the command line.
 //! - [`units`]: the one place where engineering units meet SI.
 
+#[cfg(feature = "gui")]
+pub mod app;
 pub mod io;
+#[cfg(feature = "gui")]
+pub mod render;
 pub mod runner;
+#[cfg(feature = "gui")]
+pub mod scene;
 pub mod sim;
 pub mod units;

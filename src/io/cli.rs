@@ -26,9 +26,12 @@ use crate::sim::tvms::Tvms;
 #[derive(Debug, Parser)]
 #[command(name = "hcr-explorer", version, about, long_about = None)]
 pub struct Cli {
-    /// What to do.
+    /// What to do; without a command the explorer window opens.
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Options of the window.
+    #[command(flatten)]
+    pub window: WindowArgs,
 }
 
 /// The subcommands.
@@ -42,6 +45,44 @@ pub enum Command {
     Run(RunArgs),
     /// The speed sweep of every pair: the paper's Tables 3–5 beside ours, CSV and PNG plots.
     Sweep(SweepArgs),
+    /// Render the explorer without a window (no X server) to a PNG, once at steady state.
+    #[cfg(feature = "gui")]
+    Screenshot(ScreenshotArgs),
+}
+
+/// `hcr-explorer screenshot`.
+#[cfg(feature = "gui")]
+#[derive(Debug, clap::Args)]
+pub struct ScreenshotArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Width, pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Height, pixels.
+    #[arg(long, default_value_t = 800)]
+    pub height: u32,
+    /// Pinion speed, rpm.
+    #[arg(long, default_value_t = 3000.0)]
+    pub speed: f64,
+    /// Design: a pair of the study (Standard, HCR).
+    #[arg(long, default_value = "HCR")]
+    pub design: String,
+}
+
+/// Options of the window (no subcommand).
+#[derive(Debug, clap::Args)]
+pub struct WindowArgs {
+    /// Study file (TOML); default: the embedded study with the paper's two pairs.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Draw this many frames, print the frame time (median, p95) and exit.
+    #[arg(long, value_name = "N")]
+    pub bench_frames: Option<usize>,
 }
 
 /// `hcr-explorer modes`.
@@ -236,13 +277,66 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Modes(args)) => modes(&args),
         Some(Command::Run(args)) => run_one(&args),
         Some(Command::Sweep(args)) => sweep_cmd(&args),
-        None => {
-            use clap::CommandFactory;
-            Cli::command().print_help()?;
-            println!();
-            Ok(ExitCode::SUCCESS)
-        }
+        #[cfg(feature = "gui")]
+        Some(Command::Screenshot(args)) => screenshot(&args),
+        None => open_window(&cli.window),
     }
+}
+
+#[cfg(feature = "gui")]
+fn check_design(study: &Study, name: &str) -> anyhow::Result<()> {
+    if study.pair(name).is_none() {
+        anyhow::bail!(
+            "no pair named \"{name}\" in the study; its pairs are: {}",
+            study
+                .pairs
+                .iter()
+                .map(|p| p.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(())
+}
+
+#[cfg(feature = "gui")]
+fn screenshot(args: &ScreenshotArgs) -> anyhow::Result<ExitCode> {
+    check_speed("--speed", args.speed)?;
+    if !(64..=8192).contains(&args.width) || !(64..=8192).contains(&args.height) {
+        anyhow::bail!(
+            "--width {} × --height {} is outside the allowed range [64, 8192] pixels",
+            args.width,
+            args.height
+        );
+    }
+    let study = args.study.load()?;
+    check_design(&study, &args.design)?;
+    let app = crate::app::App::new(study, Some(&args.design), args.speed, None)?;
+    crate::app::headless::screenshot(app, args.width, args.height, &args.out)?;
+    eprintln!("wrote {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(feature = "gui")]
+fn open_window(args: &WindowArgs) -> anyhow::Result<ExitCode> {
+    let study = match &args.config {
+        Some(p) => Study::from_file(p)?,
+        None => Study::embedded_default()?,
+    };
+    crate::app::window::run(
+        |waker| crate::app::App::new(study, Some("HCR"), 3000.0, Some(waker)),
+        args.bench_frames,
+    )?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "gui"))]
+fn open_window(_args: &WindowArgs) -> anyhow::Result<ExitCode> {
+    use clap::CommandFactory;
+    eprintln!("this build has no explorer window (built without the `gui` feature); the commands:");
+    Cli::command().print_help()?;
+    println!();
+    Ok(ExitCode::SUCCESS)
 }
 
 fn tvms(args: &TvmsArgs) -> anyhow::Result<ExitCode> {

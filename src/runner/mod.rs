@@ -207,7 +207,8 @@ pub(crate) struct Shared {
     pub(crate) frame: Mutex<Option<Frame>>,
     pub(crate) dropped_batches: AtomicU64,
     pub(crate) current_run: AtomicU64,
-    pub(crate) sweep_cancel: AtomicBool,
+    /// Cancel flag of the running sweep (a new sweep cancels the previous one).
+    pub(crate) sweep_cancel: Mutex<Arc<AtomicBool>>,
 }
 
 /// The UI's side of the runner.
@@ -300,7 +301,9 @@ impl RunnerHandle {
     }
 
     fn stop(&mut self) {
-        self.shared.sweep_cancel.store(true, Ordering::Relaxed);
+        if let Ok(flag) = self.shared.sweep_cancel.lock() {
+            flag.store(true, Ordering::Relaxed);
+        }
         let _ = self
             .commands
             .send_timeout(Command::Shutdown, Duration::from_millis(200));

@@ -106,7 +106,11 @@ fn handle(
             start_sweep(c.sweep_id, req, tx.clone(), shared.clone());
             waker();
         }
-        Command::CancelSweep => shared.sweep_cancel.store(true, Ordering::Relaxed),
+        Command::CancelSweep => {
+            if let Ok(flag) = shared.sweep_cancel.lock() {
+                flag.store(true, Ordering::Relaxed);
+            }
+        }
         Command::Shutdown => return Flow::Exit,
     }
     Flow::Continue
@@ -463,7 +467,11 @@ fn start_stats(
 
 /// Runs a sweep on a worker thread (rayon inside), one event per point.
 fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<Shared>) {
-    shared.sweep_cancel.store(false, Ordering::Relaxed);
+    let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    if let Ok(mut flag) = shared.sweep_cancel.lock() {
+        flag.store(true, Ordering::Relaxed);
+        *flag = cancel.clone();
+    }
     let tx_err = tx.clone();
     let spawned = std::thread::Builder::new()
         .name("hcr-sweep".into())
@@ -479,7 +487,7 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
             let total = jobs.len();
             let done = std::sync::atomic::AtomicUsize::new(0);
             jobs.par_iter().for_each(|&(di, speed)| {
-                if shared.sweep_cancel.load(Ordering::Relaxed) {
+                if cancel.load(Ordering::Relaxed) {
                     return;
                 }
                 let result = match &built[di] {
@@ -511,7 +519,7 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
                     },
                 );
             });
-            let cancelled = shared.sweep_cancel.load(Ordering::Relaxed);
+            let cancelled = cancel.load(Ordering::Relaxed);
             send(
                 &tx,
                 &shared,

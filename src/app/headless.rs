@@ -1,0 +1,143 @@
+//! The explorer rendered without a window: `hcr-explorer screenshot`, tests and benchmarks.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+use super::gfx::FrameRenderer;
+use super::App;
+use crate::render::{read_texture, Gpu, COLOR_FORMAT};
+
+/// An offscreen window: the app, the GPU and a target texture of a fixed size.
+pub struct Headless {
+    /// The app.
+    pub app: App,
+    /// The GPU.
+    pub gpu: Gpu,
+    ctx: egui::Context,
+    renderer: FrameRenderer,
+    target: wgpu::Texture,
+    size: [u32; 2],
+}
+
+impl std::fmt::Debug for Headless {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Headless")
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Headless {
+    /// A `width` × `height` pixel explorer on `app`.
+    pub fn new(app: App, width: u32, height: u32) -> anyhow::Result<Self> {
+        let gpu = Gpu::headless()?;
+        let renderer = FrameRenderer::new(&gpu, COLOR_FORMAT, true);
+        let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("screenshot"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: COLOR_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let ctx = egui::Context::default();
+        Ok(Self {
+            app,
+            gpu,
+            ctx,
+            renderer,
+            target,
+            size: [width, height],
+        })
+    }
+
+    /// Draws one frame.
+    pub fn frame(&mut self) -> super::gfx::FrameOutput {
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(self.size[0] as f32, self.size[1] as f32),
+            )),
+            ..Default::default()
+        };
+        let view = self.target.create_view(&Default::default());
+        let out = self.renderer.frame(
+            &self.gpu,
+            &self.ctx,
+            input,
+            &mut self.app,
+            &view,
+            self.size,
+            1.0,
+        );
+        for i in out.intents.iter().cloned() {
+            self.app.apply(i);
+        }
+        out
+    }
+
+    /// Draws frames until the steady state of Standard and HCR at the current speed is known
+    /// and the live run has streamed for `live` of wall time, or `limit` passes.
+    pub fn settle(&mut self, live: Duration, limit: Duration) -> bool {
+        let start = Instant::now();
+        let mut live_since = None;
+        loop {
+            self.frame();
+            let ready = self.app.stats.iter().all(Option::is_some) && self.app.frame.is_some();
+            if self.app.frame.is_some() && live_since.is_none() {
+                live_since = Some(Instant::now());
+            }
+            let live_ok = live_since.is_some_and(|t| t.elapsed() >= live);
+            if ready && live_ok {
+                // Two more passes so that every window has its final size.
+                self.frame();
+                self.frame();
+                return true;
+            }
+            if start.elapsed() > limit {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(30));
+        }
+    }
+
+    /// The current frame as tightly packed RGBA8 pixels.
+    pub fn pixels(&mut self) -> anyhow::Result<Vec<u8>> {
+        self.frame();
+        Ok(read_texture(&self.gpu, &self.target, self.size)?)
+    }
+
+    /// Size in pixels.
+    pub fn size(&self) -> [u32; 2] {
+        self.size
+    }
+
+    /// MSAA samples of the 3D view.
+    pub fn samples(&self) -> u32 {
+        self.renderer.samples()
+    }
+}
+
+/// Renders the explorer headless once the run has reached steady state and writes a PNG.
+pub fn screenshot(app: App, width: u32, height: u32, out: &Path) -> anyhow::Result<()> {
+    let mut h = Headless::new(app, width, height)?;
+    eprintln!("adapter: {}", h.gpu.adapter_name());
+    if !h.settle(Duration::from_millis(1500), Duration::from_secs(300)) {
+        eprintln!(
+            "warning: the steady state was not ready within 300 s; the picture shows what there is"
+        );
+    }
+    let px = h.pixels()?;
+    let png = crate::io::plot::encode_png(&px, width, height, 4)?;
+    crate::io::write::write_atomic(out, &png)
+        .with_context(|| format!("screenshot {}", out.display()))?;
+    Ok(())
+}

@@ -1,0 +1,304 @@
+//! The desktop window: winit's event loop, a wgpu surface, egui-winit input.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use winit::application::ApplicationHandler;
+use winit::event::{ElementState, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, EventLoop, EventLoopProxy};
+use winit::keyboard::{Key, NamedKey};
+use winit::window::{Window, WindowId};
+
+use super::gfx::FrameRenderer;
+use super::{App, Intent};
+use crate::render::{read_texture, Gpu, COLOR_FORMAT};
+
+/// Wakes the event loop from the sim thread.
+#[derive(Debug, Clone, Copy)]
+pub struct Wake;
+
+struct Running {
+    window: Arc<Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    gpu: Gpu,
+    egui_state: egui_winit::State,
+    renderer: FrameRenderer,
+    export_renderer: Option<FrameRenderer>,
+}
+
+struct Handler {
+    app: App,
+    running: Option<Running>,
+    error: Option<anyhow::Error>,
+    export_next: bool,
+    bench: Option<super::super::app::window::FrameBench>,
+}
+
+/// Frame timing for `--bench-frames`.
+#[derive(Debug, Default)]
+pub struct FrameBench {
+    /// Frames to time.
+    pub frames: usize,
+    /// Frame times, s.
+    pub times: Vec<f64>,
+}
+
+/// Opens the window and runs until it is closed.
+pub fn run(
+    make_app: impl FnOnce(Box<dyn Fn() + Send + Sync>) -> anyhow::Result<App>,
+    bench_frames: Option<usize>,
+) -> anyhow::Result<()> {
+    let event_loop = EventLoop::<Wake>::with_user_event()
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot open a window: {e}"))?;
+    let proxy: EventLoopProxy<Wake> = event_loop.create_proxy();
+    let app = make_app(Box::new(move || {
+        let _ = proxy.send_event(Wake);
+    }))?;
+    let mut handler = Handler {
+        app,
+        running: None,
+        error: None,
+        export_next: false,
+        bench: bench_frames.map(|frames| FrameBench {
+            frames,
+            times: Vec::new(),
+        }),
+    };
+    event_loop
+        .run_app(&mut handler)
+        .map_err(|e| anyhow::anyhow!("event loop: {e}"))?;
+    if let Some(e) = handler.error {
+        return Err(e);
+    }
+    if let Some(b) = &handler.bench {
+        report_bench(b);
+    }
+    Ok(())
+}
+
+fn report_bench(b: &FrameBench) {
+    let mut t = b.times.clone();
+    if t.is_empty() {
+        return;
+    }
+    t.sort_by(f64::total_cmp);
+    let median = t[t.len() / 2];
+    let p95 = t[((t.len() as f64 * 0.95) as usize).min(t.len() - 1)];
+    println!(
+        "frames: {}, frame time median {:.1} ms, p95 {:.1} ms",
+        t.len(),
+        median * 1e3,
+        p95 * 1e3
+    );
+}
+
+impl Handler {
+    fn start(&mut self, el: &ActiveEventLoop) -> anyhow::Result<Running> {
+        let attrs = Window::default_attributes()
+            .with_title("hcr-explorer: standard vs high contact ratio spur gears")
+            .with_inner_size(winit::dpi::LogicalSize::new(1280.0, 800.0));
+        let window = Arc::new(el.create_window(attrs)?);
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle_from_env(
+                Box::new(el.owned_display_handle()),
+            ));
+        let surface = instance.create_surface(window.clone())?;
+        let gpu = Gpu::with_instance(instance, Some(&surface))?;
+        let size = window.inner_size();
+        let mut config = surface
+            .get_default_config(&gpu.adapter, size.width.max(1), size.height.max(1))
+            .ok_or_else(|| anyhow::anyhow!("the adapter cannot present to this window"))?;
+        let caps = surface.get_capabilities(&gpu.adapter);
+        if let Some(f) = caps.formats.iter().find(|f| !f.is_srgb()) {
+            config.format = *f;
+        }
+        config.present_mode = wgpu::PresentMode::AutoVsync;
+        surface.configure(&gpu.device, &config);
+        let ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.device.limits().max_texture_dimension_2d as usize),
+        );
+        let renderer = FrameRenderer::new(&gpu, config.format, false);
+        eprintln!("adapter: {}", gpu.adapter_name());
+        Ok(Running {
+            window,
+            surface,
+            config,
+            gpu,
+            egui_state,
+            renderer,
+            export_renderer: None,
+        })
+    }
+
+    fn redraw(&mut self, el: &ActiveEventLoop) {
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let t0 = Instant::now();
+        let texture = match r.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
+            _ => {
+                r.surface.configure(&r.gpu.device, &r.config);
+                r.window.request_redraw();
+                return;
+            }
+        };
+        let view = texture.texture.create_view(&Default::default());
+        let raw = r.egui_state.take_egui_input(&r.window);
+        let ctx = r.egui_state.egui_ctx().clone();
+        let ppp = r.window.scale_factor() as f32;
+        let out = r.renderer.frame(
+            &r.gpu,
+            &ctx,
+            raw,
+            &mut self.app,
+            &view,
+            [r.config.width, r.config.height],
+            ppp,
+        );
+        r.gpu.queue.present(texture);
+        r.egui_state.handle_platform_output(&r.window, out.platform);
+        let mut export = self.export_next;
+        self.export_next = false;
+        for i in out.intents {
+            match i {
+                Intent::ExportPng => export = true,
+                Intent::ExportCsv => export_csv(&mut self.app),
+                other => self.app.apply(other),
+            }
+        }
+        if export {
+            let raw = r.egui_state.take_egui_input(&r.window);
+            export_png(r, &mut self.app, raw, ppp);
+        }
+        if let Some(b) = self.bench.as_mut() {
+            b.times.push(t0.elapsed().as_secs_f64());
+            if b.times.len() >= b.frames {
+                el.exit();
+            }
+            r.window.request_redraw();
+        }
+    }
+}
+
+fn stamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!("{secs}")
+}
+
+fn export_csv(app: &mut App) {
+    let path = app.export_dir.join(format!(
+        "hcr-explorer-{}-{}.csv",
+        app.design_name().replace([' ', '(', ')'], "_"),
+        stamp()
+    ));
+    app.status = match crate::io::write::write_atomic(&path, app.plotted_csv().as_bytes()) {
+        Ok(()) => format!("wrote {}", path.display()),
+        Err(e) => format!("export failed: {e:#}"),
+    };
+}
+
+fn export_png(r: &mut Running, app: &mut App, raw: egui::RawInput, ppp: f32) {
+    let size = [r.config.width, r.config.height];
+    let target = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("export"),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: COLOR_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    let ctx = r.egui_state.egui_ctx().clone();
+    let gpu = &r.gpu;
+    let renderer = r
+        .export_renderer
+        .get_or_insert_with(|| FrameRenderer::new(gpu, COLOR_FORMAT, false));
+    // Two passes: the first sizes the 3D view's texture, the second draws it.
+    renderer.frame(gpu, &ctx, raw.clone(), app, &view, size, ppp);
+    renderer.frame(gpu, &ctx, raw, app, &view, size, ppp);
+    let path = app.export_dir.join(format!(
+        "hcr-explorer-{}-{}.png",
+        app.design_name().replace([' ', '(', ')'], "_"),
+        stamp()
+    ));
+    let result = read_texture(gpu, &target, size)
+        .map_err(anyhow::Error::from)
+        .and_then(|px| crate::io::plot::encode_png(&px, size[0], size[1], 4))
+        .and_then(|png| crate::io::write::write_atomic(&path, &png));
+    app.status = match result {
+        Ok(()) => format!("wrote {}", path.display()),
+        Err(e) => format!("screenshot failed: {e:#}"),
+    };
+}
+
+impl ApplicationHandler<Wake> for Handler {
+    fn resumed(&mut self, el: &ActiveEventLoop) {
+        if self.running.is_some() {
+            return;
+        }
+        match self.start(el) {
+            Ok(r) => {
+                r.window.request_redraw();
+                self.running = Some(r);
+            }
+            Err(e) => {
+                self.error = Some(e);
+                el.exit();
+            }
+        }
+    }
+
+    fn user_event(&mut self, _el: &ActiveEventLoop, _event: Wake) {
+        if let Some(r) = &self.running {
+            r.window.request_redraw();
+        }
+    }
+
+    fn window_event(&mut self, el: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let response = r.egui_state.on_window_event(&r.window, &event);
+        match event {
+            WindowEvent::CloseRequested => el.exit(),
+            WindowEvent::Resized(size) => {
+                r.config.width = size.width.max(1);
+                r.config.height = size.height.max(1);
+                r.surface.configure(&r.gpu.device, &r.config);
+                r.window.request_redraw();
+            }
+            WindowEvent::KeyboardInput { event: ref k, .. }
+                if k.state == ElementState::Pressed
+                    && k.logical_key == Key::Named(NamedKey::F12) =>
+            {
+                self.export_next = true;
+                r.window.request_redraw();
+            }
+            WindowEvent::RedrawRequested => self.redraw(el),
+            _ => {}
+        }
+        if response.repaint {
+            if let Some(r) = &self.running {
+                r.window.request_redraw();
+            }
+        }
+    }
+}

@@ -1,0 +1,511 @@
+//! wgpu pipelines that draw [`crate::scene::SceneData`]: lit triangles and lines, depth-tested,
+//! multisampled where the adapter allows, into a colour texture (the 3D view). Knows nothing of
+//! the simulation or of egui.
+
+use glam::{Mat4, Vec3};
+use wgpu::util::DeviceExt;
+
+use crate::scene::{SceneData, Vertex};
+
+/// WGSL shared by both pipelines.
+pub const COMMON_WGSL: &str = include_str!("../../shaders/common.wgsl");
+/// The lit-triangle pipeline.
+pub const MESH_WGSL: &str = include_str!("../../shaders/mesh.wgsl");
+/// The line pipeline.
+pub const LINE_WGSL: &str = include_str!("../../shaders/line.wgsl");
+
+/// The full source of a pipeline's shader (common declarations first).
+pub fn shader_source(pipeline: &str) -> String {
+    format!("{COMMON_WGSL}\n{pipeline}")
+}
+
+/// Colour format of the 3D view and of screenshots (egui-wgpu prefers a non-sRGB target).
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Uniforms of both pipelines. Mirrors `Uniforms` in `shaders/common.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Uniforms {
+    /// Projection × view.
+    pub view_proj: [[f32; 4]; 4],
+    /// Direction towards the light (w unused).
+    pub light_dir: [f32; 4],
+    /// Camera position (w unused).
+    pub eye: [f32; 4],
+}
+
+/// Why no GPU device could be had.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter at all.
+    #[error(
+        "no graphics adapter found ({0}). A software adapter works: on Debian, \
+         `sudo apt-get install mesa-vulkan-drivers libvulkan1` (Vulkan lavapipe), or \
+         `libegl1 libegl-mesa0 libgl1-mesa-dri` (GL llvmpipe)"
+    )]
+    NoAdapter(String),
+    /// The adapter refused a device.
+    #[error("the graphics adapter refused a device: {0}")]
+    Device(String),
+    /// Reading pixels back failed.
+    #[error("reading the image back from the GPU failed: {0}")]
+    Readback(String),
+}
+
+/// Instance, adapter, device and queue.
+#[derive(Debug)]
+pub struct Gpu {
+    /// Instance.
+    pub instance: wgpu::Instance,
+    /// Adapter.
+    pub adapter: wgpu::Adapter,
+    /// Device.
+    pub device: wgpu::Device,
+    /// Queue.
+    pub queue: wgpu::Queue,
+}
+
+impl Gpu {
+    /// A device without a window (offscreen rendering, tests, screenshots).
+    pub fn headless() -> Result<Self, RenderError> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        Self::with_instance(instance, None)
+    }
+
+    /// A device for `instance`, compatible with `surface` when given.
+    pub fn with_instance(
+        instance: wgpu::Instance,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<Self, RenderError> {
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: surface,
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("hcr-explorer"),
+            required_features: wgpu::Features::empty(),
+            required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
+            ..Default::default()
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(Self {
+            instance,
+            adapter,
+            device,
+            queue,
+        })
+    }
+
+    /// The adapter's name and type, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Cpu)".
+    pub fn adapter_name(&self) -> String {
+        let info = self.adapter.get_info();
+        format!("{} ({:?}, {:?})", info.name, info.device_type, info.backend)
+    }
+}
+
+/// An orbit camera around a target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrbitCamera {
+    /// Point looked at, m.
+    pub target: Vec3,
+    /// Azimuth about +y, rad.
+    pub yaw: f32,
+    /// Elevation, rad.
+    pub pitch: f32,
+    /// Distance to the target, m.
+    pub distance: f32,
+}
+
+impl OrbitCamera {
+    /// The default view of a scene with this bounding sphere: from the front-right, above.
+    pub fn framing(centre: Vec3, radius: f32) -> Self {
+        Self {
+            target: centre,
+            yaw: 0.12,
+            pitch: 0.22,
+            distance: radius * 2.4,
+        }
+    }
+
+    /// Camera position, m.
+    pub fn eye(&self) -> Vec3 {
+        let (sy, cy) = self.yaw.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        self.target + self.distance * Vec3::new(sy * cp, sp, cy * cp)
+    }
+
+    /// Projection × view for an aspect ratio.
+    pub fn view_proj(&self, aspect: f32) -> Mat4 {
+        let view = glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y);
+        let proj = glam::camera::rh::proj::directx::perspective(
+            0.75,
+            aspect.max(0.01),
+            self.distance * 0.02,
+            self.distance * 10.0,
+        );
+        proj * view
+    }
+
+    /// Turns the camera by a drag of (dx, dy) pixels.
+    pub fn drag(&mut self, dx: f32, dy: f32) {
+        self.yaw -= dx * 0.008;
+        self.pitch = (self.pitch + dy * 0.008).clamp(-1.5, 1.5);
+    }
+
+    /// Zooms by a scroll of `delta` (positive: closer).
+    pub fn zoom(&mut self, delta: f32) {
+        self.distance = (self.distance * (-delta * 0.002).exp()).clamp(0.02, 10.0);
+    }
+}
+
+struct Targets {
+    size: [u32; 2],
+    color: wgpu::Texture,
+    color_view: wgpu::TextureView,
+    msaa_view: Option<wgpu::TextureView>,
+    depth_view: wgpu::TextureView,
+}
+
+/// The 3D view's pipelines and its colour texture.
+pub struct SceneRenderer {
+    mesh: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
+    uniforms: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    samples: u32,
+    targets: Option<Targets>,
+}
+
+impl std::fmt::Debug for SceneRenderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SceneRenderer")
+            .field("samples", &self.samples)
+            .finish_non_exhaustive()
+    }
+}
+
+impl SceneRenderer {
+    /// Builds the pipelines; 4× MSAA when the adapter supports it for [`COLOR_FORMAT`].
+    pub fn new(gpu: &Gpu) -> Self {
+        let device = &gpu.device;
+        let flags = gpu.adapter.get_texture_format_features(COLOR_FORMAT).flags;
+        let samples = if flags.sample_count_supported(4) {
+            4
+        } else {
+            1
+        };
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("scene uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            }],
+        });
+        let uniforms = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("scene uniforms"),
+            size: std::mem::size_of::<Uniforms>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("scene uniforms"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniforms.as_entire_binding(),
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("scene"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let make = |name: &str, src: &str, topology: wgpu::PrimitiveTopology| {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(name),
+                source: wgpu::ShaderSource::Wgsl(shader_source(src).into()),
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(name),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(wgpu::VertexBufferLayout {
+                        array_stride: std::mem::size_of::<Vertex>() as u64,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
+                    })],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR_FORMAT,
+                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        Self {
+            mesh: make("mesh", MESH_WGSL, wgpu::PrimitiveTopology::TriangleList),
+            lines: make("lines", LINE_WGSL, wgpu::PrimitiveTopology::LineList),
+            uniforms,
+            bind_group,
+            samples,
+            targets: None,
+        }
+    }
+
+    /// MSAA sample count in use.
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    fn ensure_targets(&mut self, device: &wgpu::Device, size: [u32; 2]) {
+        if self.targets.as_ref().is_some_and(|t| t.size == size) {
+            return;
+        }
+        let extent = wgpu::Extent3d {
+            width: size[0].max(1),
+            height: size[1].max(1),
+            depth_or_array_layers: 1,
+        };
+        let tex = |label: &str, format, samples, usage| {
+            device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: extent,
+                mip_level_count: 1,
+                sample_count: samples,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage,
+                view_formats: &[],
+            })
+        };
+        let color = tex(
+            "scene color",
+            COLOR_FORMAT,
+            1,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+        );
+        let msaa_view = (self.samples > 1).then(|| {
+            tex(
+                "scene msaa",
+                COLOR_FORMAT,
+                self.samples,
+                wgpu::TextureUsages::RENDER_ATTACHMENT,
+            )
+            .create_view(&Default::default())
+        });
+        let depth = tex(
+            "scene depth",
+            DEPTH_FORMAT,
+            self.samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        );
+        self.targets = Some(Targets {
+            size,
+            color_view: color.create_view(&Default::default()),
+            color,
+            msaa_view,
+            depth_view: depth.create_view(&Default::default()),
+        });
+    }
+
+    /// The view's colour texture (after [`Self::render`]).
+    pub fn color_view(&self) -> Option<&wgpu::TextureView> {
+        self.targets.as_ref().map(|t| &t.color_view)
+    }
+
+    /// The view's colour texture itself.
+    pub fn color_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(|t| &t.color)
+    }
+
+    /// Draws `scene` seen by `camera` into the view's colour texture of `size` pixels. Returns
+    /// true when the texture was (re)created, so that a registered egui texture must be renewed.
+    pub fn render(
+        &mut self,
+        gpu: &Gpu,
+        encoder: &mut wgpu::CommandEncoder,
+        size: [u32; 2],
+        scene: &SceneData,
+        camera: &OrbitCamera,
+    ) -> bool {
+        let recreated = self.targets.as_ref().is_none_or(|t| t.size != size);
+        self.ensure_targets(&gpu.device, size);
+        let Some(t) = self.targets.as_ref() else {
+            return false;
+        };
+        let eye = camera.eye();
+        let u = Uniforms {
+            view_proj: camera
+                .view_proj(size[0] as f32 / size[1].max(1) as f32)
+                .to_cols_array_2d(),
+            light_dir: [0.3, 0.5, 0.8, 0.0],
+            eye: [eye.x, eye.y, eye.z, 1.0],
+        };
+        gpu.queue
+            .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
+        let tri = (!scene.triangles.is_empty()).then(|| {
+            gpu.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("triangles"),
+                    contents: bytemuck::cast_slice(&scene.triangles),
+                    usage: wgpu::BufferUsages::VERTEX,
+                })
+        });
+        let lin = (!scene.lines.is_empty()).then(|| {
+            gpu.device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("lines"),
+                    contents: bytemuck::cast_slice(&scene.lines),
+                    usage: wgpu::BufferUsages::VERTEX,
+                })
+        });
+        let (view, resolve) = match &t.msaa_view {
+            Some(m) => (m, Some(&t.color_view)),
+            None => (&t.color_view, None),
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: resolve,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.93,
+                        g: 0.94,
+                        b: 0.96,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &t.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        if let Some(b) = &tri {
+            pass.set_pipeline(&self.mesh);
+            pass.set_vertex_buffer(0, b.slice(..));
+            pass.draw(0..scene.triangles.len() as u32, 0..1);
+        }
+        if let Some(b) = &lin {
+            pass.set_pipeline(&self.lines);
+            pass.set_vertex_buffer(0, b.slice(..));
+            pass.draw(0..scene.lines.len() as u32, 0..1);
+        }
+        recreated
+    }
+}
+
+/// Copies an RGBA8 texture of `size` to memory: tightly packed rows, top row first.
+pub fn read_texture(
+    gpu: &Gpu,
+    texture: &wgpu::Texture,
+    size: [u32; 2],
+) -> Result<Vec<u8>, RenderError> {
+    let [w, h] = size;
+    let unpadded = 4 * w;
+    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let padded = unpadded.div_ceil(align) * align;
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded) * u64::from(h),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut enc = gpu.device.create_command_encoder(&Default::default());
+    enc.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([enc.finish()]);
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::Wait {
+            submission_index: None,
+            timeout: None,
+        })
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
+    let mut out = Vec::with_capacity((unpadded * h) as usize);
+    for row in 0..h as usize {
+        let start = row * padded as usize;
+        out.extend_from_slice(&data[start..start + unpadded as usize]);
+    }
+    drop(data);
+    buffer.unmap();
+    Ok(out)
+}

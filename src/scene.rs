@@ -1,0 +1,328 @@
+//! Plain draw data for the 3D view, built from the simulation state by pure functions.
+//!
+//! World frame (metres, f32): the gearbox's global axes (x along the line of centres, y up, z
+//! along the shafts). Triangles carry a normal and a colour; lines a colour. The renderer draws
+//! these and knows nothing of gears.
+
+use glam::{Vec3, Vec4};
+
+use crate::runner::Frame;
+use crate::sim::geometry::GearPair;
+use crate::sim::profile::ToothProfile;
+
+/// A vertex of the lit-triangle and line pipelines. Mirrors `Vertex` in `shaders/common.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct Vertex {
+    /// Position, m.
+    pub position: [f32; 3],
+    /// Unit normal (unused by lines).
+    pub normal: [f32; 3],
+    /// Linear RGBA colour.
+    pub color: [f32; 4],
+}
+
+/// Triangles (lit) and lines (unlit) of one frame.
+#[derive(Debug, Clone, Default)]
+pub struct SceneData {
+    /// Triangle list.
+    pub triangles: Vec<Vertex>,
+    /// Line list (pairs of vertices).
+    pub lines: Vec<Vertex>,
+    /// A bounding sphere (centre, radius) for the camera.
+    pub bounds: (Vec3, f32),
+}
+
+impl SceneData {
+    fn tri(&mut self, a: Vec3, b: Vec3, c: Vec3, color: Vec4) {
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        for p in [a, b, c] {
+            self.triangles.push(Vertex {
+                position: p.to_array(),
+                normal: n.to_array(),
+                color: color.to_array(),
+            });
+        }
+    }
+
+    fn quad(&mut self, a: Vec3, b: Vec3, c: Vec3, d: Vec3, color: Vec4) {
+        self.tri(a, b, c, color);
+        self.tri(a, c, d, color);
+    }
+
+    fn line(&mut self, a: Vec3, b: Vec3, color: Vec4) {
+        for p in [a, b] {
+            self.lines.push(Vertex {
+                position: p.to_array(),
+                normal: [0.0, 0.0, 1.0],
+                color: color.to_array(),
+            });
+        }
+    }
+
+    /// An axis-aligned box.
+    fn cuboid(&mut self, centre: Vec3, half: Vec3, color: Vec4) {
+        let c = |sx: f32, sy: f32, sz: f32| centre + half * Vec3::new(sx, sy, sz);
+        let faces = [
+            [
+                c(1., -1., -1.),
+                c(1., 1., -1.),
+                c(1., 1., 1.),
+                c(1., -1., 1.),
+            ],
+            [
+                c(-1., -1., 1.),
+                c(-1., 1., 1.),
+                c(-1., 1., -1.),
+                c(-1., -1., -1.),
+            ],
+            [
+                c(-1., 1., -1.),
+                c(-1., 1., 1.),
+                c(1., 1., 1.),
+                c(1., 1., -1.),
+            ],
+            [
+                c(-1., -1., 1.),
+                c(-1., -1., -1.),
+                c(1., -1., -1.),
+                c(1., -1., 1.),
+            ],
+            [
+                c(-1., -1., 1.),
+                c(1., -1., 1.),
+                c(1., 1., 1.),
+                c(-1., 1., 1.),
+            ],
+            [
+                c(1., -1., -1.),
+                c(-1., -1., -1.),
+                c(-1., 1., -1.),
+                c(1., 1., -1.),
+            ],
+        ];
+        for [a, b, cc, d] in faces {
+            self.quad(a, b, cc, d, color);
+        }
+    }
+}
+
+/// Colours of the view.
+pub mod colors {
+    use glam::Vec4;
+    /// Pinion.
+    pub const PINION: Vec4 = Vec4::new(0.80, 0.55, 0.25, 1.0);
+    /// Gear.
+    pub const GEAR: Vec4 = Vec4::new(0.45, 0.60, 0.80, 1.0);
+    /// Shafts.
+    pub const SHAFT: Vec4 = Vec4::new(0.62, 0.62, 0.66, 1.0);
+    /// Bearings.
+    pub const BEARING: Vec4 = Vec4::new(0.25, 0.25, 0.28, 1.0);
+    /// Pedestals.
+    pub const PEDESTAL: Vec4 = Vec4::new(0.42, 0.36, 0.30, 1.0);
+    /// Line of action.
+    pub const LOA: Vec4 = Vec4::new(0.1, 0.1, 0.1, 1.0);
+}
+
+/// The gear outline (closed polygon, counter-clockwise) of gear `g` in its own frame, rotated
+/// by `angle`, m. `teeth_detail` points per flank.
+pub fn gear_outline(
+    pair: &GearPair,
+    member: usize,
+    angle: f64,
+    teeth_detail: usize,
+) -> Vec<[f64; 2]> {
+    let g = &pair.gears[member];
+    let prof = ToothProfile::new(pair, g);
+    let flank = prof.flank_outline(teeth_detail / 2, teeth_detail);
+    let z = g.teeth as usize;
+    let pitch = 2.0 * std::f64::consts::PI / z as f64;
+    let mut pts = Vec::with_capacity(z * flank.len() * 2);
+    for k in 0..z {
+        // Tooth k's centreline at polar angle π/2 − k·pitch + angle (tooth frame +y).
+        let c = std::f64::consts::FRAC_PI_2 + k as f64 * pitch + angle;
+        // Left flank (mirror, h < 0) from tip to root, then right flank from root to tip, going
+        // clockwise around the tooth; reversed at the end for a CCW polygon.
+        let to_world = |h: f64, y: f64| {
+            let (s, co) = (c - std::f64::consts::FRAC_PI_2).sin_cos();
+            [h * co - y * s, h * s + y * co]
+        };
+        for p in flank.iter() {
+            pts.push(to_world(p[0], p[1]));
+        }
+        for p in flank.iter().rev() {
+            pts.push(to_world(-p[0], p[1]));
+        }
+    }
+    pts
+}
+
+/// Builds the 3D scene of one frame: shafts deformed by `amplification` × the displacements,
+/// the two gears at their angles, bearings and pedestals, the line of action with the contact
+/// points coloured by the share of the load each carries.
+pub fn build(
+    pair: &GearPair,
+    frame: &Frame,
+    amplification: f64,
+    bearings: [&[f64]; 2],
+) -> SceneData {
+    let mut s = SceneData::default();
+    let aw = pair.center_distance as f32;
+    let centres = [Vec3::ZERO, Vec3::new(aw, 0.0, 0.0)];
+    let b = pair.spec.face_width as f32;
+    let z1 = f64::from(pair.spec.teeth[0]);
+    let z2 = f64::from(pair.spec.teeth[1]);
+    let amp = amplification as f32;
+    // Shafts as tubes through the deformed nodes.
+    let radii = [
+        pair.gears[0].bore_radius as f32,
+        pair.gears[1].bore_radius as f32,
+    ];
+    let mut gear_z = [0.0f32; 2];
+    for sh in 0..2 {
+        let nodes = &frame.node_z[sh];
+        if nodes.is_empty() {
+            continue;
+        }
+        let ring = 16;
+        let at = |i: usize, k: usize| {
+            let xy = frame.shaft_xy[sh].get(i).copied().unwrap_or([0.0, 0.0]);
+            let a = k as f32 / ring as f32 * std::f32::consts::TAU;
+            let off = Vec3::new(xy[0] as f32 * amp, xy[1] as f32 * amp, 0.0);
+            (
+                centres[sh]
+                    + off
+                    + Vec3::new(radii[sh] * a.cos(), radii[sh] * a.sin(), nodes[i] as f32),
+                Vec3::new(a.cos(), a.sin(), 0.0),
+            )
+        };
+        for i in 0..nodes.len() - 1 {
+            for k in 0..ring {
+                let (p00, _) = at(i, k);
+                let (p01, _) = at(i, k + 1);
+                let (p10, _) = at(i + 1, k);
+                let (p11, _) = at(i + 1, k + 1);
+                s.quad(p00, p01, p11, p10, colors::SHAFT);
+            }
+        }
+        // Gear at the middle node along z (the gearbox's reference position).
+        let mid = nodes.len() / 2;
+        gear_z[sh] = nodes[mid] as f32;
+        // Bearings and pedestals.
+        for &zb in bearings[sh] {
+            let i = nodes
+                .iter()
+                .position(|z| (z - zb).abs() < 1e-6)
+                .unwrap_or(0);
+            let xy = frame.shaft_xy[sh].get(i).copied().unwrap_or([0.0, 0.0]);
+            let c = centres[sh] + Vec3::new(xy[0] as f32 * amp, xy[1] as f32 * amp, zb as f32);
+            // Slim bearings and pedestals, so that the mesh stays visible from the front.
+            let r = radii[sh] * 1.3;
+            s.cuboid(c, Vec3::new(r, r, 0.006), colors::BEARING);
+            let ped = centres[sh] + Vec3::new(0.0, -r - 0.025, zb as f32);
+            s.cuboid(ped, Vec3::new(r * 0.8, 0.025, 0.012), colors::PEDESTAL);
+        }
+    }
+    // Gears. At θ = 0 a pair touches at s_A on the line of action, on the pinion's leading
+    // (left, larger polar angle) flank and the gear's left flank: each tooth's centreline sits
+    // at the contact point's polar angle minus the half tooth angle there. Then the pinion
+    // turns counter-clockwise by θ and the gear clockwise by θ z₁/z₂, plus their elastic twist.
+    let (sa0, ca0) = pair.working_pressure_angle.sin_cos();
+    let rb1d = pair.gears[0].base_radius;
+    let contact = [
+        rb1d * ca0 + pair.path_start * sa0,
+        -rb1d * sa0 + pair.path_start * ca0,
+    ];
+    let mut centreline = [0.0f64; 2];
+    for (member, cl) in centreline.iter_mut().enumerate() {
+        let prof = ToothProfile::new(pair, &pair.gears[member]);
+        let rel = [contact[0] - f64::from(centres[member].x), contact[1]];
+        let r = rel[0].hypot(rel[1]);
+        *cl = rel[1].atan2(rel[0]) - prof.involute_half_angle_at_radius(r);
+    }
+    let theta = [
+        centreline[0] + frame.pinion_angle + frame.gear_twist[0] - std::f64::consts::FRAC_PI_2,
+        centreline[1] - frame.pinion_angle * z1 / z2 + frame.gear_twist[1]
+            - std::f64::consts::FRAC_PI_2,
+    ];
+    for member in 0..2 {
+        let outline = gear_outline(pair, member, theta[member], 12);
+        let xy = frame.shaft_xy[member]
+            .get(frame.node_z[member].len() / 2)
+            .copied()
+            .unwrap_or([0.0, 0.0]);
+        let c = centres[member] + Vec3::new(xy[0] as f32 * amp, xy[1] as f32 * amp, 0.0);
+        let color = if member == 0 {
+            colors::PINION
+        } else {
+            colors::GEAR
+        };
+        let face = Vec4::new(color.x * 0.92, color.y * 0.92, color.z * 0.92, 1.0);
+        let z0 = gear_z[member] - b / 2.0;
+        let z1f = gear_z[member] + b / 2.0;
+        let n = outline.len();
+        let p =
+            |i: usize, z: f32| c + Vec3::new(outline[i % n][0] as f32, outline[i % n][1] as f32, z);
+        let hub = c + Vec3::new(0.0, 0.0, 0.0);
+        for i in 0..n {
+            // Side wall.
+            s.quad(p(i, z0), p(i + 1, z0), p(i + 1, z1f), p(i, z1f), color);
+            // Faces (fan from the centre; the outline is star-shaped).
+            s.tri(hub + Vec3::Z * z1f, p(i, z1f), p(i + 1, z1f), face);
+            s.tri(hub + Vec3::Z * z0, p(i + 1, z0), p(i, z0), face);
+        }
+    }
+    // Line of action at the gear plane: T₁ = r_b1 (cos α_w, −sin α_w), n = (sin α_w, cos α_w).
+    let (sa, ca) = (
+        pair.working_pressure_angle.sin() as f32,
+        pair.working_pressure_angle.cos() as f32,
+    );
+    let rb1 = pair.gears[0].base_radius as f32;
+    let t1 = Vec3::new(rb1 * ca, -rb1 * sa, 0.0);
+    let n = Vec3::new(sa, ca, 0.0);
+    let front = Vec3::Z * (gear_z[0] + b / 2.0 + 0.002);
+    let len = pair.line_of_action_length as f32;
+    s.line(t1 + front, t1 + n * len + front, colors::LOA);
+    // The line as a dark ribbon 0.8 mm wide in the gear plane, visible at any zoom.
+    let side = Vec3::new(-ca, sa, 0.0) * 0.0004;
+    s.quad(
+        t1 + front - side,
+        t1 + n * len + front - side,
+        t1 + n * len + front + side,
+        t1 + front + side,
+        colors::LOA,
+    );
+    // The path of contact, thicker: from s_A to s_E.
+    let (sa_p, se_p) = (pair.path_start as f32, pair.path_end as f32);
+    for k in 0..3 {
+        let o = Vec3::new(-ca, sa, 0.0) * (k as f32 - 1.0) * 0.0004;
+        s.line(
+            t1 + n * sa_p + front + o,
+            t1 + n * se_p + front + o,
+            Vec4::new(0.2, 0.2, 0.2, 1.0),
+        );
+    }
+    for &(pos, share) in &frame.contacts {
+        let p = t1 + n * pos as f32 + front;
+        let color = load_color(share as f32);
+        let r = 0.0015 + 0.003 * share as f32;
+        s.cuboid(p + Vec3::Z * 0.001, Vec3::new(r, r, 0.0015), color);
+    }
+    // Frame the mesh: the pitch point at the gears' front face.
+    let rw1 = (pair.center_distance * pair.gears[0].base_radius
+        / (pair.gears[0].base_radius + pair.gears[1].base_radius)) as f32;
+    s.bounds = (Vec3::new(rw1, 0.0, gear_z[0] + b / 2.0), 0.16);
+    s
+}
+
+/// Colour of a contact by its share of the mesh force: blue (little) through green to red (all).
+pub fn load_color(share: f32) -> Vec4 {
+    let t = share.clamp(0.0, 1.0);
+    if t < 0.5 {
+        let u = t / 0.5;
+        Vec4::new(0.1, 0.3 + 0.5 * u, 0.9 - 0.6 * u, 1.0)
+    } else {
+        let u = (t - 0.5) / 0.5;
+        Vec4::new(0.1 + 0.85 * u, 0.8 - 0.6 * u, 0.3 - 0.2 * u, 1.0)
+    }
+}

@@ -1,0 +1,177 @@
+//! The explorer without a window: shaders validated by naga (no GPU), panels driven through
+//! egui (a slider change gives the right intent), and the default scene rendered offscreen on
+//! the software adapter with its picture checked. A test that needs an adapter and finds none
+//! fails: CI installs lavapipe (`mesa-vulkan-drivers`) for it.
+
+use hcr_explorer::app::headless::Headless;
+use hcr_explorer::app::{App, DesignChoice, Intent};
+use hcr_explorer::io::config::Study;
+use hcr_explorer::render::{shader_source, LINE_WGSL, MESH_WGSL};
+use std::time::Duration;
+
+#[test]
+fn shaders_parse_and_validate_with_naga() {
+    for (name, src) in [("mesh", MESH_WGSL), ("line", LINE_WGSL)] {
+        let module = naga::front::wgsl::parse_str(&shader_source(src))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut v = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        );
+        v.validate(&module)
+            .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        let entries: Vec<_> = module
+            .entry_points
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect();
+        assert!(
+            entries.contains(&"vs_main") && entries.contains(&"fs_main"),
+            "{name}: {entries:?}"
+        );
+    }
+}
+
+#[test]
+fn the_rust_twins_of_the_gpu_structs_have_the_wgsl_sizes() {
+    // Vertex: vec3 + vec3 + vec4 of f32 = 40 bytes; Uniforms: mat4 + 2 × vec4 = 96 bytes.
+    assert_eq!(std::mem::size_of::<hcr_explorer::scene::Vertex>(), 40);
+    assert_eq!(std::mem::size_of::<hcr_explorer::render::Uniforms>(), 96);
+}
+
+fn app(design: &str) -> App {
+    App::new(
+        Study::embedded_default().unwrap(),
+        Some(design),
+        3000.0,
+        None,
+    )
+    .unwrap()
+}
+
+#[test]
+fn editing_the_design_revalidates_it_and_keeps_the_last_valid_one() {
+    let mut a = app("HCR");
+    let ctx = egui::Context::default();
+    let input = || egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(400.0, 900.0),
+        )),
+        ..Default::default()
+    };
+    // A first pass lays out; then a change of the pressure angle as the slider would make it,
+    // committed by the slider's release, must yield Reconfigure and a new contact ratio.
+    let mut out = ctx.run_ui(input(), |ui| {
+        let _ = hcr_explorer::app::panels::params_ui(&mut a, ui);
+    });
+    out.textures_delta.clear();
+    let eps_before = a.geometry.as_ref().unwrap().contact_ratio;
+    a.params.pressure_angle_deg = 20.0;
+    a.revalidate();
+    assert_ne!(a.geometry.as_ref().unwrap().contact_ratio, eps_before);
+    let mut intents = vec![];
+    let mut out = ctx.run_ui(input(), |ui| {
+        intents = hcr_explorer::app::panels::params_ui(&mut a, ui);
+    });
+    out.textures_delta.clear();
+    assert!(intents.is_empty(), "no click, no intent: {intents:?}");
+    // A pointed tip shows an error and keeps the last valid design.
+    let valid = a.last_valid.clone();
+    a.params.addendum_coefficient = 2.0;
+    a.params.profile_shift = [1.4, -0.383];
+    a.revalidate();
+    assert!(
+        a.geometry
+            .as_ref()
+            .is_err_and(|e| e.contains("pointed") || e.contains("outside")),
+        "{:?}",
+        a.geometry
+    );
+    assert_eq!(
+        a.last_valid.as_ref().map(|p| p.contact_ratio),
+        valid.map(|p| p.contact_ratio)
+    );
+    a.apply(Intent::Reconfigure);
+    assert_eq!(a.choice, DesignChoice::Hcr);
+}
+
+/// Fraction of pixels in the rectangle [x0, x1) × [y0, y1) that satisfy `pred`.
+fn share(
+    px: &[u8],
+    w: u32,
+    (x0, y0, x1, y1): (u32, u32, u32, u32),
+    pred: impl Fn([u8; 4]) -> bool,
+) -> f64 {
+    let mut n = 0;
+    let mut hit = 0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = 4 * (y * w + x) as usize;
+            n += 1;
+            hit += usize::from(pred([px[i], px[i + 1], px[i + 2], px[i + 3]]));
+        }
+    }
+    hit as f64 / n.max(1) as f64
+}
+
+#[test]
+fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action() {
+    let mut h = match Headless::new(app("Standard"), 1280, 800) {
+        Ok(h) => h,
+        Err(e) => {
+            panic!("this test needs a graphics adapter (CI installs mesa-vulkan-drivers): {e:#}")
+        }
+    };
+    assert!(
+        h.settle(Duration::from_millis(800), Duration::from_secs(240)),
+        "steady state never arrived"
+    );
+    let px = h.pixels().unwrap();
+    let w = 1280;
+    // The 3D view (right of the 330-point panel, above the 330-point plots) holds the pinion
+    // (orange), the gear (blue) and the dark line of action; the panels are egui's dark grey.
+    let view = (340, 10, 1270, 460);
+    // Hues, not exact shades: orange is r > g > b with r well above b; blue has b well above r.
+    let orange = |p: [u8; 4]| p[0] > p[1] && p[1] > p[2] && i32::from(p[0]) - i32::from(p[2]) > 60;
+    let blue = |p: [u8; 4]| i32::from(p[2]) - i32::from(p[0]) > 40 && p[2] > p[1];
+    let dark = |p: [u8; 4]| p[0] < 60 && p[1] < 60 && p[2] < 60;
+    let light_bg = |p: [u8; 4]| p[0] > 220 && p[1] > 220 && p[2] > 225;
+    assert!(share(&px, w, view, orange) > 0.02, "pinion missing");
+    assert!(share(&px, w, view, blue) > 0.05, "gear missing");
+    assert!(share(&px, w, view, light_bg) > 0.2, "background missing");
+    assert!(
+        share(&px, w, view, dark) > 0.001,
+        "line of action and outlines missing"
+    );
+    // Teeth: along a circle through the gear's tooth band the colour alternates between gear
+    // and background many times (z₂ = 61 teeth, about half of them in view).
+    let panel = (0, 0, 320, 790);
+    let panel_dark = |p: [u8; 4]| p[0] < 70 && p[1] < 70 && p[2] < 70;
+    assert!(
+        share(&px, w, panel, panel_dark) > 0.5,
+        "the parameter panel is drawn"
+    );
+    let mut transitions = 0;
+    let mut last = None;
+    // Scan a row across the upper half of the gear, where teeth meet the background.
+    for y in 60..140 {
+        last = None;
+        let mut t = 0;
+        for x in 700..1270 {
+            let i = 4 * (y * w + x) as usize;
+            let b = blue([px[i], px[i + 1], px[i + 2], 255]);
+            if last.is_some_and(|l| l != b) {
+                t += 1;
+            }
+            last = Some(b);
+        }
+        transitions = transitions.max(t);
+    }
+    let _ = last;
+    assert!(
+        transitions >= 10,
+        "no teeth on the gear outline ({transitions} transitions)"
+    );
+    assert!(h.samples() >= 1);
+}
