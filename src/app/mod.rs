@@ -64,7 +64,7 @@ pub struct Traces {
 }
 
 /// Samples kept in the live traces.
-pub const TRACE_LEN: usize = 4000;
+pub const TRACE_LEN: usize = 1200;
 
 /// The sweep shown in the sweep panel.
 #[derive(Debug, Clone, Default)]

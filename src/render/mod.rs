@@ -190,12 +190,19 @@ impl std::fmt::Debug for SceneRenderer {
 }
 
 impl SceneRenderer {
-    /// Builds the pipelines; 4× MSAA when the adapter supports it for [`COLOR_FORMAT`].
+    /// Builds the pipelines; 4× MSAA on hardware adapters that support it for [`COLOR_FORMAT`].
     pub fn new(gpu: &Gpu) -> Self {
         let device = &gpu.device;
         let flags = gpu.adapter.get_texture_format_features(COLOR_FORMAT).flags;
-        let samples = if flags.sample_count_supported(4) {
-            4
+        // 4× MSAA on a real GPU; a software rasteriser (lavapipe, llvmpipe) pays for every sample
+        // on the CPU, so it draws without (HCR_MSAA=4 forces it).
+        let cpu = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let forced = std::env::var("HCR_MSAA")
+            .ok()
+            .and_then(|v| v.parse::<u32>().ok());
+        let want = forced.unwrap_or(if cpu { 1 } else { 4 });
+        let samples = if want > 1 && flags.sample_count_supported(want) {
+            want
         } else {
             1
         };
