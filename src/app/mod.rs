@@ -207,6 +207,24 @@ impl App {
             dirty: false,
             study,
         };
+        // Predicted critical speeds of the paper's designs for the sweep plot (modes: ~0.1 s).
+        let names: Vec<String> = ["Standard", "HCR"]
+            .iter()
+            .filter(|n| app.study.pair(n).is_some())
+            .map(|n| n.to_string())
+            .collect();
+        if let Ok(designs) = crate::io::cli::prepare_designs(&app.study, &names) {
+            for d in &designs {
+                for c in crate::io::dynamics_report::critical_speeds(d) {
+                    if c.mesh_strain >= 0.2 {
+                        app.sweep.critical.push((
+                            c.speed_rpm,
+                            format!("{} h{} × {:.0} Hz", d.name, c.harmonic, c.frequency_hz),
+                        ));
+                    }
+                }
+            }
+        }
         let options = app.study.mesh_stiffness.options();
         for (i, name) in ["Standard", "HCR"].iter().enumerate() {
             if let Some(p) = app.study.pair(name) {

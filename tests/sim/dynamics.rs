@@ -506,3 +506,44 @@ fn sweeps_are_bit_identical_from_run_to_run() {
         }
     }
 }
+
+#[test]
+fn nonlinear_contact_has_no_mesh_force_while_the_teeth_are_apart() {
+    // gearbox.md: with `contact = nonlinear` the mesh force is zero while δ < 0. Near the main
+    // mesh resonance δ does go negative; the linear model then pulls the teeth together.
+    let pair = paper_pairs()[0].clone();
+    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+    let mut spec = GearboxSpec::reference();
+    let linear = GearboxModel::new(&spec, &pair, t.lookup()).unwrap();
+    spec.contact = ContactLaw::Nonlinear;
+    let nonlinear = GearboxModel::new(&spec, &pair, t.lookup()).unwrap();
+    let d_lin = PreparedDesign::new("linear", linear).unwrap();
+    let d_nl = PreparedDesign::new("nonlinear", nonlinear).unwrap();
+    let omega = hcr_explorer::units::rpm_to_rad_s(7500.0);
+    let dt = d_lin.model.mesh_period(omega) / 64.0;
+    let tol = 1e-3 * d_lin.static_state.deflection;
+    let mut apart = [0usize; 2];
+    let mut pulling = [0usize; 2];
+    for (k, d) in [&d_lin, &d_nl].into_iter().enumerate() {
+        let mut nm = Newmark::new(d.model.system(), omega, dt, NewmarkParams::default()).unwrap();
+        let mut s = nm.initial_state(d.static_state.u.clone()).unwrap();
+        for _ in 0..64 * 3000 {
+            let out = nm.step(&mut s).unwrap();
+            if out.delta < -tol {
+                apart[k] += 1;
+                pulling[k] += usize::from(out.force != 0.0);
+            }
+            if k == 1 && out.separated {
+                assert_eq!(out.force, 0.0);
+                // Separated while δ < 0, or grazing (δ = 0 to within 0.1 % of the static δ).
+                assert!(out.delta < tol, "δ = {}", out.delta);
+            }
+        }
+    }
+    assert!(
+        apart[0] > 0 && pulling[0] == apart[0],
+        "the linear model pulls while apart"
+    );
+    assert!(apart[1] > 0, "the teeth do separate at this speed");
+    assert_eq!(pulling[1], 0, "no mesh force while apart");
+}
