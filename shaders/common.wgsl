@@ -23,3 +23,14 @@ struct VsOut {
     @location(1) color: vec4<f32>,
     @location(2) world: vec3<f32>,
 };
+
+// The vertex stage of both pipelines.
+@vertex
+fn vs_main(v: Vertex) -> VsOut {
+    var out: VsOut;
+    out.clip = u.view_proj * vec4<f32>(v.position, 1.0);
+    out.normal = v.normal;
+    out.color = v.color;
+    out.world = v.position;
+    return out;
+}

@@ -34,20 +34,7 @@ impl Headless {
     pub fn new(app: App, width: u32, height: u32) -> anyhow::Result<Self> {
         let gpu = Gpu::headless()?;
         let renderer = FrameRenderer::new(&gpu, COLOR_FORMAT, true);
-        let target = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("screenshot"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: COLOR_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let target = crate::render::offscreen_target(&gpu, [width, height]);
         let ctx = egui::Context::default();
         Ok(Self {
             app,

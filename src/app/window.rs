@@ -211,20 +211,7 @@ fn export_csv(app: &mut App) {
 
 fn export_png(r: &mut Running, app: &mut App, raw: egui::RawInput, ppp: f32) {
     let size = [r.config.width, r.config.height];
-    let target = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("export"),
-        size: wgpu::Extent3d {
-            width: size[0],
-            height: size[1],
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: COLOR_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let target = crate::render::offscreen_target(&r.gpu, size);
     let view = target.create_view(&Default::default());
     let ctx = r.egui_state.egui_ctx().clone();
     let gpu = &r.gpu;

@@ -286,15 +286,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
 #[cfg(feature = "gui")]
 fn check_design(study: &Study, name: &str) -> anyhow::Result<()> {
     if study.pair(name).is_none() {
-        anyhow::bail!(
-            "no pair named \"{name}\" in the study; its pairs are: {}",
-            study
-                .pairs
-                .iter()
-                .map(|p| p.name.as_str())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
+        anyhow::bail!(unknown_pair(study, name));
     }
     Ok(())
 }
@@ -386,19 +378,7 @@ pub fn prepare_designs(study: &Study, names: &[String]) -> anyhow::Result<Vec<Pr
     } else {
         names
             .iter()
-            .map(|n| {
-                study.pair(n).with_context(|| {
-                    format!(
-                        "no pair named \"{n}\" in the study; its pairs are: {}",
-                        study
-                            .pairs
-                            .iter()
-                            .map(|p| p.name.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                })
-            })
+            .map(|n| study.pair(n).with_context(|| unknown_pair(study, n)))
             .collect::<anyhow::Result<_>>()?
     };
     let options = study.mesh_stiffness.options();
@@ -520,4 +500,13 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     };
     emit(&text, None)?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The message for a pair name the study does not have.
+fn unknown_pair(study: &Study, name: &str) -> String {
+    let names: Vec<&str> = study.pairs.iter().map(|p| p.name.as_str()).collect();
+    format!(
+        "no pair named \"{name}\" in the study; its pairs are: {}",
+        names.join(", ")
+    )
 }

@@ -451,6 +451,24 @@ impl SceneRenderer {
     }
 }
 
+/// A [`COLOR_FORMAT`] texture to render a whole frame into and read back (screenshots).
+pub fn offscreen_target(gpu: &Gpu, size: [u32; 2]) -> wgpu::Texture {
+    gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("offscreen frame"),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: COLOR_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
 /// Copies an RGBA8 texture of `size` to memory: tightly packed rows, top row first.
 pub fn read_texture(
     gpu: &Gpu,
