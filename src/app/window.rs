@@ -32,7 +32,7 @@ struct Handler {
     running: Option<Running>,
     error: Option<anyhow::Error>,
     export_next: bool,
-    bench: Option<super::super::app::window::FrameBench>,
+    bench: Option<FrameBench>,
 }
 
 /// Frame timing for `--bench-frames`.
