@@ -51,7 +51,12 @@ pub fn run(
 ) -> anyhow::Result<()> {
     let event_loop = EventLoop::<Wake>::with_user_event()
         .build()
-        .map_err(|e| anyhow::anyhow!("cannot open a window: {e}"))?;
+        .map_err(|e| {
+            anyhow::anyhow!(
+                "cannot open a window ({e}). Without a display, `hcr-explorer screenshot --out F.png` \
+                 renders the explorer to a file and `hcr-explorer --help` lists the command-line tools"
+            )
+        })?;
     let proxy: EventLoopProxy<Wake> = event_loop.create_proxy();
     let app = make_app(Box::new(move || {
         let _ = proxy.send_event(Wake);
