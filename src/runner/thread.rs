@@ -80,6 +80,18 @@ fn send(tx: &Sender<Event>, shared: &Shared, e: Event) {
     }
 }
 
+/// Reports a failed run and wakes the UI; the thread lives on.
+fn fail(
+    tx: &Sender<Event>,
+    shared: &Shared,
+    waker: &(dyn Fn() + Send + Sync),
+    run_id: RunId,
+    error: String,
+) {
+    send(tx, shared, Event::Failed { run_id, error });
+    waker();
+}
+
 fn handle(
     cmd: Command,
     c: &mut Controls,
@@ -186,8 +198,7 @@ fn run_loop(
                 Built { design, tvms, info }
             }
             Err(error) => {
-                send(tx, shared, Event::Failed { run_id, error });
-                waker();
+                fail(tx, shared, waker, run_id, error);
                 continue;
             }
         };
@@ -236,30 +247,14 @@ fn live(
     let mut nm = match Newmark::new(d.model.system(), omega, dt, config.settings.newmark) {
         Ok(nm) => nm,
         Err(e) => {
-            send(
-                tx,
-                shared,
-                Event::Failed {
-                    run_id,
-                    error: e.to_string(),
-                },
-            );
-            waker();
+            fail(tx, shared, waker, run_id, e.to_string());
             return Flow::Continue;
         }
     };
     let mut state = match nm.initial_state(d.static_state.u.clone()) {
         Ok(s) => s,
         Err(e) => {
-            send(
-                tx,
-                shared,
-                Event::Failed {
-                    run_id,
-                    error: e.to_string(),
-                },
-            );
-            waker();
+            fail(tx, shared, waker, run_id, e.to_string());
             return Flow::Continue;
         }
     };
@@ -319,15 +314,7 @@ fn live(
                     }
                 }
                 Err(e) => {
-                    send(
-                        tx,
-                        shared,
-                        Event::Failed {
-                            run_id,
-                            error: e.to_string(),
-                        },
-                    );
-                    waker();
+                    fail(tx, shared, waker, run_id, e.to_string());
                     // Keep the thread alive: wait for the next configuration.
                     return wait_for_restart(rx, tx, shared, waker, c);
                 }

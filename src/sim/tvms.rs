@@ -401,7 +401,7 @@ pub struct MeshStiffnessLookup {
 }
 
 impl MeshStiffnessLookup {
-    /// A constant stiffness `k` (ΔK = 0), for tests and comparisons, with the cycle of `like`.
+    /// A constant stiffness `k` (ΔK = 0) with a cycle of one base pitch, for tests and comparisons.
     pub fn constant(k: f64, base_pitch: f64, pinion_base_radius: f64) -> Self {
         Self {
             regions: vec![LookupRegion {
