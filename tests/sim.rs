@@ -3,8 +3,10 @@
 mod sim {
     pub mod common;
     mod dynamics;
+    mod floquet;
     mod geometry;
     mod iso6336;
+    mod periodic;
     mod properties;
     mod stiffness;
     mod tvms;

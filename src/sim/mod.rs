@@ -3,6 +3,7 @@
 //! Pure and headless: SI units throughout, no threads, files, printing or graphics. Everything
 //! that can fail returns a typed error that carries the offending value.
 
+pub mod floquet;
 pub mod gearbox;
 pub mod geometry;
 pub mod iso6336;

@@ -173,7 +173,7 @@ fn free_shaft_has_six_rigid_body_modes() {
     assert!(lambda[6] > 1e-6 * lmax);
 }
 
-fn design(i: usize) -> PreparedDesign {
+pub fn design(i: usize) -> PreparedDesign {
     let pair = paper_pairs()[i].clone();
     let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
     let model = GearboxModel::new(&GearboxSpec::reference(), &pair, t.lookup()).unwrap();

@@ -5,13 +5,17 @@
 //! - [`model`]: the DOF map and the sparse global matrices, the mesh element, the loads;
 //! - [`modes`]: natural frequencies, energy labels, critical speeds;
 //! - [`newmark`]: Newmark-β with one factorization and a rank-one mesh update;
-//! - [`response`]: static state and steady-state response at one speed;
+//! - [`response`]: static state and steady-state response at one speed (Newmark);
+//! - [`reduced`]: the reduced-order model (kept modes + residual flexibility);
+//! - [`periodic`]: the periodic steady state by shooting, and the Floquet multipliers;
 //! - [`sweep`]: the speed sweep, parallel over speeds.
 
 pub mod beam;
 pub mod model;
 pub mod modes;
 pub mod newmark;
+pub mod periodic;
+pub mod reduced;
 pub mod response;
 pub mod spec;
 pub mod sweep;
@@ -19,8 +23,11 @@ pub mod sweep;
 pub use model::{Dof, DofMap, GearboxModel, ModelError, NodeId, ShaftId};
 pub use modes::{CriticalSpeed, Mode, Modes};
 pub use newmark::{LinearSystem, Newmark, NewmarkParams, SimError, State};
+pub use periodic::{floquet, periodic_steady_state, FloquetResult};
+pub use reduced::{default_cutoff_hz, ReducedModel};
 pub use response::{
-    steady_state, Amplitude, History, RunSettings, RunStatus, StaticState, SteadyState,
+    steady_state, Amplitude, History, RunSettings, RunStatus, StaticState, SteadyMethod,
+    SteadyState,
 };
 pub use spec::{BearingSpec, ContactLaw, GearboxSpec, Housing, SegmentSpec, ShaftSpec};
 pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign};

@@ -98,6 +98,9 @@ pub enum SimError {
         /// Largest allowed.
         max: f64,
     },
+    /// The periodic (shooting) solver failed.
+    #[error("periodic steady state: {0}")]
+    Periodic(String),
 }
 
 /// A sparse symmetric positive definite matrix, factored once, solved many times without
@@ -310,21 +313,37 @@ impl<'m> Newmark<'m> {
 
     /// The state at t = 0 from displacements `u0` at rest: ü₀ = M⁻¹ (f − K(0) u₀).
     pub fn initial_state(&self, u0: Vec<f64>) -> Result<State, SimError> {
+        let n = u0.len();
+        self.state_at_start(u0, vec![0.0; n], None)
+    }
+
+    /// The state at t = 0 from displacements `u0` and velocities `v0`, with the consistent
+    /// acceleration ü₀ = M⁻¹ (f − C(0) v₀ − K(0) u₀) (`m_chol`: the factored mass matrix, to
+    /// reuse over many starts).
+    pub fn state_at_start(
+        &self,
+        u0: Vec<f64>,
+        v0: Vec<f64>,
+        m_chol: Option<&mut SparseCholesky>,
+    ) -> Result<State, SimError> {
         let sys = self.sys;
-        let n = sys.force.len();
         let mut r = sys.force.to_vec();
         spmv_add(sys.stiffness, &u0, -1.0, &mut r);
+        spmv_add(sys.damping, &v0, -1.0, &mut r);
         let delta = sys.mesh.deflection(&u0);
-        let k0 = sys.mesh.stiffness.at(0.0);
+        let ddelta = sys.mesh.deflection(&v0);
+        let f0 = sys.mesh.stiffness.at(0.0) * delta + sys.mesh.damping * ddelta;
         for (&i, vi) in sys.mesh.dofs.iter().zip(&sys.mesh.v) {
-            r[i] -= k0 * delta * vi;
+            r[i] -= f0 * vi;
         }
-        let mut m_chol = SparseCholesky::new(sys.mass, "the mass matrix")?;
-        m_chol.solve_in_place(&mut r);
+        match m_chol {
+            Some(m) => m.solve_in_place(&mut r),
+            None => SparseCholesky::new(sys.mass, "the mass matrix")?.solve_in_place(&mut r),
+        }
         Ok(State {
             t: 0.0,
             u: u0,
-            v: vec![0.0; n],
+            v: v0,
             a: r,
         })
     }

@@ -81,6 +81,31 @@ pub struct RunSettings {
     pub tolerance: f64,
     /// Give up after this simulated time beyond the settling time, s.
     pub extra_time: f64,
+    /// How the steady state is found.
+    #[serde(default)]
+    pub method: SteadyMethod,
+    /// Modal cut-off of the reduced model as a multiple of the highest mesh frequency.
+    #[serde(default = "default_cutoff_factor")]
+    pub cutoff_factor: f64,
+}
+
+/// 4.5 × the highest mesh frequency: 3 × keeps DMF within 0.05 % of the full model but lets the
+/// housing accelerations drift by up to 0.5 % at some speeds (the 27–40 kHz modes answer mesh
+/// harmonics 5–8 dynamically); 4.5 × brings them within 0.15 % (see `examples/steady_compare.rs`).
+fn default_cutoff_factor() -> f64 {
+    4.5
+}
+
+/// How the steady state is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SteadyMethod {
+    /// Periodic solution of the reduced model by shooting (monodromy matrix), with its Floquet
+    /// multipliers: exact for the discretised system, stability included.
+    #[default]
+    Periodic,
+    /// Newmark time integration of the full model until the DMF settles.
+    Newmark,
 }
 
 impl Default for RunSettings {
@@ -93,6 +118,8 @@ impl Default for RunSettings {
             min_window_periods: 20,
             tolerance: 1e-3,
             extra_time: 1.0,
+            method: SteadyMethod::Periodic,
+            cutoff_factor: default_cutoff_factor(),
         }
     }
 }
@@ -140,7 +167,7 @@ pub struct Amplitude {
 
 /// Running statistics of one signal over a block.
 #[derive(Debug, Clone, Copy)]
-struct Acc {
+pub(crate) struct Acc {
     n: usize,
     sum: f64,
     sum2: f64,
@@ -149,7 +176,7 @@ struct Acc {
 }
 
 impl Acc {
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self {
             n: 0,
             sum: 0.0,
@@ -159,17 +186,17 @@ impl Acc {
         }
     }
     #[inline]
-    fn push(&mut self, x: f64) {
+    pub(crate) fn push(&mut self, x: f64) {
         self.n += 1;
         self.sum += x;
         self.sum2 += x * x;
         self.min = self.min.min(x);
         self.max = self.max.max(x);
     }
-    fn mean(&self) -> f64 {
+    pub(crate) fn mean(&self) -> f64 {
         self.sum / self.n.max(1) as f64
     }
-    fn amplitude(&self) -> Amplitude {
+    pub(crate) fn amplitude(&self) -> Amplitude {
         let m = self.mean();
         Amplitude {
             rms: (self.sum2 / self.n.max(1) as f64 - m * m).max(0.0).sqrt(),
@@ -216,6 +243,8 @@ pub struct SteadyState {
     pub separated_steps: usize,
     /// Time steps in the window.
     pub window_steps: usize,
+    /// Largest Floquet multiplier modulus (periodic solver only): above 1, unstable.
+    pub max_multiplier: Option<f64>,
 }
 
 /// Runs `model` at `speed_rpm` from the static state to steady state.
@@ -304,6 +333,7 @@ pub fn steady_state(
             accel: acc.map(|a| a.map(|x| x.amplitude())),
             separated_steps: sep,
             window_steps: block * steps,
+            max_multiplier: None,
         });
         history = h;
         // Growth: the RMS rising block after block past many times the static load.
@@ -343,4 +373,70 @@ pub fn steady_state(
     ss.status = status;
     ss.periods = blocks_run * block;
     Ok((ss, history))
+}
+
+/// A long Newmark run of the full model at `speed_rpm` for a fixed simulated time: `settle`
+/// seconds from the static state, then two windows of `window` mesh periods each. The second
+/// window is measured; the status is `Converged` when the two agree within `settings.tolerance`
+/// (RMS and P-P of DMF), `NotConverged` otherwise. The reference the fast paths are checked
+/// against.
+pub fn fixed_time_run(
+    model: &GearboxModel,
+    modes: &Modes,
+    stat: &StaticState,
+    speed_rpm: f64,
+    settings: &RunSettings,
+    settle: f64,
+    window: usize,
+) -> Result<SteadyState, SimError> {
+    let omega = crate::units::rpm_to_rad_s(speed_rpm);
+    let period = model.mesh_period(omega);
+    let steps = settings.steps_at(modes, model.teeth[0], speed_rpm);
+    let dt = period / steps as f64;
+    let mut nm = Newmark::new(model.system(), omega, dt, settings.newmark)?;
+    let mut state: State = nm.initial_state(stat.u.clone())?;
+    let settle_periods = (settle / period).ceil() as usize;
+    for _ in 0..settle_periods * steps {
+        nm.step(&mut state)?;
+    }
+    let mdofs = model.measurement_dofs;
+    let mut windows = Vec::new();
+    for _ in 0..2 {
+        let mut force = Acc::new();
+        let mut acc = [[Acc::new(); 2]; 4];
+        let mut sep = 0;
+        for _ in 0..window * steps {
+            let out = nm.step(&mut state)?;
+            force.push(out.force);
+            sep += usize::from(out.separated);
+            for (p, d) in mdofs.iter().enumerate() {
+                acc[p][0].push(state.a[d[0]]);
+                acc[p][1].push(state.a[d[1]]);
+            }
+        }
+        windows.push((force, acc, sep));
+    }
+    let (a, b) = (windows[0].0.amplitude(), windows[1].0.amplitude());
+    let rel = |x: f64, y: f64| (x - y).abs() <= settings.tolerance * y.abs().max(1e-9);
+    let status = if rel(a.rms, b.rms) && rel(a.pp, b.pp) {
+        RunStatus::Converged
+    } else if b.rms > a.rms * (1.0 + 10.0 * settings.tolerance) {
+        RunStatus::Unstable
+    } else {
+        RunStatus::NotConverged
+    };
+    let (force, acc, sep) = windows[1];
+    Ok(SteadyState {
+        speed_rpm,
+        status,
+        steps_per_period: steps,
+        periods: settle_periods + 2 * window,
+        window_periods: window,
+        mean_force: force.mean(),
+        dmf: b,
+        accel: acc.map(|a| a.map(|x| x.amplitude())),
+        separated_steps: sep,
+        window_steps: window * steps,
+        max_multiplier: None,
+    })
 }

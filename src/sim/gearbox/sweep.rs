@@ -1,5 +1,9 @@
 //! The speed sweep: every speed of a range for every design, in parallel over speeds (rayon).
 //!
+//! By default each point is the periodic steady state of the reduced model by shooting, with
+//! its Floquet multipliers ([`super::periodic`]); `method = "newmark"`, or the nonlinear contact
+//! law (which the linear periodic solver cannot represent), integrates the full model instead.
+//!
 //! Each (design, speed) run is independent and deterministic, and results are collected in
 //! input order, so a sweep gives bit-identical results from run to run whatever the thread
 //! count.
@@ -11,7 +15,12 @@ use rayon::prelude::*;
 use super::model::GearboxModel;
 use super::modes::Modes;
 use super::newmark::SimError;
-use super::response::{static_state, steady_state, RunSettings, StaticState, SteadyState};
+use super::periodic::periodic_steady_state;
+use super::reduced::{default_cutoff_hz, ReducedModel};
+use super::response::{
+    static_state, steady_state, RunSettings, StaticState, SteadyMethod, SteadyState,
+};
+use super::spec::ContactLaw;
 
 /// One design ready to run: its model, modes and static state.
 #[derive(Debug, Clone)]
@@ -40,6 +49,45 @@ impl PreparedDesign {
             modes,
             static_state,
         })
+    }
+
+    /// True when `settings` choose the periodic solver for this design.
+    pub fn uses_periodic(&self, settings: &RunSettings) -> bool {
+        settings.method == SteadyMethod::Periodic && self.model.spec.contact == ContactLaw::Linear
+    }
+
+    /// The reduced model with the default cut-off for speeds up to `max_speed_rpm`.
+    pub fn reduced(
+        &self,
+        settings: &RunSettings,
+        max_speed_rpm: f64,
+    ) -> Result<ReducedModel, SimError> {
+        let cutoff = default_cutoff_hz(self.model.teeth[0], max_speed_rpm, settings.cutoff_factor);
+        ReducedModel::new(&self.model, &self.modes, cutoff)
+    }
+
+    /// The steady state at one speed by the method `settings` choose (`reduced`: the design's
+    /// reduced model when that method is periodic).
+    pub fn steady_state(
+        &self,
+        reduced: Option<&ReducedModel>,
+        speed_rpm: f64,
+        settings: &RunSettings,
+        record: bool,
+    ) -> Result<(SteadyState, Option<super::response::History>), SimError> {
+        match reduced {
+            Some(r) if self.uses_periodic(settings) => {
+                periodic_steady_state(r, &self.modes, speed_rpm, settings, record)
+            }
+            _ => steady_state(
+                &self.model,
+                &self.modes,
+                &self.static_state,
+                speed_rpm,
+                settings,
+                record,
+            ),
+        }
     }
 }
 
@@ -70,13 +118,29 @@ pub fn sweep(
         .collect();
     let total = jobs.len();
     let done = AtomicUsize::new(0);
+    let max_speed = speeds.iter().copied().fold(0.0, f64::max);
+    let reduced: Vec<Option<Result<ReducedModel, String>>> = designs
+        .par_iter()
+        .map(|d| {
+            d.uses_periodic(settings)
+                .then(|| d.reduced(settings, max_speed).map_err(|e| e.to_string()))
+        })
+        .collect();
     let results: Vec<Result<SteadyState, String>> = jobs
         .par_iter()
         .map(|&(d, speed)| {
             let p = &designs[d];
-            let r = steady_state(&p.model, &p.modes, &p.static_state, speed, settings, false)
-                .map(|(s, _)| s)
-                .map_err(|e| e.to_string());
+            let r = match &reduced[d] {
+                Some(Err(e)) => Err(e.clone()),
+                Some(Ok(red)) => p
+                    .steady_state(Some(red), speed, settings, false)
+                    .map(|(s, _)| s)
+                    .map_err(|e| e.to_string()),
+                None => p
+                    .steady_state(None, speed, settings, false)
+                    .map(|(s, _)| s)
+                    .map_err(|e| e.to_string()),
+            };
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })

@@ -1,0 +1,497 @@
+//! Linear systems with one periodic rank-one parameter: fast time stepping, the one-period map
+//! (monodromy), the periodic steady state and the Floquet multipliers.
+//!
+//! The system, in first-order form (y of length n):
+//!
+//! ```text
+//! ẏ = (A₀ + κ(t) e fᵀ) y + b₀ + κ(t) d e
+//! ```
+//!
+//! with A₀, e, f, b₀, d constant and κ(t) periodic. A gear mesh is exactly this: the mesh spring
+//! k(t) v vᵀ is rank one, so κ is the fluctuating part of the mesh stiffness, e carries the force
+//! into the equations of motion, fᵀy reads the mesh deflection, and d is the part of the
+//! deflection the modal coordinates do not carry (see [`crate::sim::gearbox::reduced`]).
+//!
+//! Time integration is the trapezoidal rule, y₊ = y + Δt/2 (ẏ + ẏ₊), which is Newmark's average
+//! acceleration method (γ = ½, β = ¼) written for the first-order form. It is carried out in the
+//! real eigenbasis of A₀: A₀ = W B W⁻¹ with B block diagonal (a 2×2 block per complex pair
+//! σ ± iω, a 1×1 block per real eigenvalue). In these coordinates the constant part of a step is
+//! block diagonal and the parametric part is a rank-one Sherman–Morrison correction, so one step
+//! costs O(n) and carrying the n columns of the monodromy matrix costs O(n²) per step.
+//!
+//! The periodic steady state over N steps of one period: z_N = Φ z₀ + c, so z₀ = (I − Φ)⁻¹ c.
+//! The eigenvalues μ of Φ are the Floquet multipliers of the discrete system: it is stable when
+//! every |μ| < 1, and parametrically unstable (no steady state, the response grows as |μ|^periods)
+//! when the largest exceeds 1.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+/// A linear system with a rank-one periodic parameter (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct RankOneSystem {
+    /// The constant part A₀ (n×n).
+    pub a0: DMatrix<f64>,
+    /// Input direction e of the parametric term.
+    pub e: DVector<f64>,
+    /// Output direction f of the parametric term (fᵀy).
+    pub f: DVector<f64>,
+    /// Constant forcing b₀.
+    pub b0: DVector<f64>,
+    /// Offset d of the parametric forcing κ(t) d e.
+    pub d: f64,
+}
+
+/// What can go wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FloquetError {
+    /// The dimensions do not match.
+    #[error("dimension mismatch: {0}")]
+    Dimension(&'static str),
+    /// The eigenvalue iteration failed.
+    #[error("the eigenvalue decomposition of {0} did not converge")]
+    NoConvergence(&'static str),
+    /// A₀ is too close to defective to be diagonalised reliably.
+    #[error(
+        "the eigenvectors of the constant part are nearly dependent (condition number {0:.2e}, \
+         limit 1e10): the system cannot be diagonalised reliably"
+    )]
+    IllConditioned(f64),
+    /// The time step is not positive and finite.
+    #[error("time step {0} s must be positive and finite")]
+    Step(f64),
+    /// Too few samples of κ per period.
+    #[error("{0} samples of the parameter per period; at least 2 are needed")]
+    Samples(usize),
+    /// A step's implicit matrix is singular.
+    #[error("the implicit step matrix is singular at sample {0} (κ Δt too large)")]
+    SingularStep(usize),
+    /// I − Φ is singular: a multiplier is 1 and the periodic solution is not unique.
+    #[error("a Floquet multiplier equals 1: the periodic steady state is not unique")]
+    Resonant,
+    /// A value became NaN or infinite.
+    #[error("the solution became non-finite")]
+    NonFinite,
+}
+
+/// The constant part diagonalised into real blocks, with e, f, b₀ in those coordinates.
+///
+/// Coordinates 0 … 2P−1 are P complex pairs (x₁, x₂) standing for x₁ a + x₂ b, where a ± ib are
+/// the eigenvectors of λ = σ ± iω; on them B acts as multiplication of x₁ + i x₂ by σ − iω. The
+/// remaining coordinates belong to real eigenvalues.
+#[derive(Debug, Clone)]
+pub struct BlockBasis {
+    /// σ − iω of each complex pair (how B acts on x₁ + i x₂).
+    pairs: Vec<Complex<f64>>,
+    /// The real eigenvalues.
+    reals: Vec<f64>,
+    /// The eigenvalues of A₀ (one of each conjugate pair, Im > 0, then the real ones).
+    eigenvalues: Vec<Complex<f64>>,
+    w: DMatrix<f64>,
+    w_inv: DMatrix<f64>,
+    e: Vec<f64>,
+    f: Vec<f64>,
+    b: Vec<f64>,
+    d: f64,
+    condition: f64,
+}
+
+/// Eigenvalues of a square real matrix (sequential).
+pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError> {
+    let (re, im, _) = evd(a, false)?;
+    Ok(re
+        .iter()
+        .zip(&im)
+        .map(|(&r, &i)| Complex::new(r, i))
+        .collect())
+}
+
+/// Real eigen-decomposition: (Re λ, Im λ, W) with conjugate pairs in adjacent columns
+/// (column j = Re v, j+1 = Im v for λ_j = re_j + i im_j).
+fn evd(
+    a: &DMatrix<f64>,
+    vectors: bool,
+) -> Result<(Vec<f64>, Vec<f64>, Option<DMatrix<f64>>), FloquetError> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
+    let n = a.nrows();
+    if a.ncols() != n {
+        return Err(FloquetError::Dimension("the matrix is not square"));
+    }
+    let fa = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)]);
+    let mut s_re = faer::diag::Diag::<f64>::zeros(n);
+    let mut s_im = faer::diag::Diag::<f64>::zeros(n);
+    let mut u = vectors.then(|| faer::Mat::<f64>::zeros(n, n));
+    let want = if vectors {
+        ComputeEigenvectors::Yes
+    } else {
+        ComputeEigenvectors::No
+    };
+    let par = faer::Par::Seq;
+    let mut mem = MemBuffer::new(evd_scratch::<f64>(
+        n,
+        ComputeEigenvectors::No,
+        want,
+        par,
+        Default::default(),
+    ));
+    evd_real(
+        fa.as_ref(),
+        s_re.as_mut(),
+        s_im.as_mut(),
+        None,
+        u.as_mut().map(|u| u.as_mut()),
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    )
+    .map_err(|_| FloquetError::NoConvergence("a real matrix"))?;
+    let re: Vec<f64> = s_re.column_vector().iter().copied().collect();
+    let im: Vec<f64> = s_im.column_vector().iter().copied().collect();
+    let w = u.map(|u| DMatrix::from_fn(n, n, |i, j| u[(i, j)]));
+    Ok((re, im, w))
+}
+
+impl BlockBasis {
+    /// Diagonalises `sys.a0` and expresses e, f, b₀ in the block coordinates.
+    pub fn new(sys: &RankOneSystem) -> Result<Self, FloquetError> {
+        let n = sys.a0.nrows();
+        if sys.a0.ncols() != n || sys.e.len() != n || sys.f.len() != n || sys.b0.len() != n {
+            return Err(FloquetError::Dimension(
+                "A₀, e, f and b₀ must have the same size",
+            ));
+        }
+        let (re, im, u) = evd(&sys.a0, true)?;
+        let u = u.ok_or(FloquetError::NoConvergence("A₀"))?;
+        // Order: complex pairs (column j = Re v, j+1 = Im v), then real eigenvalues.
+        let mut pair_cols = Vec::new();
+        let mut real_cols = Vec::new();
+        let mut j = 0;
+        while j < n {
+            if im[j] != 0.0 && j + 1 < n {
+                pair_cols.push(j);
+                j += 2;
+            } else {
+                real_cols.push(j);
+                j += 1;
+            }
+        }
+        let mut w = DMatrix::zeros(n, n);
+        let mut col = 0;
+        let mut pairs = Vec::new();
+        let mut eigenvalues = Vec::new();
+        for &j in &pair_cols {
+            // Unit-norm pair columns keep W well scaled.
+            let s = (u.column(j).norm_squared() + u.column(j + 1).norm_squared()).sqrt();
+            w.set_column(col, &(u.column(j) / s));
+            w.set_column(col + 1, &(u.column(j + 1) / s));
+            pairs.push(Complex::new(re[j], -im[j]));
+            eigenvalues.push(Complex::new(re[j], im[j].abs()));
+            col += 2;
+        }
+        let mut reals = Vec::new();
+        for &j in &real_cols {
+            let s = u.column(j).norm().max(f64::MIN_POSITIVE);
+            w.set_column(col, &(u.column(j) / s));
+            reals.push(re[j]);
+            eigenvalues.push(Complex::new(re[j], 0.0));
+            col += 1;
+        }
+        let w_inv = w
+            .clone()
+            .try_inverse()
+            .ok_or(FloquetError::IllConditioned(f64::INFINITY))?;
+        let condition = w.norm() * w_inv.norm();
+        if !(condition.is_finite() && condition < 1e10) {
+            return Err(FloquetError::IllConditioned(condition));
+        }
+        let e = (&w_inv * &sys.e).iter().copied().collect();
+        let f = (w.transpose() * &sys.f).iter().copied().collect();
+        let b = (&w_inv * &sys.b0).iter().copied().collect();
+        Ok(Self {
+            pairs,
+            reals,
+            eigenvalues,
+            w,
+            w_inv,
+            e,
+            f,
+            b,
+            d: sys.d,
+            condition,
+        })
+    }
+
+    /// State dimension n.
+    pub fn len(&self) -> usize {
+        self.w.nrows()
+    }
+
+    /// True for an empty system.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The eigenvalues of A₀ (one of each conjugate pair, Im > 0).
+    pub fn eigenvalues(&self) -> &[Complex<f64>] {
+        &self.eigenvalues
+    }
+
+    /// Frobenius condition number of the eigenvector matrix W.
+    pub fn condition(&self) -> f64 {
+        self.condition
+    }
+
+    /// Block coordinates z = W⁻¹ y of a state y.
+    pub fn to_block(&self, y: &[f64]) -> Vec<f64> {
+        (&self.w_inv * DVector::from_column_slice(y))
+            .iter()
+            .copied()
+            .collect()
+    }
+
+    /// The state y = W z.
+    pub fn from_block(&self, z: &[f64]) -> Vec<f64> {
+        (&self.w * DVector::from_column_slice(z))
+            .iter()
+            .copied()
+            .collect()
+    }
+
+    /// A read-out cᵀy as a row acting on block coordinates: (Wᵀ c)ᵀ z.
+    pub fn row(&self, c: &[f64]) -> Vec<f64> {
+        (self.w.transpose() * DVector::from_column_slice(c))
+            .iter()
+            .copied()
+            .collect()
+    }
+
+    /// A vector u in block coordinates, W⁻¹ u.
+    pub fn vector(&self, u: &[f64]) -> Vec<f64> {
+        self.to_block(u)
+    }
+
+    /// The time derivative in block coordinates without the parametric term: B z.
+    pub fn apply_b(&self, z: &[f64], out: &mut [f64]) {
+        let p = self.pairs.len();
+        for (j, l) in self.pairs.iter().enumerate() {
+            let x = Complex::new(z[2 * j], z[2 * j + 1]) * l;
+            out[2 * j] = x.re;
+            out[2 * j + 1] = x.im;
+        }
+        for (k, l) in self.reals.iter().enumerate() {
+            out[2 * p + k] = l * z[2 * p + k];
+        }
+    }
+
+    /// ê = W⁻¹ e.
+    pub fn e(&self) -> &[f64] {
+        &self.e
+    }
+
+    /// f̂ = Wᵀ f.
+    pub fn f(&self) -> &[f64] {
+        &self.f
+    }
+
+    /// b̂ = W⁻¹ b₀.
+    pub fn b(&self) -> &[f64] {
+        &self.b
+    }
+
+    /// d.
+    pub fn d(&self) -> f64 {
+        self.d
+    }
+}
+
+/// Multiplies the block-diagonal map (complex factors on pairs, real ones after) into `z`.
+#[inline]
+fn apply_diag(pairs: &[Complex<f64>], reals: &[f64], z: &mut [f64]) {
+    let p = pairs.len();
+    let (zp, zr) = z.split_at_mut(2 * p);
+    for (c, x) in pairs.iter().zip(zp.chunks_exact_mut(2)) {
+        let (a, b) = (x[0], x[1]);
+        x[0] = c.re * a - c.im * b;
+        x[1] = c.im * a + c.re * b;
+    }
+    for (r, x) in reals.iter().zip(zr) {
+        *x *= r;
+    }
+}
+
+/// The trapezoidal step of a [`BlockBasis`] at one time step Δt: everything precomputed.
+#[derive(Debug, Clone)]
+pub struct Stepper<'b> {
+    basis: &'b BlockBasis,
+    h: f64,
+    /// (I − hB)⁻¹(I + hB) on pairs and reals.
+    pm_pairs: Vec<Complex<f64>>,
+    pm_reals: Vec<f64>,
+    /// g = (I − hB)⁻¹ ê.
+    g: Vec<f64>,
+    /// c₀ = 2h (I − hB)⁻¹ b̂.
+    c0: Vec<f64>,
+    /// (I + hB)ᵀ(I − hB)⁻ᵀ f̂: f̂ᵀ Pm z = fpᵀ z.
+    fp: Vec<f64>,
+    /// γ = f̂ᵀ g.
+    gamma: f64,
+    /// f̂ᵀ c₀.
+    fc0: f64,
+}
+
+/// One step's outputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOut {
+    /// fᵀy at the step's end.
+    pub fy: f64,
+}
+
+impl<'b> Stepper<'b> {
+    /// Prepares steps of size `dt` (s).
+    pub fn new(basis: &'b BlockBasis, dt: f64) -> Result<Self, FloquetError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(FloquetError::Step(dt));
+        }
+        let h = 0.5 * dt;
+        let one = Complex::new(1.0, 0.0);
+        let gi_pairs: Vec<Complex<f64>> = basis.pairs.iter().map(|l| one / (one - l * h)).collect();
+        let gi_reals: Vec<f64> = basis.reals.iter().map(|l| 1.0 / (1.0 - l * h)).collect();
+        let pm_pairs = basis
+            .pairs
+            .iter()
+            .zip(&gi_pairs)
+            .map(|(l, g)| g * (one + l * h))
+            .collect::<Vec<_>>();
+        let pm_reals = basis
+            .reals
+            .iter()
+            .zip(&gi_reals)
+            .map(|(l, g)| g * (1.0 + l * h))
+            .collect::<Vec<_>>();
+        let mut g = basis.e.clone();
+        apply_diag(&gi_pairs, &gi_reals, &mut g);
+        let mut c0: Vec<f64> = basis.b.iter().map(|b| 2.0 * h * b).collect();
+        apply_diag(&gi_pairs, &gi_reals, &mut c0);
+        // The transpose of multiplication by c on a pair is multiplication by conj(c).
+        let conj: Vec<Complex<f64>> = pm_pairs.iter().map(|c| c.conj()).collect();
+        let mut fp = basis.f.clone();
+        apply_diag(&conj, &pm_reals, &mut fp);
+        let gamma = dot(&basis.f, &g);
+        let fc0 = dot(&basis.f, &c0);
+        Ok(Self {
+            basis,
+            h,
+            pm_pairs,
+            pm_reals,
+            g,
+            c0,
+            fp,
+            gamma,
+            fc0,
+        })
+    }
+
+    /// The basis stepped.
+    pub fn basis(&self) -> &BlockBasis {
+        self.basis
+    }
+
+    /// Advances block coordinates `z` (with fᵀy = `fy0` at its start) from κ₀ to κ₁, forced
+    /// (`forced`: with b₀ and d) or homogeneous. Returns fᵀy at the end.
+    #[inline]
+    pub fn step(
+        &self,
+        z: &mut [f64],
+        fy0: f64,
+        kappa0: f64,
+        kappa1: f64,
+        forced: bool,
+    ) -> Result<f64, FloquetError> {
+        let h = self.h;
+        let d = if forced { self.basis.d } else { 0.0 };
+        let a1 = h * (kappa0 * fy0 + (kappa0 + kappa1) * d);
+        let mut fr = dot(&self.fp, z) + self.gamma * a1;
+        if forced {
+            fr += self.fc0;
+        }
+        let den = 1.0 - h * kappa1 * self.gamma;
+        if den.abs() < 1e-12 {
+            return Err(FloquetError::SingularStep(0));
+        }
+        let s = h * kappa1 * fr / den;
+        apply_diag(&self.pm_pairs, &self.pm_reals, z);
+        let coef = a1 + s;
+        if forced {
+            for ((x, g), c) in z.iter_mut().zip(&self.g).zip(&self.c0) {
+                *x += coef * g + c;
+            }
+        } else {
+            for (x, g) in z.iter_mut().zip(&self.g) {
+                *x += coef * g;
+            }
+        }
+        Ok(fr + s * self.gamma)
+    }
+
+    /// The monodromy matrix over one period of `kappa` (κ at t₀ … t_{N−1}; κ_N = κ₀), in block
+    /// coordinates.
+    pub fn monodromy(&self, kappa: &[f64]) -> Result<DMatrix<f64>, FloquetError> {
+        let n_steps = kappa.len();
+        if n_steps < 2 {
+            return Err(FloquetError::Samples(n_steps));
+        }
+        let n = self.basis.len();
+        let mut z = DMatrix::<f64>::identity(n, n);
+        // fᵀy of every column: f̂ᵀ I = f̂ᵀ.
+        let mut fy: Vec<f64> = self.basis.f.clone();
+        for i in 0..n_steps {
+            let (k0, k1) = (kappa[i], kappa[(i + 1) % n_steps]);
+            for (c, zs) in z.as_mut_slice().chunks_exact_mut(n).enumerate() {
+                fy[c] = self
+                    .step(zs, fy[c], k0, k1, false)
+                    .map_err(|_| FloquetError::SingularStep(i))?;
+            }
+        }
+        if z.iter().any(|x| !x.is_finite()) {
+            return Err(FloquetError::NonFinite);
+        }
+        Ok(z)
+    }
+
+    /// The periodic steady state: block coordinates z₀ at t = 0 with z_N = z₀ under the forcing,
+    /// and the monodromy matrix used.
+    pub fn periodic_start(&self, kappa: &[f64]) -> Result<(Vec<f64>, DMatrix<f64>), FloquetError> {
+        let phi = self.monodromy(kappa)?;
+        let n = self.basis.len();
+        // c: one forced period from rest at the origin.
+        let mut c = vec![0.0; n];
+        let mut fy = 0.0;
+        let n_steps = kappa.len();
+        for i in 0..n_steps {
+            fy = self
+                .step(&mut c, fy, kappa[i], kappa[(i + 1) % n_steps], true)
+                .map_err(|_| FloquetError::SingularStep(i))?;
+        }
+        let a = DMatrix::<f64>::identity(n, n) - &phi;
+        let lu = a.lu();
+        let z0 = lu
+            .solve(&DVector::from_column_slice(&c))
+            .ok_or(FloquetError::Resonant)?;
+        if z0.iter().any(|x| !x.is_finite()) {
+            return Err(FloquetError::Resonant);
+        }
+        Ok((z0.iter().copied().collect(), phi))
+    }
+}
+
+/// Floquet multipliers of a monodromy matrix, largest modulus first.
+pub fn multipliers(phi: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError> {
+    let mut mu = eigenvalues(phi)?;
+    mu.sort_by(|a, b| b.norm().total_cmp(&a.norm()));
+    Ok(mu)
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
