@@ -113,6 +113,8 @@ pub struct App {
     pub stats: [Option<SteadyState>; 2],
     /// Steady state of the edited design's run.
     pub own_stats: Option<SteadyState>,
+    /// The steady-state time history of the current run (one mesh period).
+    pub own_history: Option<crate::sim::gearbox::History>,
     /// The last scene frame.
     pub frame: Option<Frame>,
     /// The last error (shown in the UI; the previous good state stays).
@@ -194,6 +196,7 @@ impl App {
             traces: Traces::default(),
             stats: [None, None],
             own_stats: None,
+            own_history: None,
             frame: None,
             error: None,
             sweep: SweepView::default(),
@@ -326,6 +329,7 @@ impl App {
                             self.speed_rpm,
                         ));
                         self.own_stats = None;
+                        self.own_history = None;
                         self.stats = [None, None];
                         // The RMS/P-P table compares Standard and HCR at this speed.
                         runner.send(Command::StartSweep(SweepRequest {
@@ -414,8 +418,13 @@ impl App {
                         }
                     }
                 }
-                Event::Stats { run_id, steady } if run_id == current => {
-                    self.own_stats = Some(steady)
+                Event::Stats {
+                    run_id,
+                    steady,
+                    history,
+                } if run_id == current => {
+                    self.own_stats = Some(steady);
+                    self.own_history = history;
                 }
                 Event::Failed { run_id, error } if run_id == current => self.error = Some(error),
                 Event::SweepPoint {

@@ -332,13 +332,39 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
         .zip(&app.traces.force)
         .map(|(t, f)| [(t - t0) * 1e3, f - mean])
         .collect();
+    // The periodic steady state (one mesh period from the shooting solver) laid under the live
+    // trace at the same times: the transient settles onto it.
+    let steady: Option<Vec<[f64; 2]>> = app.own_history.as_ref().and_then(|h| {
+        let n = h.force.len();
+        let dt = *h.t.first()?;
+        let period = *h.t.last()?;
+        (n > 1 && dt > 0.0).then(|| {
+            let mean = h.force.iter().sum::<f64>() / n as f64;
+            app.traces
+                .t
+                .iter()
+                .map(|&t| {
+                    // Sample i of the period is at (i + 1) Δt.
+                    let i = ((t.rem_euclid(period) / dt).round() as usize + n - 1) % n;
+                    [(t - t0) * 1e3, h.force[i] - mean]
+                })
+                .collect()
+        })
+    });
     Plot::new("dmf")
         .height(height)
         .x_axis_label("time in the trace (ms)")
         .y_axis_label("dynamic mesh force (N)")
         .allow_scroll(false)
+        .legend(egui_plot::Legend::default())
         .show(ui, |plot| {
-            plot.line(Line::new("DMF", PlotPoints::from(dmf)).color(DESIGN_COLORS[2]));
+            if let Some(s) = steady {
+                plot.line(
+                    Line::new("steady state (periodic solution)", PlotPoints::from(s))
+                        .color(Color32::from_gray(150)),
+                );
+            }
+            plot.line(Line::new("live DMF", PlotPoints::from(dmf)).color(DESIGN_COLORS[2]));
         });
     ui.horizontal(|ui| {
         ui.label("housing point");

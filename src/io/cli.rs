@@ -18,7 +18,7 @@ use crate::io::dynamics_report::{
 use crate::io::plot::render_png;
 use crate::io::report::{tvms_csv, tvms_json, tvms_table, PairTvms};
 use crate::io::write::write_atomic;
-use crate::sim::gearbox::{speed_grid, steady_state, sweep, GearboxModel, PreparedDesign};
+use crate::sim::gearbox::{speed_grid, sweep, GearboxModel, PreparedDesign, SteadyMethod};
 use crate::sim::stiffness::{FoundationUf, RootModel};
 use crate::sim::tvms::Tvms;
 
@@ -45,6 +45,8 @@ pub enum Command {
     Run(RunArgs),
     /// The speed sweep of every pair: the paper's Tables 3–5 beside ours, CSV and PNG plots.
     Sweep(SweepArgs),
+    /// Parametric stability over speed and mesh damping ratio (Floquet multipliers): CSV and PNG.
+    Stability(StabilityArgs),
     /// Render the explorer without a window (no X server) to a PNG, once at steady state.
     #[cfg(feature = "gui")]
     Screenshot(ScreenshotArgs),
@@ -125,6 +127,38 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
 }
 
+/// `hcr-explorer stability`.
+#[derive(Debug, clap::Args)]
+pub struct StabilityArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Only these pairs (repeat the option; default: every pair of the study).
+    #[arg(long)]
+    pub pair: Vec<String>,
+    /// Lowest speed, rpm (default: the study's, 1,000).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// Highest speed, rpm (default: the study's, 15,000).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Speed step, rpm (default: the study's, 100).
+    #[arg(long)]
+    pub step: Option<f64>,
+    /// Smallest mesh damping ratio ζ_m.
+    #[arg(long, default_value_t = 0.0)]
+    pub zeta_min: f64,
+    /// Largest mesh damping ratio ζ_m.
+    #[arg(long, default_value_t = 0.1)]
+    pub zeta_max: f64,
+    /// Number of damping ratios from zeta-min to zeta-max.
+    #[arg(long, default_value_t = 11)]
+    pub zeta_count: usize,
+    /// Folder for stability.csv and stability_<pair>.png (created if missing).
+    #[arg(long, default_value = ".")]
+    pub out_dir: PathBuf,
+}
+
 /// `hcr-explorer sweep`.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
@@ -184,6 +218,19 @@ pub struct StudyArgs {
     /// Where u_f of the fillet foundation is measured to (overrides the file).
     #[arg(long, value_enum)]
     pub uf: Option<UfArg>,
+    /// How steady states are found (overrides the file): `periodic`, shooting on the reduced
+    /// model with Floquet stability (default), or `newmark`, time integration of the full model.
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+}
+
+/// Steady-state methods on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Periodic solution of the reduced model by shooting, Floquet stability (fast, default).
+    Periodic,
+    /// Newmark integration of the full model until the DMF settles (slow).
+    Newmark,
 }
 
 /// `hcr-explorer tvms`.
@@ -265,6 +312,12 @@ impl StudyArgs {
         if let Some(u) = self.uf {
             study.mesh_stiffness.uf = u.into();
         }
+        if let Some(m) = self.method {
+            study.run_settings.method = match m {
+                MethodArg::Periodic => SteadyMethod::Periodic,
+                MethodArg::Newmark => SteadyMethod::Newmark,
+            };
+        }
         Ok(study)
     }
 }
@@ -277,6 +330,7 @@ pub fn run() -> anyhow::Result<ExitCode> {
         Some(Command::Modes(args)) => modes(&args),
         Some(Command::Run(args)) => run_one(&args),
         Some(Command::Sweep(args)) => sweep_cmd(&args),
+        Some(Command::Stability(args)) => stability_cmd(&args),
         #[cfg(feature = "gui")]
         Some(Command::Screenshot(args)) => screenshot(&args),
         None => open_window(&cli.window),
@@ -423,12 +477,16 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let study = args.study.load()?;
     let designs = prepare_designs(&study, std::slice::from_ref(&args.pair))?;
     let d = &designs[0];
-    let (ss, history) = steady_state(
-        &d.model,
-        &d.modes,
-        &d.static_state,
+    let settings = &study.run_settings;
+    let reduced = if d.uses_periodic(settings) {
+        Some(d.reduced(settings, args.speed.max(study.sweep.speed_max_rpm))?)
+    } else {
+        None
+    };
+    let (ss, history) = d.steady_state(
+        reduced.as_ref(),
         args.speed,
-        &study.run_settings,
+        settings,
         args.format == RunFormat::Csv,
     )?;
     eprint!("{}", run_summary(&d.name, &ss, d.model.static_mesh_force()));
@@ -500,6 +558,132 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     };
     emit(&text, None)?;
     Ok(ExitCode::SUCCESS)
+}
+
+fn speed_range(
+    study: &Study,
+    from: Option<f64>,
+    to: Option<f64>,
+    step: Option<f64>,
+) -> anyhow::Result<Vec<f64>> {
+    let from = from.unwrap_or(study.sweep.speed_min_rpm);
+    let to = to.unwrap_or(study.sweep.speed_max_rpm);
+    let step = step.unwrap_or(study.sweep.speed_step_rpm);
+    check_speed("--from", from)?;
+    check_speed("--to", to)?;
+    if to < from {
+        anyhow::bail!("--to = {to} rpm must not be below --from = {from} rpm");
+    }
+    if !(step.is_finite() && step >= 1.0) {
+        anyhow::bail!(
+            "--step = {step} rpm is outside the allowed range [1, {}] rpm",
+            (to - from).max(1.0)
+        );
+    }
+    Ok(speed_grid(from, to, step))
+}
+
+fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
+    use crate::io::stability_report::{stability_csv, stability_png};
+    use crate::sim::gearbox::stability::stability_chart;
+    let study = args.study.load()?;
+    let speeds = speed_range(&study, args.from, args.to, args.step)?;
+    if speeds.len() < 2 {
+        anyhow::bail!(
+            "the speed range gives {} speed(s); a map needs at least 2",
+            speeds.len()
+        );
+    }
+    for (name, v) in [("--zeta-min", args.zeta_min), ("--zeta-max", args.zeta_max)] {
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            anyhow::bail!("{name} = {v} is outside the allowed range [0, 1]");
+        }
+    }
+    if args.zeta_max < args.zeta_min {
+        anyhow::bail!(
+            "--zeta-max = {} must not be below --zeta-min = {}",
+            args.zeta_max,
+            args.zeta_min
+        );
+    }
+    if !(1..=201).contains(&args.zeta_count) {
+        anyhow::bail!(
+            "--zeta-count = {} is outside the allowed range [1, 201]",
+            args.zeta_count
+        );
+    }
+    let n = args.zeta_count;
+    let zetas: Vec<f64> = (0..n)
+        .map(|i| {
+            if n == 1 {
+                args.zeta_min
+            } else {
+                args.zeta_min + (args.zeta_max - args.zeta_min) * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect();
+    let pairs: Vec<&crate::io::config::NamedPair> = if args.pair.is_empty() {
+        study.pairs.iter().collect()
+    } else {
+        args.pair
+            .iter()
+            .map(|n| study.pair(n).with_context(|| unknown_pair(&study, n)))
+            .collect::<anyhow::Result<_>>()?
+    };
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let options = study.mesh_stiffness.options();
+    let started = std::time::Instant::now();
+    let mut charts = Vec::new();
+    for p in pairs {
+        let t = Tvms::compute(&p.pair, &options, study.mesh_stiffness.samples_per_cycle)
+            .with_context(|| format!("pair \"{}\"", p.name))?;
+        let chart = stability_chart(
+            &p.name,
+            &study.gearbox,
+            &p.pair,
+            &t.lookup(),
+            &speeds,
+            &zetas,
+            &study.run_settings,
+            &|done, total| eprint!("\r{}: {done}/{total} damping ratios", p.name),
+        )
+        .with_context(|| format!("stability of pair \"{}\"", p.name))?;
+        eprintln!();
+        let png = args
+            .out_dir
+            .join(format!("stability_{}.png", file_stem(&p.name)));
+        write_atomic(&png, &stability_png(&chart, 1100, 600)?)?;
+        eprintln!("wrote {}", png.display());
+        println!(
+            "{}: {} of {} (speed, ζ_m) points unstable",
+            p.name,
+            chart.unstable_points(),
+            speeds.len() * zetas.len()
+        );
+        charts.push(chart);
+    }
+    let csv_path = args.out_dir.join("stability.csv");
+    write_atomic(&csv_path, stability_csv(&charts)?.as_bytes())?;
+    eprintln!(
+        "wrote {} ({:.1} s)",
+        csv_path.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A design name as a file name part (letters, digits, '-' and '_'; others become '_').
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
 }
 
 /// The message for a pair name the study does not have.

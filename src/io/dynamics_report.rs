@@ -179,22 +179,42 @@ pub fn status_text(s: RunStatus) -> &'static str {
     match s {
         RunStatus::Converged => "converged",
         RunStatus::NotConverged => "NOT CONVERGED",
-        RunStatus::Unstable => "UNSTABLE (response grows)",
+        RunStatus::Unstable => "UNSTABLE (parametric resonance: the response grows)",
     }
 }
 
 /// A one-paragraph summary of a run.
 pub fn run_summary(design: &str, s: &SteadyState, static_force: f64) -> String {
     let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "{design} at {:.0} rpm: {} after {} mesh periods ({} steps per period); window {} periods",
-        s.speed_rpm,
-        status_text(s.status),
-        s.periods,
-        s.steps_per_period,
-        s.window_periods
-    );
+    match s.max_multiplier {
+        Some(mu) => {
+            let _ = writeln!(
+                out,
+                "{design} at {:.0} rpm: {}; periodic steady state by shooting ({} steps per mesh \
+                 period), largest Floquet multiplier |μ| = {mu:.6}{}",
+                s.speed_rpm,
+                status_text(s.status),
+                s.steps_per_period,
+                if mu > 1.0 {
+                    ": no steady state exists, the numbers below describe an orbit the system leaves"
+                } else {
+                    ""
+                }
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "{design} at {:.0} rpm: {} after {} mesh periods of Newmark ({} steps per \
+                 period); window {} periods",
+                s.speed_rpm,
+                status_text(s.status),
+                s.periods,
+                s.steps_per_period,
+                s.window_periods
+            );
+        }
+    }
     let _ = writeln!(
         out,
         "  mean mesh force {:.1} N (static {:.1} N); DMF RMS {:.1} N, P-P {:.1} N",
@@ -375,7 +395,20 @@ pub fn sweep_table(sweeps: &[DesignSweep], speeds: &[f64], designs: &[PreparedDe
     );
     let _ = writeln!(
         out,
-        "Our gearbox is the reference gearbox of gearbox.md, not the paper's: compare trends, not digits.\n"
+        "Our gearbox is the reference gearbox of gearbox.md, not the paper's: compare trends, not digits."
+    );
+    let periodic = sweeps
+        .iter()
+        .flat_map(|s| &s.points)
+        .any(|p| p.as_ref().is_ok_and(|p| p.max_multiplier.is_some()));
+    let _ = writeln!(
+        out,
+        "{}\n",
+        if periodic {
+            "Each point: the periodic steady state of the reduced model by shooting; stability from its Floquet multipliers."
+        } else {
+            "Each point: Newmark time integration of the full model until the DMF settled."
+        }
     );
     if sweeps.len() == 2 {
         paper_table(
@@ -456,9 +489,14 @@ pub fn sweep_table(sweeps: &[DesignSweep], speeds: &[f64], designs: &[PreparedDe
                     c.speed_rpm, c.harmonic, c.mode, c.frequency_hz, pct(c.mesh_strain)
                 )
             });
+            let sep = if p.separated_steps > 0 {
+                "  [teeth separate: the linear result is not physical]"
+            } else {
+                ""
+            };
             let _ = writeln!(
                 out,
-                "  {:>7.0} rpm  DMF RMS {:>9.1} N  P-P {:>9.1} N{why}",
+                "  {:>7.0} rpm  DMF RMS {:>9.1} N  P-P {:>9.1} N{why}{sep}",
                 p.speed_rpm, p.dmf.rms, p.dmf.pp
             );
         }
@@ -479,7 +517,7 @@ pub fn sweep_table(sweeps: &[DesignSweep], speeds: &[f64], designs: &[PreparedDe
         if !unstable.is_empty() {
             let _ = writeln!(
                 out,
-                "  unstable (the response grows, no steady state): {}",
+                "  unstable (Floquet multiplier > 1 or growing response, no steady state): {}",
                 ranges(&unstable)
             );
         }
@@ -549,6 +587,7 @@ pub fn sweep_csv(sweeps: &[DesignSweep]) -> Result<String, csv::Error> {
     }
     header.push("separated_steps".into());
     header.push("window_steps".into());
+    header.push("max_floquet_multiplier".into());
     header.push("error".into());
     w.write_record(&header)?;
     for s in sweeps {
@@ -573,6 +612,10 @@ pub fn sweep_csv(sweeps: &[DesignSweep]) -> Result<String, csv::Error> {
                     }
                     rec.push(p.separated_steps.to_string());
                     rec.push(p.window_steps.to_string());
+                    rec.push(
+                        p.max_multiplier
+                            .map_or(String::new(), |m| format!("{m:.8}")),
+                    );
                     rec.push(String::new());
                 }
                 Err(e) => {

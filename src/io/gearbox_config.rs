@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::sim::gearbox::{
     BearingSpec, ContactLaw, GearboxSpec, Housing, NewmarkParams, RunSettings, SegmentSpec,
-    ShaftSpec,
+    ShaftSpec, SteadyMethod,
 };
 use crate::units::{gpa_to_pa, mm_to_m};
 
@@ -284,6 +284,11 @@ pub struct SimulationConfig {
     pub min_window_periods: usize,
     /// Time allowed beyond the settling time, s.
     pub extra_time_s: f64,
+    /// How the steady state is found: `periodic` (shooting on the reduced model, with Floquet
+    /// stability; the default) or `newmark` (time integration of the full model).
+    pub method: SteadyMethod,
+    /// Modal cut-off of the reduced model as a multiple of the sweep's highest mesh frequency.
+    pub modal_cutoff_factor: f64,
 }
 
 impl Default for SimulationConfig {
@@ -297,6 +302,8 @@ impl Default for SimulationConfig {
             steady_state_tolerance: d.tolerance,
             min_window_periods: d.min_window_periods,
             extra_time_s: d.extra_time,
+            method: d.method,
+            modal_cutoff_factor: d.cutoff_factor,
         }
     }
 }
@@ -314,6 +321,8 @@ impl SimulationConfig {
             min_window_periods: self.min_window_periods,
             tolerance: self.steady_state_tolerance,
             extra_time: self.extra_time_s,
+            method: self.method,
+            cutoff_factor: self.modal_cutoff_factor,
             ..RunSettings::default()
         }
     }
@@ -348,6 +357,7 @@ impl SimulationConfig {
                 100_000.0,
             ),
             ("extra_time_s", self.extra_time_s, 0.0, 1000.0),
+            ("modal_cutoff_factor", self.modal_cutoff_factor, 1.0, 100.0),
         ];
         checks
             .into_iter()

@@ -6,4 +6,5 @@ pub mod dynamics_report;
 pub mod gearbox_config;
 pub mod plot;
 pub mod report;
+pub mod stability_report;
 pub mod write;

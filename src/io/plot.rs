@@ -12,7 +12,8 @@ use plotters::style::{register_font, FontStyle};
 const FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 static FONT_ONCE: Once = Once::new();
 
-fn ensure_font() {
+/// Registers the bundled font once.
+pub(crate) fn ensure_font() {
     FONT_ONCE.call_once(|| {
         // The bundled font is valid; a failure here would show as missing text, not a crash.
         let _ = register_font("sans-serif", FontStyle::Normal, FONT);

@@ -139,6 +139,8 @@ pub enum Event {
         run_id: RunId,
         /// The measured steady state.
         steady: SteadyState,
+        /// Its time history over the measured window (one mesh period for the periodic solver).
+        history: Option<crate::sim::gearbox::History>,
     },
     /// A sweep point.
     SweepPoint {

@@ -13,7 +13,7 @@ use super::{
     Command, Event, Frame, RunConfig, RunId, RunInfo, SampleBatch, Shared, SweepPoint, SweepRequest,
 };
 use crate::sim::gearbox::{
-    steady_state, Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ShaftId, State,
+    Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ReducedModel, ShaftId, SimError, State,
 };
 use crate::sim::tvms::Tvms;
 use crate::units::rpm_to_rad_s;
@@ -24,8 +24,10 @@ const SLICE_BUDGET: Duration = Duration::from_millis(8);
 const SLICE_PERIOD: Duration = Duration::from_millis(16);
 /// Most samples in one batch (decimated beyond).
 const MAX_BATCH: usize = 512;
-/// A run must live this long before its steady state is computed (a drag restarts runs).
-const STATS_DEBOUNCE: Duration = Duration::from_millis(150);
+/// A run must live this long before its steady state is computed (a drag restarts runs): short
+/// for the periodic solver (tens of milliseconds of work), longer for Newmark (seconds).
+const STATS_DEBOUNCE_PERIODIC: Duration = Duration::from_millis(15);
+const STATS_DEBOUNCE_NEWMARK: Duration = Duration::from_millis(150);
 
 struct Controls {
     running: bool,
@@ -270,7 +272,12 @@ fn live(
                 Flow::Continue => {}
             }
         }
-        if !stats_started && started.elapsed() >= STATS_DEBOUNCE {
+        let debounce = if built.design.uses_periodic(&config.settings) {
+            STATS_DEBOUNCE_PERIODIC
+        } else {
+            STATS_DEBOUNCE_NEWMARK
+        };
+        if !stats_started && started.elapsed() >= debounce {
             stats_started = true;
             start_stats(
                 run_id,
@@ -410,6 +417,32 @@ fn frame(run_id: RunId, built: &Built, omega: f64, state: &State) -> Frame {
     }
 }
 
+/// The reduced model is built for speeds up to at least this (the default sweep's top), so that
+/// the explorer's numbers match the sweep's.
+const REDUCTION_SPEED_RPM: f64 = 15_000.0;
+
+/// The steady state of `d` at `speed_rpm` by the method of `settings` (the periodic solver of
+/// the reduced model by default), with its time history when `record`.
+fn steady_of(
+    d: &PreparedDesign,
+    speed_rpm: f64,
+    settings: &crate::sim::gearbox::RunSettings,
+    record: bool,
+) -> Result<
+    (
+        crate::sim::gearbox::SteadyState,
+        Option<crate::sim::gearbox::History>,
+    ),
+    SimError,
+> {
+    let red = if d.uses_periodic(settings) {
+        Some(d.reduced(settings, speed_rpm.max(REDUCTION_SPEED_RPM))?)
+    } else {
+        None
+    };
+    d.steady_state(red.as_ref(), speed_rpm, settings, record)
+}
+
 /// Computes the steady state of a run at full speed on a worker thread; the result is sent
 /// only if the run is still current.
 fn start_stats(
@@ -424,19 +457,16 @@ fn start_stats(
         .name("hcr-stats".into())
         .spawn(move || {
             let d = &built.design;
-            let r = steady_state(
-                &d.model,
-                &d.modes,
-                &d.static_state,
-                config.speed_rpm,
-                &config.settings,
-                false,
-            );
+            let r = steady_of(d, config.speed_rpm, &config.settings, true);
             if shared.current_run.load(Ordering::Relaxed) != run_id {
                 return;
             }
             let e = match r {
-                Ok((steady, _)) => Event::Stats { run_id, steady },
+                Ok((steady, history)) => Event::Stats {
+                    run_id,
+                    steady,
+                    history,
+                },
                 Err(e) => Event::Failed {
                     run_id,
                     error: e.to_string(),
@@ -463,10 +493,22 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
     let spawned = std::thread::Builder::new()
         .name("hcr-sweep".into())
         .spawn(move || {
-            let built: Vec<Result<PreparedDesign, String>> = req
+            let max_speed = req.speeds.iter().copied().fold(0.0, f64::max);
+            let built: Vec<Result<(PreparedDesign, Option<ReducedModel>), String>> = req
                 .designs
-                .iter()
-                .map(|c| build(c).map(|(d, _)| d))
+                .par_iter()
+                .map(|c| {
+                    let (d, _) = build(c)?;
+                    let red = if d.uses_periodic(&c.settings) {
+                        Some(
+                            d.reduced(&c.settings, max_speed.max(REDUCTION_SPEED_RPM))
+                                .map_err(|e| e.to_string())?,
+                        )
+                    } else {
+                        None
+                    };
+                    Ok((d, red))
+                })
                 .collect();
             let jobs: Vec<(usize, f64)> = (0..req.designs.len())
                 .flat_map(|d| req.speeds.iter().map(move |&s| (d, s)))
@@ -478,16 +520,10 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
                     return;
                 }
                 let result = match &built[di] {
-                    Ok(d) => steady_state(
-                        &d.model,
-                        &d.modes,
-                        &d.static_state,
-                        speed,
-                        &req.designs[di].settings,
-                        false,
-                    )
-                    .map(|(s, _)| s)
-                    .map_err(|e| e.to_string()),
+                    Ok((d, red)) => d
+                        .steady_state(red.as_ref(), speed, &req.designs[di].settings, false)
+                        .map(|(s, _)| s)
+                        .map_err(|e| e.to_string()),
                     Err(e) => Err(e.clone()),
                 };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;

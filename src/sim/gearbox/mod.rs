@@ -8,7 +8,8 @@
 //! - [`response`]: static state and steady-state response at one speed (Newmark);
 //! - [`reduced`]: the reduced-order model (kept modes + residual flexibility);
 //! - [`periodic`]: the periodic steady state by shooting, and the Floquet multipliers;
-//! - [`sweep`]: the speed sweep, parallel over speeds.
+//! - [`sweep`]: the speed sweep, parallel over speeds;
+//! - [`stability`]: the stability chart over speed and mesh damping.
 
 pub mod beam;
 pub mod model;
@@ -18,6 +19,7 @@ pub mod periodic;
 pub mod reduced;
 pub mod response;
 pub mod spec;
+pub mod stability;
 pub mod sweep;
 
 pub use model::{Dof, DofMap, GearboxModel, ModelError, NodeId, ShaftId};

@@ -51,9 +51,13 @@ impl PreparedDesign {
         })
     }
 
-    /// True when `settings` choose the periodic solver for this design.
+    /// True when `settings` choose the periodic solver for this design: it needs the linear
+    /// contact law and the average-acceleration rule (γ = ½, β = ¼) it reproduces exactly;
+    /// otherwise the full model is integrated by Newmark.
     pub fn uses_periodic(&self, settings: &RunSettings) -> bool {
-        settings.method == SteadyMethod::Periodic && self.model.spec.contact == ContactLaw::Linear
+        settings.method == SteadyMethod::Periodic
+            && self.model.spec.contact == ContactLaw::Linear
+            && settings.newmark == super::newmark::NewmarkParams::AVERAGE_ACCELERATION
     }
 
     /// The reduced model with the default cut-off for speeds up to `max_speed_rpm`.
