@@ -241,10 +241,9 @@ fn run_writes_a_time_history_with_units() {
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
-    assert!(
-        rows.len() >= 20 * 64,
-        "a window of at least 20 mesh periods of 64 steps"
-    );
+    // The default (periodic) solution is recorded over one mesh period of at least 64 steps.
+    assert!(rows.len() >= 64, "one mesh period of at least 64 steps");
+    assert!(summary.contains("Floquet multiplier"), "{summary}");
     // DMF is the mesh force minus its window mean: it averages to zero.
     let mean_dmf = rows.iter().map(|r| r[4]).sum::<f64>() / rows.len() as f64;
     assert!(mean_dmf.abs() < 1e-2, "{mean_dmf}");
@@ -253,6 +252,97 @@ fn run_writes_a_time_history_with_units() {
     assert!(rows
         .windows(2)
         .all(|w| ((w[1][0] - w[0][0]) - dt).abs() < 1e-6 * dt));
+}
+
+#[test]
+fn run_by_newmark_records_a_window_of_twenty_periods() {
+    let out = bin()
+        .args([
+            "run", "--pair", "HCR", "--speed", "12000", "--method", "newmark", "--format", "csv",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = String::from_utf8(out.stderr).unwrap();
+    assert!(summary.contains("mesh periods of Newmark"), "{summary}");
+    let rows = String::from_utf8(out.stdout).unwrap().lines().count() - 1;
+    assert!(
+        rows >= 20 * 64,
+        "a window of at least 20 mesh periods of 64 steps: {rows}"
+    );
+}
+
+#[test]
+fn stability_marks_the_unstable_range_a_long_full_model_run_shows() {
+    // At ζ_m = 0.02 the Standard design is parametrically unstable at 10,300 and 10,400 rpm:
+    // a full-model Newmark run from the static state grows there without bound (DMF RMS
+    // 3.3 kN → 4.8e7 N in 30 s) and settles at 10,500 rpm (2,745.8 N, periodic solution
+    // 2,745.7 N) — measured once, see the README. The chart must say the same.
+    let dir = tmp("stability");
+    let out = bin()
+        .args([
+            "stability",
+            "--pair",
+            "Standard",
+            "--from",
+            "10200",
+            "--to",
+            "10500",
+            "--step",
+            "100",
+            "--zeta-min",
+            "0.02",
+            "--zeta-max",
+            "0.02",
+            "--zeta-count",
+            "1",
+            "--out-dir",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("stability.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "design,speed_rpm,mesh_damping_ratio,max_floquet_multiplier,growth_rate_1_s,stable"
+    );
+    let verdict: Vec<(f64, bool)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[1].parse().unwrap(), f[5] == "true")
+        })
+        .collect();
+    assert_eq!(
+        verdict,
+        vec![
+            (10200.0, true),
+            (10300.0, false),
+            (10400.0, false),
+            (10500.0, true)
+        ]
+    );
+    let png = std::fs::read(dir.join("stability_Standard.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let out = bin()
+        .args(["stability", "--zeta-max", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.contains("--zeta-max = 2") && err.contains("[0, 1]"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -315,6 +405,7 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
     assert!(header.starts_with("design,speed_rpm,status,periods,steps_per_period,mean_force_n,dmf_rms_n,dmf_pp_n,m1_x_rms_m_s2"));
+    assert!(header.ends_with("max_floquet_multiplier,error"), "{header}");
     assert_eq!(lines.count(), 4, "2 designs × 2 speeds");
     for name in ["dmf_rms.png", "dmf_pp.png", "m1x_rms.png", "m4y_rms.png"] {
         let bytes = std::fs::read(dir.join(name)).unwrap();

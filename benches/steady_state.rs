@@ -1,0 +1,239 @@
+//! The speed targets of the dynamic model, side by side in one run (see the README's table):
+//!
+//! - one time step: the full model with one factorization and the rank-one mesh update, the
+//!   straightforward full model that assembles and factors K_eff(t) at every step (the
+//!   baseline), and the reduced model (mesh force only, and with the eight housing
+//!   accelerations);
+//! - one steady state: the periodic solver (reduced model, shooting, Floquet multipliers)
+//!   against the Newmark run of the full model until it settles;
+//! - the default sweep (1,000–15,000 rpm every 100 rpm, both designs) by the periodic solver.
+//!
+//! `cargo bench --bench steady_state` (add `-- step` for one group).
+
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
+use faer::sparse::{SparseColMat, Triplet};
+use hcr_explorer::io::config::Study;
+use hcr_explorer::sim::gearbox::newmark::{sparse_sum, SparseCholesky};
+use hcr_explorer::sim::gearbox::periodic::periodic_steady_state;
+use hcr_explorer::sim::gearbox::{
+    speed_grid, steady_state, sweep, GearboxModel, Newmark, PreparedDesign, RunSettings,
+    SteadyMethod,
+};
+use hcr_explorer::sim::stiffness::StiffnessOptions;
+use hcr_explorer::sim::tvms::Tvms;
+use hcr_explorer::units::rpm_to_rad_s;
+
+fn designs() -> Vec<PreparedDesign> {
+    let study = Study::embedded_default().expect("embedded study");
+    study
+        .pairs
+        .iter()
+        .map(|p| {
+            let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).expect("tvms");
+            let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup()).expect("model");
+            PreparedDesign::new(&p.name, model).expect("design")
+        })
+        .collect()
+}
+
+/// The baseline: average-acceleration Newmark that assembles K_eff(t) = K₀ + k(t) v vᵀ + a₀M
+/// + a₁(C₀ + c_m v vᵀ) and factors it at every step.
+struct RefactorNewmark<'a> {
+    d: &'a PreparedDesign,
+    omega: f64,
+    dt: f64,
+    vv: SparseColMat<usize, f64>,
+    t: f64,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl<'a> RefactorNewmark<'a> {
+    fn new(d: &'a PreparedDesign, omega: f64, dt: f64, nm: &Newmark<'_>) -> Self {
+        let m = &d.model.mesh;
+        let mut trip = Vec::new();
+        for (a, &i) in m.dofs.iter().enumerate() {
+            for (b, &j) in m.dofs.iter().enumerate() {
+                trip.push(Triplet::new(i, j, m.v[a] * m.v[b]));
+            }
+        }
+        let n = d.model.len();
+        let vv = SparseColMat::try_new_from_triplets(n, n, &trip).expect("v vᵀ");
+        let s = nm.initial_state(d.static_state.u.clone()).expect("state");
+        Self {
+            d,
+            omega,
+            dt,
+            vv,
+            t: 0.0,
+            u: s.u,
+            v: s.v,
+            a: s.a,
+        }
+    }
+
+    fn step(&mut self) -> f64 {
+        let model = &self.d.model;
+        let (dt, n) = (self.dt, self.u.len());
+        let (a0, a1) = (4.0 / (dt * dt), 2.0 / dt);
+        let t1 = self.t + dt;
+        let k1 = model.mesh.stiffness.at(self.omega * t1);
+        let c_m = model.mesh.damping;
+        let k_eff = sparse_sum(&[
+            (1.0, &model.stiffness),
+            (k1 + a1 * c_m, &self.vv),
+            (a0, &model.mass),
+            (a1, &model.damping),
+        ]);
+        let mut chol = SparseCholesky::new(&k_eff, "K_eff").expect("factor");
+        // r = f + M (a₀u + (4/dt) v + a) + C (a₁u + v), C including the mesh damper.
+        let mut tm = vec![0.0; n];
+        let mut tc = vec![0.0; n];
+        for i in 0..n {
+            tm[i] = a0 * self.u[i] + 4.0 / dt * self.v[i] + self.a[i];
+            tc[i] = a1 * self.u[i] + self.v[i];
+        }
+        let mut r = model.force.clone();
+        let c_full = sparse_sum(&[(1.0, &model.damping), (c_m, &self.vv)]);
+        spmv(&model.mass, &tm, &mut r);
+        spmv(&c_full, &tc, &mut r);
+        chol.solve_in_place(&mut r);
+        for i in 0..n {
+            let a_new = a0 * (r[i] - self.u[i]) - 4.0 / dt * self.v[i] - self.a[i];
+            self.v[i] += 0.5 * dt * (self.a[i] + a_new);
+            self.a[i] = a_new;
+        }
+        self.u = r;
+        self.t = t1;
+        k1 * model.mesh.deflection(&self.u) + c_m * model.mesh.deflection(&self.v)
+    }
+}
+
+fn spmv(a: &SparseColMat<usize, f64>, x: &[f64], y: &mut [f64]) {
+    hcr_explorer::sim::gearbox::model::spmv_add(a, x, 1.0, y);
+}
+
+fn bench_step(c: &mut Criterion) {
+    let ds = designs();
+    let d = &ds[1];
+    let s = RunSettings::default();
+    let rpm = 6000.0;
+    let omega = rpm_to_rad_s(rpm);
+    let steps = s.steps_at(&d.modes, d.model.teeth[0], rpm);
+    let dt = d.model.mesh_period(omega) / steps as f64;
+    let red = d.reduced(&s, 15000.0).expect("reduced");
+    let mut group = c.benchmark_group(format!(
+        "step_{}dof_full_vs_{}state_reduced",
+        d.model.len(),
+        red.len()
+    ));
+    const STEPS: u64 = 100;
+    group.throughput(Throughput::Elements(STEPS));
+
+    let mut nm = Newmark::new(d.model.system(), omega, dt, s.newmark).expect("newmark");
+    // The baseline agrees with the fast step (a wrong baseline would make the ratio meaningless).
+    {
+        let mut fast = nm.initial_state(d.static_state.u.clone()).expect("state");
+        let mut slow = RefactorNewmark::new(d, omega, dt, &nm);
+        for _ in 0..200 {
+            let f = nm.step(&mut fast).expect("step").force;
+            let g = slow.step();
+            assert!((f - g).abs() < 1e-6 * f.abs(), "baseline {g} vs fast {f}");
+        }
+    }
+    let mut state = nm.initial_state(d.static_state.u.clone()).expect("state");
+    group.bench_function("full_one_factorization_rank_one", |b| {
+        b.iter(|| {
+            for _ in 0..STEPS {
+                nm.step(&mut state).expect("step");
+            }
+        })
+    });
+    let mut slow = RefactorNewmark::new(d, omega, dt, &nm);
+    group.bench_function("full_refactor_every_step_baseline", |b| {
+        b.iter(|| {
+            for _ in 0..STEPS {
+                std::hint::black_box(slow.step());
+            }
+        })
+    });
+    let (kappa, k) = red.kappa(rpm, steps);
+    let stepper = red.stepper(dt).expect("stepper");
+    let mut z = red.static_z().to_vec();
+    let mut fy = red.modal_deflection(&z);
+    let mut i = 0usize;
+    group.bench_function("reduced_mesh_force", |b| {
+        b.iter(|| {
+            for _ in 0..STEPS {
+                let i1 = (i + 1) % steps;
+                fy = stepper
+                    .step(&mut z, fy, kappa[i], kappa[i1], true)
+                    .expect("step");
+                std::hint::black_box(red.sample(&z, fy, k[i1]).force);
+                i = i1;
+            }
+        })
+    });
+    let mut scratch = vec![0.0; z.len()];
+    group.bench_function("reduced_mesh_force_and_8_accelerations", |b| {
+        b.iter(|| {
+            for _ in 0..STEPS {
+                let i1 = (i + 1) % steps;
+                fy = stepper
+                    .step(&mut z, fy, kappa[i], kappa[i1], true)
+                    .expect("step");
+                std::hint::black_box(red.sample(&z, fy, k[i1]).force);
+                std::hint::black_box(red.accelerations(&z, fy, kappa[i1], &mut scratch));
+                i = i1;
+            }
+        })
+    });
+    group.finish();
+}
+
+fn bench_steady(c: &mut Criterion) {
+    let ds = designs();
+    let d = &ds[1];
+    let s = RunSettings::default();
+    let red = d.reduced(&s, 15000.0).expect("reduced");
+    let mut group = c.benchmark_group("steady_state_one_speed_HCR");
+    group.sample_size(10);
+    for rpm in [3000.0, 12000.0] {
+        group.bench_function(format!("periodic_reduced_{rpm:.0}rpm"), |b| {
+            b.iter(|| periodic_steady_state(&red, &d.modes, rpm, &s, false).expect("periodic"))
+        });
+        let nm = RunSettings {
+            method: SteadyMethod::Newmark,
+            ..RunSettings::default()
+        };
+        group.bench_function(format!("newmark_full_until_settled_{rpm:.0}rpm"), |b| {
+            b.iter(|| {
+                steady_state(&d.model, &d.modes, &d.static_state, rpm, &nm, false).expect("newmark")
+            })
+        });
+    }
+    group.bench_function("reduced_model_build", |b| {
+        b.iter(|| d.reduced(&s, 15000.0).expect("reduced"))
+    });
+    group.finish();
+}
+
+fn bench_sweep(c: &mut Criterion) {
+    let ds = designs();
+    let s = RunSettings::default();
+    let speeds = speed_grid(1000.0, 15000.0, 100.0);
+    let mut group = c.benchmark_group("sweep_both_designs");
+    group.sample_size(10);
+    group.bench_function("periodic_1000_15000_every_100rpm", |b| {
+        b.iter_batched(
+            || (),
+            |()| sweep(&ds, &speeds, &s, &|_, _| {}),
+            BatchSize::PerIteration,
+        )
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_step, bench_steady, bench_sweep);
+criterion_main!(benches);

@@ -1,0 +1,90 @@
+//! The time steps allocate nothing: the full model's Newmark step (one factorization, rank-one
+//! mesh update) and the reduced model's step, counted by a global allocator that tallies every
+//! allocation on this test's thread.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use hcr_explorer::io::config::Study;
+use hcr_explorer::sim::gearbox::{GearboxModel, Newmark, PreparedDesign, RunSettings};
+use hcr_explorer::sim::stiffness::StiffnessOptions;
+use hcr_explorer::sim::tvms::Tvms;
+use hcr_explorer::units::rpm_to_rad_s;
+
+struct Counting;
+
+thread_local! {
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+// SAFETY: forwards to the system allocator; only counts.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: same contract as the caller's.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new: usize) -> *mut u8 {
+        let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        // SAFETY: same contract as the caller's.
+        unsafe { System.realloc(ptr, layout, new) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn allocations() -> usize {
+    COUNT.with(Cell::get)
+}
+
+#[test]
+fn newmark_and_reduced_steps_allocate_nothing() {
+    let study = Study::embedded_default().unwrap();
+    let p = &study.pairs[1];
+    let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).unwrap();
+    let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup()).unwrap();
+    let d = PreparedDesign::new(&p.name, model).unwrap();
+    let s = RunSettings::default();
+    let rpm = 6000.0;
+    let omega = rpm_to_rad_s(rpm);
+    let steps = s.steps_at(&d.modes, d.model.teeth[0], rpm);
+    let dt = d.model.mesh_period(omega) / steps as f64;
+
+    let mut nm = Newmark::new(d.model.system(), omega, dt, s.newmark).unwrap();
+    let mut state = nm.initial_state(d.static_state.u.clone()).unwrap();
+    nm.step(&mut state).unwrap();
+    let before = allocations();
+    let mut f = 0.0;
+    for _ in 0..1000 {
+        f += nm.step(&mut state).unwrap().force;
+    }
+    assert_eq!(allocations(), before, "the full-model step allocated");
+    assert!(f.is_finite() && f > 0.0);
+
+    let red = d.reduced(&s, 15000.0).unwrap();
+    let (kappa, k) = red.kappa(rpm, steps);
+    let stepper = red.stepper(dt).unwrap();
+    let mut z = red.static_z().to_vec();
+    let mut fy = red.modal_deflection(&z);
+    let mut scratch = vec![0.0; z.len()];
+    let before = allocations();
+    let mut g = 0.0;
+    for i in 0..1000 {
+        let (i0, i1) = (i % steps, (i + 1) % steps);
+        fy = stepper
+            .step(&mut z, fy, kappa[i0], kappa[i1], true)
+            .unwrap();
+        g += red.sample(&z, fy, k[i1]).force;
+        g += red.accelerations(&z, fy, kappa[i1], &mut scratch)[3][1] * 0.0;
+    }
+    assert_eq!(allocations(), before, "the reduced step allocated");
+    assert!(g.is_finite() && g > 0.0);
+    // The counter counts: one allocation is seen.
+    let v = std::hint::black_box(vec![1u8; 64]);
+    assert!(allocations() > before && v.len() == 64);
+}
