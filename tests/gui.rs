@@ -96,6 +96,76 @@ fn editing_the_design_revalidates_it_and_keeps_the_last_valid_one() {
     assert_eq!(a.choice, DesignChoice::Hcr);
 }
 
+/// The parameter panel driven as a user drives it, through egui_kittest and the accessibility
+/// tree: the pressure-angle slider set to a new value gives `Intent::Reconfigure`, switches the
+/// design to a custom one, and changes the contact ratio the panel shows; the speed slider
+/// gives `Reconfigure` and the new speed; a click on "Standard" selects that design.
+#[test]
+fn kittest_slider_changes_produce_the_reconfigure_intent() {
+    use egui_kittest::kittest::Queryable;
+    struct S {
+        app: App,
+        intents: Vec<Intent>,
+    }
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(420.0, 1000.0))
+        .build_ui_state(
+            |ui, s: &mut S| {
+                let i = hcr_explorer::app::panels::params_ui(&mut s.app, ui);
+                s.intents.extend(i);
+            },
+            S {
+                app: app("HCR"),
+                intents: Vec::new(),
+            },
+        );
+    h.run();
+    h.state_mut().intents.clear();
+    let eps_before = h.state().app.geometry.as_ref().unwrap().contact_ratio;
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "pressure angle α")
+        .set_value_accesskit(21.5);
+    h.run();
+    let s = h.state();
+    assert!(
+        s.intents.contains(&Intent::Reconfigure),
+        "intents after the slider change: {:?}",
+        s.intents
+    );
+    assert!((s.app.params.pressure_angle_deg - 21.5).abs() < 1e-9);
+    assert_eq!(s.app.choice, DesignChoice::Custom);
+    let eps_after = s.app.geometry.as_ref().unwrap().contact_ratio;
+    assert!(
+        eps_after < eps_before - 0.05,
+        "a larger pressure angle lowers the contact ratio: {eps_before} → {eps_after}"
+    );
+    // The read-out shows it.
+    let _ = h.get_by_label_contains(&format!("contact ratio ε = {eps_after:.4}"));
+    h.state_mut().intents.clear();
+    h.get_by_role_and_label(egui::accesskit::Role::Slider, "pinion speed")
+        .set_value_accesskit(7000.0);
+    h.run();
+    assert!(h.state().intents.contains(&Intent::Reconfigure));
+    assert!((h.state().app.speed_rpm - 7000.0).abs() < 1e-9);
+    h.state_mut().intents.clear();
+    h.get_by_label("Standard").click();
+    h.run();
+    assert_eq!(h.state().app.choice, DesignChoice::Standard);
+    assert!(h.state().intents.contains(&Intent::Reconfigure));
+    // The export folder is picked by browsing: open the picker, enter a subfolder, use it.
+    let root = std::env::temp_dir().join(format!("hcr-picker-{}", std::process::id()));
+    std::fs::create_dir_all(root.join("reports")).unwrap();
+    let root = std::fs::canonicalize(&root).unwrap();
+    h.state_mut().app.export_dir = root.clone();
+    h.get_by_label("Choose…").click();
+    h.run();
+    h.get_by_label("reports/").click();
+    h.run();
+    h.get_by_label("Use this folder").click();
+    h.run();
+    assert_eq!(h.state().app.export_dir, root.join("reports"));
+    assert!(h.state().app.folder_picker.is_none(), "the picker closes");
+}
+
 /// Fraction of pixels in the rectangle [x0, x1) × [y0, y1) that satisfy `pred`.
 fn share(
     px: &[u8],

@@ -129,6 +129,8 @@ pub struct App {
     pub accel_choice: (usize, usize),
     /// Where exports go.
     pub export_dir: PathBuf,
+    /// The folder being browsed in the export-folder picker, while it is open.
+    pub folder_picker: Option<PathBuf>,
     /// Status line (last export, etc.).
     pub status: String,
     /// The orbit camera.
@@ -204,6 +206,7 @@ impl App {
             sweeps_started: 0,
             accel_choice: (0, 0),
             export_dir: PathBuf::from("."),
+            folder_picker: None,
             status: String::new(),
             camera: None,
             bearing_positions,

@@ -30,6 +30,81 @@ fn slider(
     )
 }
 
+/// The export-folder picker: a window that browses folders (subfolders listed, ".." goes up) and
+/// sets the export folder; folders that cannot be read or written say so.
+fn folder_picker_ui(app: &mut App, ctx: &egui::Context) {
+    let Some(current) = app.folder_picker.clone() else {
+        return;
+    };
+    let mut open = true;
+    let mut next = None;
+    let mut chosen = None;
+    egui::Window::new("Export folder")
+        .open(&mut open)
+        .collapsible(false)
+        .default_size([380.0, 320.0])
+        .show(ctx, |ui| {
+            ui.label(RichText::new(current.display().to_string()).monospace());
+            let mut dirs: Vec<std::path::PathBuf> = match std::fs::read_dir(&current) {
+                Ok(rd) => rd
+                    .filter_map(Result::ok)
+                    .map(|e| e.path())
+                    .filter(|p| p.is_dir())
+                    .filter(|p| {
+                        p.file_name()
+                            .and_then(|n| n.to_str())
+                            .is_some_and(|n| !n.starts_with('.'))
+                    })
+                    .collect(),
+                Err(e) => {
+                    ui.colored_label(
+                        Color32::from_rgb(200, 30, 30),
+                        format!("cannot read this folder: {e}"),
+                    );
+                    Vec::new()
+                }
+            };
+            dirs.sort();
+            egui::ScrollArea::vertical()
+                .max_height(200.0)
+                .show(ui, |ui| {
+                    if let Some(parent) = current.parent() {
+                        if ui.selectable_label(false, ".. (up one folder)").clicked() {
+                            next = Some(parent.to_path_buf());
+                        }
+                    }
+                    for d in &dirs {
+                        let name = d
+                            .file_name()
+                            .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+                        if ui.selectable_label(false, format!("{name}/")).clicked() {
+                            next = Some(d.clone());
+                        }
+                    }
+                });
+            let writable = std::fs::metadata(&current).is_ok_and(|m| !m.permissions().readonly());
+            ui.horizontal(|ui| {
+                if ui
+                    .add_enabled(writable, egui::Button::new("Use this folder"))
+                    .clicked()
+                {
+                    chosen = Some(current.clone());
+                }
+                if !writable {
+                    ui.small("read-only: pick another folder");
+                }
+            });
+        });
+    if let Some(c) = chosen {
+        app.export_dir = c;
+        app.folder_picker = None;
+    } else if !open {
+        app.folder_picker = None;
+    } else if let Some(n) = next {
+        app.folder_picker = Some(n);
+    }
+}
+
 /// The parameter panel: design, sliders, read-outs and checks.
 pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
     let mut out = Vec::new();
@@ -239,12 +314,20 @@ pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
         }
     });
     ui.horizontal(|ui| {
-        ui.label("folder:");
+        let label = ui.label("folder:");
         let mut dir = app.export_dir.display().to_string();
-        if ui.text_edit_singleline(&mut dir).changed() {
+        let edit = egui::TextEdit::singleline(&mut dir).desired_width(170.0);
+        if ui.add(edit).labelled_by(label.id).changed() {
             app.export_dir = dir.into();
         }
+        if ui.button("Choose…").clicked() {
+            let start = std::fs::canonicalize(&app.export_dir)
+                .or_else(|_| std::env::current_dir())
+                .unwrap_or_else(|_| std::path::PathBuf::from("."));
+            app.folder_picker = Some(start);
+        }
     });
+    folder_picker_ui(app, ui.ctx());
     if !app.status.is_empty() {
         ui.small(&app.status);
     }
