@@ -99,10 +99,10 @@ impl<'a> RefactorNewmark<'a> {
         spmv(&model.mass, &tm, &mut r);
         spmv(&c_full, &tc, &mut r);
         chol.solve_in_place(&mut r);
-        for i in 0..n {
-            let a_new = a0 * (r[i] - self.u[i]) - 4.0 / dt * self.v[i] - self.a[i];
-            self.v[i] += 0.5 * dt * (self.a[i] + a_new);
-            self.a[i] = a_new;
+        for (((ri, u), v), a) in r.iter().zip(&self.u).zip(&mut self.v).zip(&mut self.a) {
+            let a_new = a0 * (ri - u) - 4.0 / dt * *v - *a;
+            *v += 0.5 * dt * (*a + a_new);
+            *a = a_new;
         }
         self.u = r;
         self.t = t1;
@@ -175,7 +175,6 @@ fn bench_step(c: &mut Criterion) {
             }
         })
     });
-    let mut scratch = vec![0.0; z.len()];
     group.bench_function("reduced_mesh_force_and_8_accelerations", |b| {
         b.iter(|| {
             for _ in 0..STEPS {
@@ -184,7 +183,7 @@ fn bench_step(c: &mut Criterion) {
                     .step(&mut z, fy, kappa[i], kappa[i1], true)
                     .expect("step");
                 std::hint::black_box(red.sample(&z, fy, k[i1]).force);
-                std::hint::black_box(red.accelerations(&z, fy, kappa[i1], &mut scratch));
+                std::hint::black_box(red.accelerations(&z, fy, kappa[i1]));
                 i = i1;
             }
         })

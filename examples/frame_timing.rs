@@ -11,7 +11,14 @@ use hcr_explorer::io::config::Study;
 fn main() -> anyhow::Result<()> {
     let app = App::new(Study::embedded_default()?, Some("HCR"), 3000.0, None)?;
     let mut h = Headless::new(app, 1280, 800)?;
-    println!("adapter: {}, MSAA {}×", h.gpu.adapter_name(), h.samples());
+    // As the window draws: the 3D view at the window's render scale for this adapter.
+    let scale = hcr_explorer::app::window::window_view_scale(&h.gpu);
+    h.set_view_scale(scale);
+    println!(
+        "adapter: {}, MSAA {}×, 3D view at {scale} of the panel's pixels",
+        h.gpu.adapter_name(),
+        h.samples()
+    );
     h.settle(Duration::from_millis(500), Duration::from_secs(120));
     if std::env::var("PAUSE").is_ok() {
         h.app.apply(Intent::SetRunning(false));

@@ -71,7 +71,6 @@ fn newmark_and_reduced_steps_allocate_nothing() {
     let stepper = red.stepper(dt).unwrap();
     let mut z = red.static_z().to_vec();
     let mut fy = red.modal_deflection(&z);
-    let mut scratch = vec![0.0; z.len()];
     let before = allocations();
     let mut g = 0.0;
     for i in 0..1000 {
@@ -80,7 +79,7 @@ fn newmark_and_reduced_steps_allocate_nothing() {
             .step(&mut z, fy, kappa[i0], kappa[i1], true)
             .unwrap();
         g += red.sample(&z, fy, k[i1]).force;
-        g += red.accelerations(&z, fy, kappa[i1], &mut scratch)[3][1] * 0.0;
+        g += red.accelerations(&z, fy, kappa[i1])[3][1] * 0.0;
     }
     assert_eq!(allocations(), before, "the reduced step allocated");
     assert!(g.is_finite() && g > 0.0);

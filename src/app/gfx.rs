@@ -13,6 +13,7 @@ pub struct FrameRenderer {
     scene: SceneRenderer,
     view_texture: Option<egui::TextureId>,
     view_size: [u32; 2],
+    view_scale: f32,
 }
 
 impl std::fmt::Debug for FrameRenderer {
@@ -34,6 +35,12 @@ pub struct FrameOutput {
     pub repaint_after: Option<std::time::Duration>,
 }
 
+/// An 8-bit colour channel as a clear-colour channel (the targets are not sRGB: egui's gamma-space
+/// values are stored as they are).
+fn unit(c: u8) -> f64 {
+    f64::from(c) / 255.0
+}
+
 impl FrameRenderer {
     /// Renderers for a target of `format`.
     pub fn new(gpu: &Gpu, format: wgpu::TextureFormat, predictable: bool) -> Self {
@@ -47,7 +54,14 @@ impl FrameRenderer {
             scene: SceneRenderer::new(gpu),
             view_texture: None,
             view_size: [640, 400],
+            view_scale: 1.0,
         }
+    }
+
+    /// Renders the 3D view at `scale` (0.25–1) of the panel's pixels, shown scaled up: on a
+    /// software adapter the window uses 0.7 (half the pixels to shade); screenshots use 1.
+    pub fn set_view_scale(&mut self, scale: f32) {
+        self.view_scale = scale.clamp(0.25, 1.0);
     }
 
     /// MSAA samples of the 3D view.
@@ -71,9 +85,15 @@ impl FrameRenderer {
         app.pump();
         let mut intents = Vec::new();
         let view_texture = self.view_texture;
+        let view_scale = self.view_scale;
         let mut want_view = self.view_size;
+        // Software rasterisers pay for every covered pixel: the target is cleared to the panel
+        // colour and the panels draw no background of their own (one full-screen layer less);
+        // the 3D view's image covers the central panel.
+        let panel_fill = ctx.global_style().visuals.panel_fill;
+        let bare = |m: f32| egui::Frame::NONE.inner_margin(m);
         let full = ctx.run_ui(raw_input, |ui| {
-            egui::Panel::left("params").resizable(false).exact_size(330.0).show(ui, |ui| {
+            egui::Panel::left("params").resizable(false).exact_size(330.0).frame(bare(8.0)).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     ui.label(RichText::new("hcr-explorer").size(20.0).strong());
                     ui.label("How much smoother is a high contact ratio spur pair?");
@@ -81,18 +101,19 @@ impl FrameRenderer {
                     intents.extend(params_ui(app, ui));
                 });
             });
-            egui::Panel::bottom("plots").resizable(false).exact_size(330.0).show(ui, |ui| {
+            egui::Panel::bottom("plots").resizable(false).exact_size(330.0).frame(bare(8.0)).show(ui, |ui| {
                 ui.columns(3, |cols| {
                     tvms_ui(app, &mut cols[0], 250.0);
                     live_ui(app, &mut cols[1], 130.0);
                     stats_ui(app, &mut cols[2]);
                     cols[2].separator();
-                    intents.extend(sweep_ui(app, &mut cols[2], 150.0));
+                    intents.extend(sweep_ui(app, &mut cols[2], 132.0));
                 });
             });
-            egui::CentralPanel::default().show(ui, |ui| {
+            egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
                 let avail = ui.available_size();
-                want_view = [((avail.x * ppp) as u32).max(16), ((avail.y * ppp) as u32).max(16)];
+                let px = ppp * view_scale;
+                want_view = [((avail.x * px) as u32).max(16), ((avail.y * px) as u32).max(16)];
                 let (rect, response) = ui.allocate_exact_size(avail, Sense::drag());
                 if let Some(tex) = view_texture {
                     ui.painter().image(
@@ -191,6 +212,7 @@ impl FrameRenderer {
         // The panels.
         let mut full = full;
         let jobs = ctx.tessellate(std::mem::take(&mut full.shapes), full.pixels_per_point);
+
         let set: Vec<_> = full.textures_delta.set.drain().collect();
         let free: Vec<_> = full.textures_delta.free.drain().collect();
         for (id, deltas) in &set {
@@ -214,7 +236,12 @@ impl FrameRenderer {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: unit(panel_fill.r()),
+                            g: unit(panel_fill.g()),
+                            b: unit(panel_fill.b()),
+                            a: 1.0,
+                        }),
                         store: wgpu::StoreOp::Store,
                     },
                 })],

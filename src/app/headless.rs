@@ -46,6 +46,11 @@ impl Headless {
         })
     }
 
+    /// The 3D view's render scale (see [`FrameRenderer::set_view_scale`]).
+    pub fn set_view_scale(&mut self, scale: f32) {
+        self.renderer.set_view_scale(scale);
+    }
+
     /// Draws one frame.
     pub fn frame(&mut self) -> super::gfx::FrameOutput {
         let input = egui::RawInput {
@@ -114,9 +119,23 @@ impl Headless {
 }
 
 /// Renders the explorer headless once the run has reached steady state and writes a PNG.
-pub fn screenshot(app: App, width: u32, height: u32, out: &Path) -> anyhow::Result<()> {
+pub fn screenshot(
+    app: App,
+    width: u32,
+    height: u32,
+    out: &Path,
+    sweep: bool,
+) -> anyhow::Result<()> {
     let mut h = Headless::new(app, width, height)?;
     eprintln!("adapter: {}", h.gpu.adapter_name());
+    if sweep {
+        h.app.apply(super::Intent::StartSweep);
+        let start = Instant::now();
+        while h.app.sweep.running && start.elapsed() < Duration::from_secs(300) {
+            h.frame();
+            std::thread::sleep(Duration::from_millis(30));
+        }
+    }
     if !h.settle(Duration::from_millis(1500), Duration::from_secs(300)) {
         eprintln!(
             "warning: the steady state was not ready within 300 s; the picture shows what there is"

@@ -13,7 +13,9 @@ use std::collections::VecDeque;
 use std::path::PathBuf;
 
 use crate::io::config::{PairConfig, Study};
-use crate::runner::{Command, Event, Frame, RunConfig, RunId, RunInfo, RunnerHandle, SweepRequest};
+use crate::runner::{
+    Command, Event, Frame, RunConfig, RunId, RunInfo, RunnerHandle, SweepLane, SweepRequest,
+};
 use crate::sim::gearbox::{speed_grid, SteadyState};
 use crate::sim::geometry::GearPair;
 use crate::sim::tvms::Tvms;
@@ -79,6 +81,13 @@ pub struct SweepView {
     pub points: [Vec<(f64, Option<f64>)>; 2],
     /// Predicted critical speeds (speed, label).
     pub critical: Vec<(f64, String)>,
+    /// Speeds where the design is parametrically unstable (Floquet multiplier > 1), per design.
+    pub unstable: [Vec<f64>; 2],
+    /// The first error of a failed point, shown in the panel.
+    pub error: Option<String>,
+    /// Speeds where the linear steady state separates the teeth (F_m < 0: not physical), per
+    /// design; left out of the curve.
+    pub separated: [Vec<f64>; 2],
 }
 
 /// The whole state of the explorer.
@@ -114,7 +123,7 @@ pub struct App {
     /// Steady state of the edited design's run.
     pub own_stats: Option<SteadyState>,
     /// The steady-state time history of the current run (one mesh period).
-    pub own_history: Option<crate::sim::gearbox::History>,
+    pub own_history: Option<Box<crate::sim::gearbox::History>>,
     /// The last scene frame.
     pub frame: Option<Frame>,
     /// The last error (shown in the UI; the previous good state stays).
@@ -338,6 +347,7 @@ impl App {
                         runner.send(Command::StartSweep(SweepRequest {
                             designs: self.paper_configs(self.speed_rpm),
                             speeds: vec![self.speed_rpm],
+                            lane: SweepLane::Table,
                         }));
                         self.sweeps_started += 1;
                         self.stats_sweep_id = Some(self.sweeps_started);
@@ -354,14 +364,12 @@ impl App {
             }
             Intent::StartSweep => {
                 let s = &self.study.sweep;
-                let speeds = speed_grid(
-                    s.speed_min_rpm,
-                    s.speed_max_rpm,
-                    (s.speed_step_rpm * 5.0).max(100.0),
-                );
+                // The periodic solver makes the study's full grid quick (about a second).
+                let speeds = speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
                 runner.send(Command::StartSweep(SweepRequest {
-                    designs: self.paper_configs(0.0).into_iter().collect(),
+                    designs: self.paper_configs(s.speed_min_rpm).into_iter().collect(),
                     speeds,
+                    lane: SweepLane::Speed,
                 }));
                 self.sweeps_started += 1;
                 self.sweep = SweepView {
@@ -444,11 +452,25 @@ impl App {
                         }
                     } else if sweep_id == self.sweep.id {
                         self.sweep.progress = (done, total);
+                        if let (Err(e), None) = (&point.result, &self.sweep.error) {
+                            self.sweep.error = Some(format!("{} rpm: {e}", point.speed_rpm));
+                        }
                         if point.design < 2 {
-                            let v = point
-                                .result
-                                .ok()
-                                .filter(|s| s.status == crate::sim::gearbox::RunStatus::Converged)
+                            let unstable = point.result.as_ref().is_ok_and(|s| {
+                                s.status == crate::sim::gearbox::RunStatus::Unstable
+                            });
+                            if unstable {
+                                self.sweep.unstable[point.design].push(point.speed_rpm);
+                            }
+                            let converged =
+                                point.result.as_ref().ok().filter(|s| {
+                                    s.status == crate::sim::gearbox::RunStatus::Converged
+                                });
+                            if converged.is_some_and(|s| s.separated_steps > 0) {
+                                self.sweep.separated[point.design].push(point.speed_rpm);
+                            }
+                            let v = converged
+                                .filter(|s| s.separated_steps == 0)
                                 .map(|s| s.dmf.rms);
                             let pts = &mut self.sweep.points[point.design];
                             pts.push((point.speed_rpm, v));

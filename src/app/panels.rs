@@ -557,12 +557,16 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
             );
         } else if ui
             .button("Run sweep")
-            .on_hover_text("1,000–15,000 rpm every 500 rpm, in the background")
+            .on_hover_text("the study's speed range and step (1,000–15,000 rpm every 100 rpm), periodic solver, in the background")
             .clicked()
         {
             out.push(Intent::StartSweep);
         }
     });
+    if let Some(e) = &app.sweep.error {
+        ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
+    }
+    ui.small("grey: critical speeds · ×: unstable (Floquet) · ○: teeth separate");
     Plot::new("sweep")
         .height(height)
         .legend(Legend::default())
@@ -581,8 +585,31 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
                         .width(2.0),
                 );
             }
-            for (s, label) in &app.sweep.critical {
-                plot.vline(VLine::new(label.clone(), *s).color(Color32::GRAY));
+            // Unnamed items stay out of the legend; the caption above explains them.
+            for (s, _) in &app.sweep.critical {
+                plot.vline(VLine::new("", *s).color(Color32::GRAY));
+            }
+            for ((unstable, separated), color) in app
+                .sweep
+                .unstable
+                .iter()
+                .zip(&app.sweep.separated)
+                .zip(DESIGN_COLORS)
+            {
+                for (list, shape) in [
+                    (unstable, egui_plot::MarkerShape::Cross),
+                    (separated, egui_plot::MarkerShape::Circle),
+                ] {
+                    let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, 0.0]).collect();
+                    if !pts.is_empty() {
+                        plot.points(
+                            egui_plot::Points::new("", pts)
+                                .shape(shape)
+                                .radius(4.0)
+                                .color(color),
+                        );
+                    }
+                }
             }
         });
     out

@@ -35,6 +35,15 @@ struct Handler {
     bench: Option<FrameBench>,
 }
 
+/// The 3D view's render scale in the window: 0.7 on a software adapter (half the pixels to
+/// shade), 1 on a GPU; `HCR_VIEW_SCALE` overrides.
+pub fn window_view_scale(gpu: &Gpu) -> f32 {
+    std::env::var("HCR_VIEW_SCALE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(if gpu.is_software() { 0.7 } else { 1.0 })
+}
+
 /// Frame timing for `--bench-frames`.
 #[derive(Debug, Default)]
 pub struct FrameBench {
@@ -130,7 +139,8 @@ impl Handler {
             None,
             Some(gpu.device.limits().max_texture_dimension_2d as usize),
         );
-        let renderer = FrameRenderer::new(&gpu, config.format, false);
+        let mut renderer = FrameRenderer::new(&gpu, config.format, false);
+        renderer.set_view_scale(window_view_scale(&gpu));
         eprintln!("adapter: {}", gpu.adapter_name());
         Ok(Running {
             window,

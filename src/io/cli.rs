@@ -74,6 +74,9 @@ pub struct ScreenshotArgs {
     /// Design: a pair of the study (Standard, HCR).
     #[arg(long, default_value = "HCR")]
     pub design: String,
+    /// Also run the speed sweep of both designs and wait for it, so the sweep plot is filled.
+    #[arg(long)]
+    pub sweep: bool,
 }
 
 /// Options of the window (no subcommand).
@@ -358,7 +361,7 @@ fn screenshot(args: &ScreenshotArgs) -> anyhow::Result<ExitCode> {
     let study = args.study.load()?;
     check_design(&study, &args.design)?;
     let app = crate::app::App::new(study, Some(&args.design), args.speed, None)?;
-    crate::app::headless::screenshot(app, args.width, args.height, &args.out)?;
+    crate::app::headless::screenshot(app, args.width, args.height, &args.out, args.sweep)?;
     eprintln!("wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }

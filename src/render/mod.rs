@@ -101,6 +101,11 @@ impl Gpu {
         })
     }
 
+    /// True for a software rasteriser (lavapipe, llvmpipe): every pixel costs CPU time.
+    pub fn is_software(&self) -> bool {
+        self.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The adapter's name and type, e.g. "llvmpipe (LLVM 15.0.6, 256 bits) (Cpu)".
     pub fn adapter_name(&self) -> String {
         let info = self.adapter.get_info();

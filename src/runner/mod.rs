@@ -56,6 +56,26 @@ pub struct SweepRequest {
     pub designs: Vec<RunConfig>,
     /// Speeds, rpm.
     pub speeds: Vec<f64>,
+    /// Which lane it runs in: a new request cancels only the previous one of its lane.
+    pub lane: SweepLane,
+}
+
+/// Sweep lanes: the steady-state table and the user's speed sweep do not cancel each other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SweepLane {
+    /// The Standard/HCR table at the current speed (replaced at every restart).
+    Table,
+    /// The speed sweep the user started (cancelled by `CancelSweep` or a new speed sweep).
+    Speed,
+}
+
+impl SweepLane {
+    pub(crate) fn index(self) -> usize {
+        match self {
+            SweepLane::Table => 0,
+            SweepLane::Speed => 1,
+        }
+    }
 }
 
 /// Commands to the sim thread.
@@ -140,7 +160,7 @@ pub enum Event {
         /// The measured steady state.
         steady: SteadyState,
         /// Its time history over the measured window (one mesh period for the periodic solver).
-        history: Option<crate::sim::gearbox::History>,
+        history: Option<Box<crate::sim::gearbox::History>>,
     },
     /// A sweep point.
     SweepPoint {
@@ -209,8 +229,9 @@ pub(crate) struct Shared {
     pub(crate) frame: Mutex<Option<Frame>>,
     pub(crate) dropped_batches: AtomicU64,
     pub(crate) current_run: AtomicU64,
-    /// Cancel flag of the running sweep (a new sweep cancels the previous one).
-    pub(crate) sweep_cancel: Mutex<Arc<AtomicBool>>,
+    /// Cancel flag of the running sweep of each lane (a new sweep cancels the previous one of
+    /// its lane).
+    pub(crate) sweep_cancel: [Mutex<Arc<AtomicBool>>; 2],
 }
 
 /// The UI's side of the runner.
@@ -303,8 +324,10 @@ impl RunnerHandle {
     }
 
     fn stop(&mut self) {
-        if let Ok(flag) = self.shared.sweep_cancel.lock() {
-            flag.store(true, Ordering::Relaxed);
+        for lane in &self.shared.sweep_cancel {
+            if let Ok(flag) = lane.lock() {
+                flag.store(true, Ordering::Relaxed);
+            }
         }
         let _ = self
             .commands

@@ -10,7 +10,8 @@ use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
 use rayon::prelude::*;
 
 use super::{
-    Command, Event, Frame, RunConfig, RunId, RunInfo, SampleBatch, Shared, SweepPoint, SweepRequest,
+    Command, Event, Frame, RunConfig, RunId, RunInfo, SampleBatch, Shared, SweepLane, SweepPoint,
+    SweepRequest,
 };
 use crate::sim::gearbox::{
     Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ReducedModel, ShaftId, SimError, State,
@@ -121,7 +122,7 @@ fn handle(
             waker();
         }
         Command::CancelSweep => {
-            if let Ok(flag) = shared.sweep_cancel.lock() {
+            if let Ok(flag) = shared.sweep_cancel[SweepLane::Speed.index()].lock() {
                 flag.store(true, Ordering::Relaxed);
             }
         }
@@ -465,7 +466,7 @@ fn start_stats(
                 Ok((steady, history)) => Event::Stats {
                     run_id,
                     steady,
-                    history,
+                    history: history.map(Box::new),
                 },
                 Err(e) => Event::Failed {
                     run_id,
@@ -485,7 +486,7 @@ fn start_stats(
 /// Runs a sweep on a worker thread (rayon inside), one event per point.
 fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<Shared>) {
     let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
-    if let Ok(mut flag) = shared.sweep_cancel.lock() {
+    if let Ok(mut flag) = shared.sweep_cancel[req.lane.index()].lock() {
         flag.store(true, Ordering::Relaxed);
         *flag = cancel.clone();
     }

@@ -105,12 +105,12 @@ pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError> 
         .collect())
 }
 
+/// Real and imaginary parts of the eigenvalues, and the real eigenvector matrix if asked for.
+type RealEvd = (Vec<f64>, Vec<f64>, Option<DMatrix<f64>>);
+
 /// Real eigen-decomposition: (Re λ, Im λ, W) with conjugate pairs in adjacent columns
 /// (column j = Re v, j+1 = Im v for λ_j = re_j + i im_j).
-fn evd(
-    a: &DMatrix<f64>,
-    vectors: bool,
-) -> Result<(Vec<f64>, Vec<f64>, Option<DMatrix<f64>>), FloquetError> {
+fn evd(a: &DMatrix<f64>, vectors: bool) -> Result<RealEvd, FloquetError> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::evd::{evd_real, evd_scratch, ComputeEigenvectors};
     let n = a.nrows();
@@ -281,6 +281,14 @@ impl BlockBasis {
         for (k, l) in self.reals.iter().enumerate() {
             out[2 * p + k] = l * z[2 * p + k];
         }
+    }
+
+    /// Bᵀ c for a row c acting on block coordinates (so that c·(B z) = (Bᵀc)·z).
+    pub fn apply_bt(&self, c: &[f64]) -> Vec<f64> {
+        let conj: Vec<Complex<f64>> = self.pairs.iter().map(|l| l.conj()).collect();
+        let mut out = c.to_vec();
+        apply_diag(&conj, &self.reals, &mut out);
+        out
     }
 
     /// ê = W⁻¹ e.

@@ -91,7 +91,6 @@ pub fn periodic_steady_state(
     let mu = multipliers(&phi)?;
     let max_mu = mu.first().map_or(0.0, |m| m.norm());
     let mut fy = red.modal_deflection(&z);
-    let mut scratch = vec![0.0; z.len()];
     let mut force = Acc::new();
     let mut acc = [[Acc::new(); 2]; 4];
     let mut sep = 0;
@@ -100,7 +99,7 @@ pub fn periodic_steady_state(
         let i1 = (i + 1) % steps;
         fy = stepper.step(&mut z, fy, kappa[i], kappa[i1], true)?;
         let s = red.sample(&z, fy, k[i1]);
-        let a = red.accelerations(&z, fy, kappa[i1], &mut scratch);
+        let a = red.accelerations(&z, fy, kappa[i1]);
         if !(s.force.is_finite() && a.iter().flatten().all(|x| x.is_finite())) {
             return Err(SimError::NonFinite {
                 t: dt * (i + 1) as f64,
@@ -162,14 +161,13 @@ pub fn reduced_transient(
     let stepper = red.stepper(dt)?;
     let mut z = red.static_z().to_vec();
     let mut fy = red.modal_deflection(&z);
-    let mut scratch = vec![0.0; z.len()];
     let mut h = History::default();
     for p in 0..periods {
         for i in 0..steps {
             let i1 = (i + 1) % steps;
             fy = stepper.step(&mut z, fy, kappa[i], kappa[i1], true)?;
             let s = red.sample(&z, fy, k[i1]);
-            let a = red.accelerations(&z, fy, kappa[i1], &mut scratch);
+            let a = red.accelerations(&z, fy, kappa[i1]);
             h.t.push(dt * (p * steps + i + 1) as f64);
             h.delta.push(s.delta);
             h.stiffness.push(s.stiffness);

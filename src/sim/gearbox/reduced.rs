@@ -63,8 +63,12 @@ pub struct ReducedModel {
     basis: BlockBasis,
     /// Row reading the modal mesh velocity w̃ᵀq̇ from block coordinates.
     vel_row: Vec<f64>,
-    /// Rows reading the accelerations at M1…M4 (x, y) from ż.
-    acc_rows: [[Vec<f64>; 2]; 4],
+    /// The accelerations at M1…M4 (x, y), a = o·ż with ż = B z + κ(fᵀy + d) ê + b̂, as
+    /// a = (Bᵀo)·z + κ(fᵀy + d)(o·ê) + o·b̂: the rows Bᵀo interleaved (8 per coordinate, one
+    /// pass over z), and the two constants of each output.
+    acc_rows: Vec<[f64; 8]>,
+    acc_e: [f64; 8],
+    acc_b: [f64; 8],
     /// The static state (mean stiffness, at rest) in block coordinates.
     static_z: Vec<f64>,
 }
@@ -166,15 +170,20 @@ impl ReducedModel {
         };
         let basis = BlockBasis::new(&sys)?;
         let vel_row = basis.row(&vel);
-        let acc_rows = model.measurement_dofs.map(|p| {
-            p.map(|dof| {
-                let mut row = vec![0.0; n];
-                for j in 0..mr {
-                    row[m + j] = basis_cols[(dof, j)];
-                }
-                basis.row(&row)
-            })
-        });
+        let mut acc_rows = vec![[0.0; 8]; n];
+        let (mut acc_e, mut acc_b) = ([0.0; 8], [0.0; 8]);
+        for (k, dof) in model.measurement_dofs.iter().flatten().enumerate() {
+            let mut row = vec![0.0; n];
+            for j in 0..mr {
+                row[m + j] = basis_cols[(*dof, j)];
+            }
+            let o = basis.row(&row);
+            acc_e[k] = o.iter().zip(basis.e()).map(|(a, b)| a * b).sum();
+            acc_b[k] = o.iter().zip(basis.b()).map(|(a, b)| a * b).sum();
+            for (r, v) in acc_rows.iter_mut().zip(basis.apply_bt(&o)) {
+                r[k] = v;
+            }
+        }
         let mut y_s = vec![0.0; n];
         for i in 0..m {
             y_s[i] = f_t[i] / lambda[i];
@@ -194,6 +203,8 @@ impl ReducedModel {
             basis,
             vel_row,
             acc_rows,
+            acc_e,
+            acc_b,
             static_z,
         })
     }
@@ -251,24 +262,23 @@ impl ReducedModel {
     }
 
     /// Housing accelerations at M1…M4 (x, y) of block state `z` (modal deflection `fy`, κ).
-    /// `scratch` has the state's length.
-    pub fn accelerations(
-        &self,
-        z: &[f64],
-        fy: f64,
-        kappa: f64,
-        scratch: &mut [f64],
-    ) -> [[f64; 2]; 4] {
-        let b = &self.basis;
-        b.apply_b(z, scratch);
-        let s = kappa * (fy + b.d());
-        for ((x, e), bb) in scratch.iter_mut().zip(b.e()).zip(b.b()) {
-            *x += s * e + bb;
+    pub fn accelerations(&self, z: &[f64], fy: f64, kappa: f64) -> [[f64; 2]; 4] {
+        let mut acc = [0.0; 8];
+        for (r, &x) in self.acc_rows.iter().zip(z) {
+            for (a, rk) in acc.iter_mut().zip(r) {
+                *a += rk * x;
+            }
         }
-        self.acc_rows.each_ref().map(|p| {
-            p.each_ref()
-                .map(|row| row.iter().zip(scratch.iter()).map(|(a, b)| a * b).sum())
-        })
+        let s = kappa * (fy + self.basis.d());
+        for ((a, e), b) in acc.iter_mut().zip(&self.acc_e).zip(&self.acc_b) {
+            *a += s * e + b;
+        }
+        [
+            [acc[0], acc[1]],
+            [acc[2], acc[3]],
+            [acc[4], acc[5]],
+            [acc[6], acc[7]],
+        ]
     }
 
     /// A stepper at step `dt`.

@@ -45,6 +45,7 @@ impl StabilityChart {
 
 /// Computes the chart of `pair` in `spec` over `speeds_rpm` × `zetas`; `progress(done, total)`
 /// after each damping ratio.
+#[allow(clippy::too_many_arguments)] // each is one independent input of the chart
 pub fn stability_chart(
     name: &str,
     spec: &GearboxSpec,
