@@ -40,8 +40,18 @@ fn main() -> anyhow::Result<()> {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(8.0);
+    // REF_GAMMA > 0.5 gives the reference Newmark run numerical damping (β = (γ + ½)²/4),
+    // which removes the ringing of the full model's stiffest modes (see the README).
+    let gamma: f64 = std::env::var("REF_GAMMA")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(0.5);
     let reference = RunSettings {
         tolerance: 1e-4,
+        newmark: hcr_explorer::sim::gearbox::NewmarkParams {
+            gamma,
+            beta: (gamma + 0.5).powi(2) / 4.0,
+        },
         ..RunSettings::default()
     };
     let fast = RunSettings::default();
@@ -87,7 +97,20 @@ fn main() -> anyhow::Result<()> {
             .collect();
         eprintln!("{}: {:.1} s", d.name, t0.elapsed().as_secs_f64());
         for (s, r, p) in rows {
-            let (r, p) = (r?, p?);
+            let p = p?;
+            // A reference run that blew up grew without bound: unstable.
+            let r = match r {
+                Ok(r) => r,
+                Err(e) => {
+                    println!(
+                        "{s:5.0}  {:9}  reference failed ({e}); periodic {:?}  |μ|max {:.6}",
+                        d.name,
+                        p.status,
+                        p.max_multiplier.unwrap_or(f64::NAN)
+                    );
+                    continue;
+                }
+            };
             let mu = p.max_multiplier.unwrap_or(f64::NAN);
             if p.status == RunStatus::Unstable || r.status != RunStatus::Converged {
                 println!(

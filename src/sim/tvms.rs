@@ -417,11 +417,21 @@ impl MeshStiffnessLookup {
     }
 
     /// k at pinion angle `theta`, N/m.
+    ///
+    /// k jumps where a pair enters or leaves contact; a sample within 1e-9 of a base pitch of a
+    /// jump takes the value after it, so that rounding in θ (a time step landing on the jump, as
+    /// the one at t = 0 always does) cannot pick either side at random. The two sides differ by
+    /// a pair's stiffness, and a time grid that took one side for some periods and the other for
+    /// others gave a different steady state (10 % in DMF at a resonance).
     #[inline]
     pub fn at(&self, theta: f64) -> f64 {
-        let sigma = (self.pinion_base_radius * theta).rem_euclid(self.base_pitch);
+        let tol = 1e-9 * self.base_pitch;
+        let mut sigma = (self.pinion_base_radius * theta).rem_euclid(self.base_pitch);
+        if self.base_pitch - sigma < tol {
+            sigma = 0.0;
+        }
         let r = match self.regions.get(1) {
-            Some(r) if sigma >= r.sigma_start => r,
+            Some(r) if sigma >= r.sigma_start - tol => r,
             _ => &self.regions[0],
         };
         let n = r.values.len() - 1;

@@ -163,3 +163,34 @@ fn stopping_at_two_pairs_would_understate_the_hcr_mean() {
     let under = 1.0 - two_pair_mean / t.total_stats.mean;
     assert!(under > 0.08 && under < 0.2, "{under}");
 }
+
+#[test]
+fn a_sample_on_a_stiffness_jump_takes_the_value_after_it_whatever_the_rounding() {
+    // A pair enters contact at θ = 0 of every cycle (a time step always lands there). Samples a
+    // hair before a jump — rounding of k·cycle or of a running time — must not see the
+    // pre-jump value, or a time grid would take different sides in different periods.
+    for i in 0..2 {
+        let (_, t) = tvms(i);
+        let lookup = t.lookup();
+        let cyc = lookup.cycle_angle();
+        let after = lookup.at(0.0);
+        let before = lookup.at(cyc * (1.0 - 1e-6));
+        assert!(
+            (after - before).abs() > 0.05 * after,
+            "a real jump at θ = 0: {before} → {after}"
+        );
+        for k in [1.0, 2.0, 37.0, 1234.0, 98_765.0] {
+            // Offsets in cycles, all well inside the 1e-9 tolerance.
+            for eps in [0.0, -1e-14, 1e-14, -1e-12, -5e-10] {
+                let th = (k + eps) * cyc;
+                assert!(
+                    (lookup.at(th) - after).abs() <= 1e-9 * after,
+                    "θ = ({k} {eps:+e}) cycles: {} vs {after}",
+                    lookup.at(th)
+                );
+            }
+            // Farther than the tolerance, the pre-jump value is the right one.
+            assert!((lookup.at((k - 1e-6) * cyc) - before).abs() < 1e-3 * before);
+        }
+    }
+}

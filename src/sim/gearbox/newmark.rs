@@ -65,6 +65,9 @@ pub struct State {
     pub v: Vec<f64>,
     /// Accelerations ü.
     pub a: Vec<f64>,
+    /// Steps taken: t = t₀ + steps Δt is computed from it (a running sum of Δt drifts by
+    /// rounding, which moves samples across a stiffness jump).
+    pub steps: u64,
 }
 
 /// Why a run failed.
@@ -345,6 +348,7 @@ impl<'m> Newmark<'m> {
             u: u0,
             v: v0,
             a: r,
+            steps: 0,
         })
     }
 
@@ -378,7 +382,7 @@ impl<'m> Newmark<'m> {
         let mesh = sys.mesh;
         let c = self.c;
         let n = s.u.len();
-        let t1 = s.t + self.dt;
+        let t1 = (s.steps + 1) as f64 * self.dt;
         let k1 = mesh.stiffness.at(self.omega * t1);
         for i in 0..n {
             self.tmp_m[i] = c[0] * s.u[i] + c[2] * s.v[i] + c[3] * s.a[i];
@@ -434,6 +438,7 @@ impl<'m> Newmark<'m> {
         }
         std::mem::swap(&mut s.u, &mut self.u_new);
         s.t = t1;
+        s.steps += 1;
         let ddelta = mesh.deflection(&s.v);
         let force = if on {
             k1 * delta + mesh.damping * ddelta
