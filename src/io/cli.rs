@@ -503,22 +503,8 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
 
 fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     let study = args.study.load()?;
-    let from = args.from.unwrap_or(study.sweep.speed_min_rpm);
-    let to = args.to.unwrap_or(study.sweep.speed_max_rpm);
-    let step = args.step.unwrap_or(study.sweep.speed_step_rpm);
-    check_speed("--from", from)?;
-    check_speed("--to", to)?;
-    if !(step.is_finite() && step >= 1.0) {
-        anyhow::bail!(
-            "--step = {step} rpm is outside the allowed range [1, {}] rpm",
-            to - from
-        );
-    }
-    if to < from {
-        anyhow::bail!("--to = {to} rpm must not be below --from = {from} rpm");
-    }
+    let speeds = speed_range(&study, args.from, args.to, args.step)?;
     let designs = prepare_designs(&study, &args.pair)?;
-    let speeds = speed_grid(from, to, step);
     let total = speeds.len() * designs.len();
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(total as u64)

@@ -12,7 +12,7 @@ use nalgebra::Complex;
 use super::modes::Modes;
 use super::newmark::SimError;
 use super::reduced::ReducedModel;
-use super::response::{Acc, History, RunSettings, RunStatus, SteadyState};
+use super::response::{check_speed, History, RunSettings, RunStatus, SteadyState, Window};
 use crate::sim::floquet::multipliers;
 
 /// Floquet analysis at one speed.
@@ -34,18 +34,6 @@ impl FloquetResult {
     pub fn unstable(&self) -> bool {
         self.max_modulus() > 1.0
     }
-}
-
-fn check_speed(speed_rpm: f64) -> Result<(), SimError> {
-    if !(speed_rpm.is_finite() && (1.0..=1e6).contains(&speed_rpm)) {
-        return Err(SimError::OutOfRange {
-            field: "speed_rpm",
-            value: speed_rpm,
-            min: 1.0,
-            max: 1e6,
-        });
-    }
-    Ok(())
 }
 
 /// Time step and steps per mesh period at `speed_rpm`.
@@ -91,9 +79,7 @@ pub fn periodic_steady_state(
     let mu = multipliers(&phi)?;
     let max_mu = mu.first().map_or(0.0, |m| m.norm());
     let mut fy = red.modal_deflection(&z);
-    let mut force = Acc::new();
-    let mut acc = [[Acc::new(); 2]; 4];
-    let mut sep = 0;
+    let mut w = Window::new();
     let mut h = record.then(History::default);
     for i in 0..steps {
         let i1 = (i + 1) % steps;
@@ -106,12 +92,7 @@ pub fn periodic_steady_state(
                 dof: 0,
             });
         }
-        force.push(s.force);
-        sep += usize::from(s.force < 0.0);
-        for (p, ap) in a.iter().enumerate() {
-            acc[p][0].push(ap[0]);
-            acc[p][1].push(ap[1]);
-        }
+        w.push(s.force, s.force < 0.0, a);
         if let Some(h) = h.as_mut() {
             h.t.push(dt * (i + 1) as f64);
             h.delta.push(s.delta);
@@ -135,10 +116,10 @@ pub fn periodic_steady_state(
             steps_per_period: steps,
             periods: 1,
             window_periods: 1,
-            mean_force: force.mean(),
-            dmf: force.amplitude(),
-            accel: acc.map(|a| a.map(|x| x.amplitude())),
-            separated_steps: sep,
+            mean_force: w.force.mean(),
+            dmf: w.force.amplitude(),
+            accel: w.accel.map(|a| a.map(|x| x.amplitude())),
+            separated_steps: w.separated,
             window_steps: steps,
             max_multiplier: Some(max_mu),
         },

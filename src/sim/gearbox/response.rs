@@ -205,6 +205,55 @@ impl Acc {
     }
 }
 
+/// Running statistics of a measured window: mesh force, the eight housing accelerations, and
+/// the samples at which the teeth had separated.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Window {
+    pub(crate) force: Acc,
+    pub(crate) accel: [[Acc; 2]; 4],
+    pub(crate) separated: usize,
+}
+
+impl Window {
+    pub(crate) fn new() -> Self {
+        Self {
+            force: Acc::new(),
+            accel: [[Acc::new(); 2]; 4],
+            separated: 0,
+        }
+    }
+
+    /// Adds one sample: mesh force `f`, teeth apart or not, accelerations at M1…M4 (x, y).
+    #[inline]
+    pub(crate) fn push(&mut self, f: f64, separated: bool, accel: [[f64; 2]; 4]) {
+        self.force.push(f);
+        self.separated += usize::from(separated);
+        for (w, a) in self.accel.iter_mut().zip(accel) {
+            w[0].push(a[0]);
+            w[1].push(a[1]);
+        }
+    }
+}
+
+/// The accelerations at the measurement DOFs of a full-model state.
+#[inline]
+pub(crate) fn measured(mdofs: &[[usize; 2]; 4], a: &[f64]) -> [[f64; 2]; 4] {
+    mdofs.map(|d| [a[d[0]], a[d[1]]])
+}
+
+/// The speed a run may have, rpm.
+pub(crate) fn check_speed(speed_rpm: f64) -> Result<(), SimError> {
+    if !(speed_rpm.is_finite() && (1.0..=1e6).contains(&speed_rpm)) {
+        return Err(SimError::OutOfRange {
+            field: "speed_rpm",
+            value: speed_rpm,
+            min: 1.0,
+            max: 1e6,
+        });
+    }
+    Ok(())
+}
+
 /// The sampled signals of the recorded window.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct History {
@@ -258,14 +307,7 @@ pub fn steady_state(
     settings: &RunSettings,
     record: bool,
 ) -> Result<(SteadyState, Option<History>), SimError> {
-    if !(speed_rpm.is_finite() && (1.0..=1e6).contains(&speed_rpm)) {
-        return Err(SimError::OutOfRange {
-            field: "speed_rpm",
-            value: speed_rpm,
-            min: 1.0,
-            max: 1e6,
-        });
-    }
+    check_speed(speed_rpm)?;
     if !(8..=100_000).contains(&settings.steps_per_period) {
         return Err(SimError::OutOfRange {
             field: "steps_per_period",
@@ -298,17 +340,10 @@ pub fn steady_state(
     let mut growing = 0;
     for b in 0..max_blocks {
         let mut h = record.then(History::default);
-        let mut force = Acc::new();
-        let mut acc = [[Acc::new(); 2]; 4];
-        let mut sep = 0;
+        let mut w = Window::new();
         for _ in 0..block * steps {
             let out = nm.step(&mut state)?;
-            force.push(out.force);
-            sep += usize::from(out.separated);
-            for (p, d) in mdofs.iter().enumerate() {
-                acc[p][0].push(state.a[d[0]]);
-                acc[p][1].push(state.a[d[1]]);
-            }
+            w.push(out.force, out.separated, measured(&mdofs, &state.a));
             if let Some(h) = h.as_mut() {
                 h.t.push(state.t);
                 h.delta.push(out.delta);
@@ -321,17 +356,17 @@ pub fn steady_state(
             }
         }
         blocks_run = b + 1;
-        let dmf = force.amplitude();
+        let dmf = w.force.amplitude();
         last = Some(SteadyState {
             speed_rpm,
             status: RunStatus::NotConverged,
             steps_per_period: steps,
             periods: blocks_run * block,
             window_periods: block,
-            mean_force: force.mean(),
+            mean_force: w.force.mean(),
             dmf,
-            accel: acc.map(|a| a.map(|x| x.amplitude())),
-            separated_steps: sep,
+            accel: w.accel.map(|a| a.map(|x| x.amplitude())),
+            separated_steps: w.separated,
             window_steps: block * steps,
             max_multiplier: None,
         });
@@ -400,23 +435,14 @@ pub fn fixed_time_run(
         nm.step(&mut state)?;
     }
     let mdofs = model.measurement_dofs;
-    let mut windows = Vec::new();
-    for _ in 0..2 {
-        let mut force = Acc::new();
-        let mut acc = [[Acc::new(); 2]; 4];
-        let mut sep = 0;
+    let mut windows = [Window::new(); 2];
+    for w in &mut windows {
         for _ in 0..window * steps {
             let out = nm.step(&mut state)?;
-            force.push(out.force);
-            sep += usize::from(out.separated);
-            for (p, d) in mdofs.iter().enumerate() {
-                acc[p][0].push(state.a[d[0]]);
-                acc[p][1].push(state.a[d[1]]);
-            }
+            w.push(out.force, out.separated, measured(&mdofs, &state.a));
         }
-        windows.push((force, acc, sep));
     }
-    let (a, b) = (windows[0].0.amplitude(), windows[1].0.amplitude());
+    let (a, b) = (windows[0].force.amplitude(), windows[1].force.amplitude());
     let rel = |x: f64, y: f64| (x - y).abs() <= settings.tolerance * y.abs().max(1e-9);
     let status = if rel(a.rms, b.rms) && rel(a.pp, b.pp) {
         RunStatus::Converged
@@ -425,7 +451,11 @@ pub fn fixed_time_run(
     } else {
         RunStatus::NotConverged
     };
-    let (force, acc, sep) = windows[1];
+    let Window {
+        force,
+        accel: acc,
+        separated: sep,
+    } = windows[1];
     Ok(SteadyState {
         speed_rpm,
         status,
