@@ -130,12 +130,9 @@ pub struct RunArgs {
     pub out: Option<PathBuf>,
 }
 
-/// `hcr-explorer stability`.
+/// The pairs and the speed range of `sweep` and `stability`.
 #[derive(Debug, clap::Args)]
-pub struct StabilityArgs {
-    /// Study and model options.
-    #[command(flatten)]
-    pub study: StudyArgs,
+pub struct RangeArgs {
     /// Only these pairs (repeat the option; default: every pair of the study).
     #[arg(long)]
     pub pair: Vec<String>,
@@ -148,6 +145,17 @@ pub struct StabilityArgs {
     /// Speed step, rpm (default: the study's, 100).
     #[arg(long)]
     pub step: Option<f64>,
+}
+
+/// `hcr-explorer stability`.
+#[derive(Debug, clap::Args)]
+pub struct StabilityArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Pairs and speeds.
+    #[command(flatten)]
+    pub range: RangeArgs,
     /// Smallest mesh damping ratio ζ_m.
     #[arg(long, default_value_t = 0.0)]
     pub zeta_min: f64,
@@ -168,18 +176,9 @@ pub struct SweepArgs {
     /// Study and model options.
     #[command(flatten)]
     pub study: StudyArgs,
-    /// Only these pairs (repeat the option; default: every pair of the study).
-    #[arg(long)]
-    pub pair: Vec<String>,
-    /// Lowest speed, rpm (default: the study's, 1,000).
-    #[arg(long)]
-    pub from: Option<f64>,
-    /// Highest speed, rpm (default: the study's, 15,000).
-    #[arg(long)]
-    pub to: Option<f64>,
-    /// Speed step, rpm (default: the study's, 100).
-    #[arg(long)]
-    pub step: Option<f64>,
+    /// Pairs and speeds.
+    #[command(flatten)]
+    pub range: RangeArgs,
     /// Folder for sweep.csv and the PNG plots (created if missing).
     #[arg(long, value_name = "DIR", default_value = "sweep-output")]
     pub out_dir: PathBuf,
@@ -503,8 +502,9 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
 
 fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     let study = args.study.load()?;
-    let speeds = speed_range(&study, args.from, args.to, args.step)?;
-    let designs = prepare_designs(&study, &args.pair)?;
+    let r = &args.range;
+    let speeds = speed_range(&study, r.from, r.to, r.step)?;
+    let designs = prepare_designs(&study, &args.range.pair)?;
     let total = speeds.len() * designs.len();
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
         indicatif::ProgressBar::new(total as u64)
@@ -576,7 +576,8 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
     use crate::io::stability_report::{stability_csv, stability_png};
     use crate::sim::gearbox::stability::stability_chart;
     let study = args.study.load()?;
-    let speeds = speed_range(&study, args.from, args.to, args.step)?;
+    let r = &args.range;
+    let speeds = speed_range(&study, r.from, r.to, r.step)?;
     if speeds.len() < 2 {
         anyhow::bail!(
             "the speed range gives {} speed(s); a map needs at least 2",
@@ -611,10 +612,11 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
             }
         })
         .collect();
-    let pairs: Vec<&crate::io::config::NamedPair> = if args.pair.is_empty() {
+    let pairs: Vec<&crate::io::config::NamedPair> = if args.range.pair.is_empty() {
         study.pairs.iter().collect()
     } else {
-        args.pair
+        args.range
+            .pair
             .iter()
             .map(|n| study.pair(n).with_context(|| unknown_pair(&study, n)))
             .collect::<anyhow::Result<_>>()?
