@@ -265,24 +265,6 @@ impl BlockBasis {
             .collect()
     }
 
-    /// A vector u in block coordinates, W⁻¹ u.
-    pub fn vector(&self, u: &[f64]) -> Vec<f64> {
-        self.to_block(u)
-    }
-
-    /// The time derivative in block coordinates without the parametric term: B z.
-    pub fn apply_b(&self, z: &[f64], out: &mut [f64]) {
-        let p = self.pairs.len();
-        for (j, l) in self.pairs.iter().enumerate() {
-            let x = Complex::new(z[2 * j], z[2 * j + 1]) * l;
-            out[2 * j] = x.re;
-            out[2 * j + 1] = x.im;
-        }
-        for (k, l) in self.reals.iter().enumerate() {
-            out[2 * p + k] = l * z[2 * p + k];
-        }
-    }
-
     /// Bᵀ c for a row c acting on block coordinates (so that c·(B z) = (Bᵀc)·z).
     pub fn apply_bt(&self, c: &[f64]) -> Vec<f64> {
         let conj: Vec<Complex<f64>> = self.pairs.iter().map(|l| l.conj()).collect();
@@ -345,13 +327,6 @@ pub struct Stepper<'b> {
     gamma: f64,
     /// f̂ᵀ c₀.
     fc0: f64,
-}
-
-/// One step's outputs.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepOut {
-    /// fᵀy at the step's end.
-    pub fy: f64,
 }
 
 impl<'b> Stepper<'b> {

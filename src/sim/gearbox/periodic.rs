@@ -94,14 +94,7 @@ pub fn periodic_steady_state(
         }
         w.push(s.force, s.force < 0.0, a);
         if let Some(h) = h.as_mut() {
-            h.t.push(dt * (i + 1) as f64);
-            h.delta.push(s.delta);
-            h.stiffness.push(s.stiffness);
-            h.force.push(s.force);
-            for (p, ap) in a.iter().enumerate() {
-                h.accel[p][0].push(ap[0]);
-                h.accel[p][1].push(ap[1]);
-            }
+            h.push(dt * (i + 1) as f64, s.delta, s.stiffness, s.force, a);
         }
     }
     let status = if max_mu > 1.0 {
@@ -149,14 +142,8 @@ pub fn reduced_transient(
             fy = stepper.step(&mut z, fy, kappa[i], kappa[i1], true)?;
             let s = red.sample(&z, fy, k[i1]);
             let a = red.accelerations(&z, fy, kappa[i1]);
-            h.t.push(dt * (p * steps + i + 1) as f64);
-            h.delta.push(s.delta);
-            h.stiffness.push(s.stiffness);
-            h.force.push(s.force);
-            for (q, aq) in a.iter().enumerate() {
-                h.accel[q][0].push(aq[0]);
-                h.accel[q][1].push(aq[1]);
-            }
+            let t = dt * (p * steps + i + 1) as f64;
+            h.push(t, s.delta, s.stiffness, s.force, a);
         }
     }
     Ok(h)

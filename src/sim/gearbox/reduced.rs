@@ -291,12 +291,3 @@ impl ReducedModel {
         self.basis.f().iter().zip(z).map(|(a, b)| a * b).sum()
     }
 }
-
-/// Highest natural frequency of the model's elastic modes, Hz.
-pub fn highest_frequency(modes: &Modes) -> f64 {
-    modes
-        .elastic
-        .iter()
-        .map(|m| m.frequency_hz)
-        .fold(0.0, f64::max)
-}

@@ -269,6 +269,20 @@ pub struct History {
     pub accel: [[Vec<f64>; 2]; 4],
 }
 
+impl History {
+    /// Appends one sample: time, deflection, stiffness, force, accelerations at M1…M4 (x, y).
+    pub(crate) fn push(&mut self, t: f64, delta: f64, k: f64, force: f64, a: [[f64; 2]; 4]) {
+        self.t.push(t);
+        self.delta.push(delta);
+        self.stiffness.push(k);
+        self.force.push(force);
+        for (h, a) in self.accel.iter_mut().zip(a) {
+            h[0].push(a[0]);
+            h[1].push(a[1]);
+        }
+    }
+}
+
 /// The measured steady state at one speed.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SteadyState {
@@ -345,14 +359,8 @@ pub fn steady_state(
             let out = nm.step(&mut state)?;
             w.push(out.force, out.separated, measured(&mdofs, &state.a));
             if let Some(h) = h.as_mut() {
-                h.t.push(state.t);
-                h.delta.push(out.delta);
-                h.stiffness.push(out.stiffness);
-                h.force.push(out.force);
-                for (p, d) in mdofs.iter().enumerate() {
-                    h.accel[p][0].push(state.a[d[0]]);
-                    h.accel[p][1].push(state.a[d[1]]);
-                }
+                let a = measured(&mdofs, &state.a);
+                h.push(state.t, out.delta, out.stiffness, out.force, a);
             }
         }
         blocks_run = b + 1;
