@@ -1,62 +1,92 @@
-//! Frame time of the explorer rendered offscreen at 1280×800 (the software adapter in CI),
-//! with the simulation running, and the time from a design change to the first frame of the
-//! new run. Prints a table; see the README for the numbers measured.
+//! Frame time of the explorer rendered offscreen at 1280×800 (the software adapter in CI) with
+//! the simulation running, drawn as the window draws on this adapter; the same with a speed
+//! sweep running in the background; the cost of feathering measured side by side (alternate
+//! frames with and without); and the time from a slider release to the first frame of the new
+//! run and to the new steady-state table. Prints a table; see the README for the numbers.
+//!
+//! `FRAMES=N` sets the frames per measurement (default 300).
 
 use std::time::{Duration, Instant};
 
+use hcr_explorer::app::gfx::interactive_feathering;
 use hcr_explorer::app::headless::Headless;
 use hcr_explorer::app::{App, Intent};
 use hcr_explorer::io::config::Study;
 
+/// Draws one frame and waits for the GPU, so that the time is the frame's, not the submission's.
+fn timed_frame(h: &mut Headless) -> f64 {
+    let t0 = Instant::now();
+    h.frame();
+    let _ = h.gpu.device.poll(wgpu::PollType::Wait {
+        submission_index: None,
+        timeout: None,
+    });
+    t0.elapsed().as_secs_f64() * 1e3
+}
+
+/// Median and 95th percentile, ms.
+fn stats(mut v: Vec<f64>) -> (f64, f64) {
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() as f64 * q) as usize).min(v.len() - 1)];
+    (at(0.5), at(0.95))
+}
+
 fn main() -> anyhow::Result<()> {
+    let frames: usize = std::env::var("FRAMES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(300);
     let app = App::new(Study::embedded_default()?, Some("HCR"), 3000.0, None)?;
     let mut h = Headless::new(app, 1280, 800)?;
-    // As the window draws: the 3D view at the window's render scale for this adapter.
-    let scale = hcr_explorer::app::window::window_view_scale(&h.gpu);
-    h.set_view_scale(scale);
+    let feathering = interactive_feathering(&h.gpu);
+    h.set_feathering(feathering);
     println!(
-        "adapter: {}, MSAA {}×, 3D view at {scale} of the panel's pixels",
+        "adapter: {}, MSAA {}×, feathering {} (as the window on this adapter)",
         h.gpu.adapter_name(),
-        h.samples()
+        h.samples(),
+        if feathering { "on" } else { "off" }
     );
     h.settle(Duration::from_millis(500), Duration::from_secs(120));
-    if std::env::var("PAUSE").is_ok() {
-        h.app.apply(Intent::SetRunning(false));
-    }
-    let mut times = Vec::new();
-    let mut scene_times = Vec::new();
-    for _ in 0..120 {
-        let t0 = Instant::now();
-        if let (Some(pair), Some(frame)) = (&h.app.last_valid, &h.app.frame) {
-            let s = Instant::now();
-            let _ = hcr_explorer::scene::build(
-                pair,
-                frame,
-                300.0,
-                [&h.app.bearing_positions[0], &h.app.bearing_positions[1]],
-            );
-            scene_times.push(s.elapsed().as_secs_f64());
+
+    let times: Vec<f64> = (0..frames).map(|_| timed_frame(&mut h)).collect();
+    let (m, p95) = stats(times);
+    println!("frame time at 1280×800, simulation running: median {m:.1} ms, p95 {p95:.1} ms");
+
+    // Feathering on and off on alternate frames: one run, the same conditions for both.
+    let (mut on, mut off) = (Vec::new(), Vec::new());
+    for k in 0..frames {
+        h.set_feathering(k % 2 == 0);
+        let t = timed_frame(&mut h);
+        if k % 2 == 0 {
+            on.push(t)
+        } else {
+            off.push(t)
         }
-        h.frame();
-        // Wait for the GPU so that the time is the frame's, not the submission's.
-        let _ = h.gpu.device.poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        });
-        times.push(t0.elapsed().as_secs_f64());
     }
-    let stats = |v: &mut Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        (
-            v[v.len() / 2] * 1e3,
-            v[(v.len() * 95 / 100).min(v.len() - 1)] * 1e3,
-        )
-    };
-    let (m, p95) = stats(&mut times);
-    let (sm, _) = stats(&mut scene_times);
+    h.set_feathering(feathering);
+    let ((mon, _), (moff, _)) = (stats(on), stats(off));
     println!(
-        "frame time at 1280×800: median {m:.1} ms, p95 {p95:.1} ms (scene build {sm:.2} ms of it)"
+        "alternate frames: feathering on median {mon:.1} ms, off {moff:.1} ms (ratio {:.2})",
+        mon / moff
     );
+
+    // A sweep in the background (workers on both cores) while frames are drawn.
+    h.app.apply(Intent::StartSweep);
+    let start = Instant::now();
+    let mut during = Vec::new();
+    while h.app.sweep.running && start.elapsed() < Duration::from_secs(120) {
+        during.push(timed_frame(&mut h));
+    }
+    if !during.is_empty() {
+        let (dm, dp95) = stats(during.clone());
+        let worst = during.iter().copied().fold(0.0, f64::max);
+        println!(
+            "during the sweep ({:.1} s, {} frames): median {dm:.1} ms, p95 {dp95:.1} ms, max {worst:.1} ms",
+            start.elapsed().as_secs_f64(),
+            during.len()
+        );
+    }
+
     // Slider release: a new pressure angle, then frames until the first frame of the new run.
     h.app.params.pressure_angle_deg = 19.0;
     h.app.revalidate();
@@ -77,10 +107,9 @@ fn main() -> anyhow::Result<()> {
         "slider release to the first frame of the new run: {:.0} ms",
         t0.elapsed().as_secs_f64() * 1e3
     );
-    let t1 = Instant::now();
-    while h.app.stats.iter().any(Option::is_none) && t1.elapsed() < Duration::from_secs(120) {
+    while h.app.stats.iter().any(Option::is_none) && t0.elapsed() < Duration::from_secs(120) {
         h.frame();
-        std::thread::sleep(Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(5));
     }
     println!(
         "slider release to the new steady-state table: {:.0} ms",

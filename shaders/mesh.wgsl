@@ -1,13 +1,10 @@
-// Lit, depth-tested triangles: a key light, a fill from below and a rim of specular.
+// Lit, depth-tested, opaque triangles: a key light, a fill from below and a rim of specular.
+// Only front faces reach this stage (back faces are culled), so the normal faces the camera.
 
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
-    var n = normalize(in.normal);
+    let n = normalize(in.normal);
     let to_eye = normalize(u.eye.xyz - in.world);
-    // Two-sided: light the face turned towards the camera.
-    if (dot(n, to_eye) < 0.0) {
-        n = -n;
-    }
     let l = normalize(u.light_dir.xyz);
     let diffuse = max(dot(n, l), 0.0);
     let fill = 0.25 * max(dot(n, -l), 0.0);

@@ -124,6 +124,10 @@ pub mod colors {
     pub const LOA: Vec4 = Vec4::new(0.1, 0.1, 0.1, 1.0);
 }
 
+/// Points per flank of the gears in the 3D view ([`gear_outline`]'s `teeth_detail`): enough for
+/// a smooth involute when zoomed onto the mesh, few enough for a software rasteriser.
+pub const GEAR_DETAIL: usize = 8;
+
 /// The gear outline (closed polygon, counter-clockwise) of gear `g` in its own frame, rotated
 /// by `angle`, m. `teeth_detail` points per flank.
 pub fn gear_outline(
@@ -205,6 +209,18 @@ pub fn build(
                 s.quad(p00, p01, p11, p10, colors::SHAFT);
             }
         }
+        // End caps, so that the tube is a closed solid (only outsides are drawn).
+        for (i, outward_z) in [(0, false), (nodes.len() - 1, true)] {
+            let centre = (0..ring).map(|k| at(i, k).0).sum::<Vec3>() / ring as f32;
+            for k in 0..ring {
+                let (a, b) = (at(i, k).0, at(i, k + 1).0);
+                if outward_z {
+                    s.tri(centre, a, b, colors::SHAFT);
+                } else {
+                    s.tri(centre, b, a, colors::SHAFT);
+                }
+            }
+        }
         // Gear at the middle node along z (the gearbox's reference position).
         let mid = nodes.len() / 2;
         gear_z[sh] = nodes[mid] as f32;
@@ -246,7 +262,7 @@ pub fn build(
             - std::f64::consts::FRAC_PI_2,
     ];
     for member in 0..2 {
-        let outline = gear_outline(pair, member, theta[member], 12);
+        let outline = gear_outline(pair, member, theta[member], GEAR_DETAIL);
         let xy = frame.shaft_xy[member]
             .get(frame.node_z[member].len() / 2)
             .copied()
@@ -263,13 +279,43 @@ pub fn build(
         let n = outline.len();
         let p =
             |i: usize, z: f32| c + Vec3::new(outline[i % n][0] as f32, outline[i % n][1] as f32, z);
-        let hub = c + Vec3::new(0.0, 0.0, 0.0);
         for i in 0..n {
-            // Side wall.
+            // Side wall (outward: the outline runs counter-clockwise).
             s.quad(p(i, z0), p(i + 1, z0), p(i + 1, z1f), p(i, z1f), color);
-            // Faces (fan from the centre; the outline is star-shaped).
-            s.tri(hub + Vec3::Z * z1f, p(i, z1f), p(i + 1, z1f), face);
-            s.tri(hub + Vec3::Z * z0, p(i + 1, z0), p(i, z0), face);
+        }
+        // Faces: each tooth fanned from a point on its centreline inside the root circle, the
+        // root gaps and the inner polygon of those points fanned from the centre. Short
+        // triangles, no slivers from the centre to every outline point: a tiled (software)
+        // rasteriser visits each block of pixels a few times instead of dozens.
+        let teeth = pair.gears[member].teeth as usize;
+        let per = n / teeth.max(1);
+        let r_in = 0.85 * pair.gears[member].root_radius as f32;
+        let inner: Vec<Vec3> = (0..teeth)
+            .map(|k| {
+                let (first, last) = (outline[k * per], outline[k * per + per - 1]);
+                let mid = glam::Vec2::new((first[0] + last[0]) as f32, (first[1] + last[1]) as f32);
+                c + (mid.normalize_or_zero() * r_in).extend(0.0)
+            })
+            .collect();
+        for (z, front) in [(z1f, true), (z0, false)] {
+            let at = Vec3::Z * z;
+            let mut tri = |a: Vec3, b: Vec3, cc: Vec3| {
+                if front {
+                    s.tri(a, b, cc, face);
+                } else {
+                    s.tri(a, cc, b, face);
+                }
+            };
+            for k in 0..teeth {
+                let (ck, ck1) = (inner[k] + at, inner[(k + 1) % teeth] + at);
+                for i in k * per..k * per + per - 1 {
+                    tri(ck, p(i, z), p(i + 1, z));
+                }
+                let (last, next) = (p(k * per + per - 1, z), p((k + 1) * per, z));
+                tri(ck, last, next);
+                tri(ck, next, ck1);
+                tri(c + at, ck, ck1);
+            }
         }
     }
     // Line of action at the gear plane: T₁ = r_b1 (cos α_w, −sin α_w), n = (sin α_w, cos α_w).

@@ -200,13 +200,14 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
     let px = h.pixels().unwrap();
     let w = 1280;
     // The 3D view (right of the 330-point panel, above the 330-point plots) holds the pinion
-    // (orange), the gear (blue) and the dark line of action; the panels are egui's dark grey.
+    // (orange), the gear (blue) and the dark line of action on the light panel colour, which is
+    // also the view's background (egui's light theme).
     let view = (340, 10, 1270, 460);
     // Hues, not exact shades: orange is r > g > b with r well above b; blue has b well above r.
     let orange = |p: [u8; 4]| p[0] > p[1] && p[1] > p[2] && i32::from(p[0]) - i32::from(p[2]) > 60;
     let blue = |p: [u8; 4]| i32::from(p[2]) - i32::from(p[0]) > 40 && p[2] > p[1];
     let dark = |p: [u8; 4]| p[0] < 60 && p[1] < 60 && p[2] < 60;
-    let light_bg = |p: [u8; 4]| p[0] > 220 && p[1] > 220 && p[2] > 225;
+    let light_bg = |p: [u8; 4]| p[0] > 235 && p[1] > 235 && p[2] > 235;
     assert!(share(&px, w, view, orange) > 0.02, "pinion missing");
     assert!(share(&px, w, view, blue) > 0.05, "gear missing");
     assert!(share(&px, w, view, light_bg) > 0.2, "background missing");
@@ -214,14 +215,19 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
         share(&px, w, view, dark) > 0.001,
         "line of action and outlines missing"
     );
-    // Teeth: along a circle through the gear's tooth band the colour alternates between gear
-    // and background many times (z₂ = 61 teeth, about half of them in view).
+    // The parameter panel: mostly the light panel colour, with dark text on it.
     let panel = (0, 0, 320, 790);
-    let panel_dark = |p: [u8; 4]| p[0] < 70 && p[1] < 70 && p[2] < 70;
     assert!(
-        share(&px, w, panel, panel_dark) > 0.5,
-        "the parameter panel is drawn"
+        share(&px, w, panel, light_bg) > 0.6,
+        "the parameter panel's background"
     );
+    let text = |p: [u8; 4]| p[0] < 120 && p[1] < 120 && p[2] < 120;
+    assert!(
+        share(&px, w, panel, text) > 0.01,
+        "the parameter panel's text"
+    );
+    // Teeth: along a row through the gear's tooth band the colour alternates between gear
+    // and background many times (z₂ = 61 teeth, about half of them in view).
     let mut transitions = 0;
     let mut last = None;
     // Scan a row across the upper half of the gear, where teeth meet the background.
@@ -244,4 +250,139 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
         "no teeth on the gear outline ({transitions} transitions)"
     );
     assert!(h.samples() >= 1);
+}
+
+#[test]
+fn culling_back_faces_hides_nothing_that_is_seen_from_any_side() {
+    // The 3D view draws only front faces (half the pixels to shade on a software rasteriser).
+    // That is right only if every solid is closed and wound outwards: then a picture drawn
+    // with both faces is the same picture. Compared from the front, from behind and from below.
+    let mut h = match Headless::new(app("HCR"), 640, 480) {
+        Ok(h) => h,
+        Err(e) => {
+            panic!("this test needs a graphics adapter (CI installs mesa-vulkan-drivers): {e:#}")
+        }
+    };
+    assert!(
+        h.settle(Duration::from_millis(300), Duration::from_secs(240)),
+        "steady state never arrived"
+    );
+    h.app.apply(Intent::SetRunning(false));
+    for _ in 0..5 {
+        h.frame();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let framing = h.app.camera.expect("the first frame places the camera");
+    let views = [
+        ("front", framing),
+        (
+            "behind",
+            hcr_explorer::render::OrbitCamera {
+                yaw: framing.yaw + 3.0,
+                ..framing
+            },
+        ),
+        (
+            "below",
+            hcr_explorer::render::OrbitCamera {
+                pitch: -1.2,
+                ..framing
+            },
+        ),
+    ];
+    // The 3D view of a 640 × 480 window: right of the 330-point panel, above the plots.
+    let view = (334, 4, 636, 146);
+    for (name, cam) in views {
+        let mut picture = |faces| {
+            h.set_faces(faces);
+            h.app.camera = Some(cam);
+            h.pixels().unwrap()
+        };
+        let front = picture(hcr_explorer::render::Faces::Front);
+        let both = picture(hcr_explorer::render::Faces::Both);
+        let again = picture(hcr_explorer::render::Faces::Front);
+        assert_eq!(front, again, "{name}: the paused scene is not still");
+        let differs = |p: [u8; 4], q: [u8; 4]| (0..3).any(|c| p[c].abs_diff(q[c]) > 8);
+        let (x0, y0, x1, y1) = view;
+        let mut n = 0;
+        let mut bad = 0;
+        let mut solid = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = 4 * (y * 640 + x) as usize;
+                let p = [front[i], front[i + 1], front[i + 2], 255];
+                let q = [both[i], both[i + 1], both[i + 2], 255];
+                n += 1;
+                bad += usize::from(differs(p, q));
+                solid += usize::from(p[0] < 235 || p[1] < 235 || p[2] < 235);
+            }
+        }
+        assert!(
+            solid as f64 > 0.05 * n as f64,
+            "{name}: the view shows the gearbox ({solid} of {n})"
+        );
+        assert!(
+            (bad as f64) < 0.002 * n as f64,
+            "{name}: {bad} of {n} pixels change when back faces are drawn too"
+        );
+    }
+}
+
+#[test]
+fn each_gear_face_covers_its_outline_exactly_once() {
+    // The faces are fans per tooth plus the root gaps and an inner polygon: every triangle
+    // must face +z (front) and their areas must add up to the outline's shoelace area, with no
+    // triangle folded over another (a fold would add area).
+    let a = app("HCR");
+    let pair = a.last_valid.clone().unwrap();
+    let nodes: Vec<f64> = (0..=12).map(|i| f64::from(i) * 0.025).collect();
+    let frame = hcr_explorer::runner::Frame {
+        run_id: 1,
+        t: 0.0,
+        pinion_angle: 0.3,
+        shaft_xy: [vec![[0.0, 0.0]; nodes.len()], vec![[0.0, 0.0]; nodes.len()]],
+        node_z: [nodes.clone(), nodes.clone()],
+        gear_twist: [0.0, 0.0],
+        mesh_force: 0.0,
+        contacts: vec![],
+    };
+    let scene = hcr_explorer::scene::build(&pair, &frame, 1.0, [&[0.05, 0.25], &[0.05, 0.25]]);
+    let front_z = nodes[nodes.len() / 2] as f32 + pair.spec.face_width as f32 / 2.0;
+    for (member, base) in [
+        (0, hcr_explorer::scene::colors::PINION),
+        (1, hcr_explorer::scene::colors::GEAR),
+    ] {
+        let face = [base.x * 0.92, base.y * 0.92, base.z * 0.92, 1.0];
+        let mut area = 0.0f64;
+        let mut count = 0;
+        for t in scene.triangles.chunks(3) {
+            let on_front = t.iter().all(|v| (v.position[2] - front_z).abs() < 1e-6);
+            if t[0].color != face || !on_front {
+                continue;
+            }
+            let [a, b, c] = [t[0].position, t[1].position, t[2].position];
+            let cross = f64::from((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
+            assert!(
+                cross > -1e-12,
+                "gear {member}: a front-face triangle faces backwards"
+            );
+            area += cross / 2.0;
+            count += 1;
+        }
+        let outline =
+            hcr_explorer::scene::gear_outline(&pair, member, 0.0, hcr_explorer::scene::GEAR_DETAIL);
+        let n = outline.len();
+        let shoelace: f64 = (0..n)
+            .map(|i| {
+                let (p, q) = (outline[i], outline[(i + 1) % n]);
+                p[0] * q[1] - q[0] * p[1]
+            })
+            .sum::<f64>()
+            / 2.0;
+        assert!(count > 0, "gear {member}: no front face");
+        assert!(
+            ((area - shoelace) / shoelace).abs() < 1e-4,
+            "gear {member}: faces cover {area:e} m², the outline {shoelace:e} m²"
+        );
+    }
 }

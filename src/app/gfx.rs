@@ -1,5 +1,11 @@
-//! One frame of the explorer: lay out the panels, draw the 3D view into its texture, paint the
-//! panels over the target. The window and the headless screenshot both call [`FrameRenderer::frame`].
+//! One frame of the explorer: lay out the panels, then one render pass on the target: cleared to
+//! the panels' colour, the 3D view drawn in its viewport, the panels painted around and over it.
+//! The window and the headless screenshot both call [`FrameRenderer::frame`].
+//!
+//! A software rasteriser (lavapipe, llvmpipe: the CI machines, remote desktops) pays for every
+//! pixel every shape covers, so the frame covers each pixel about once: no panel or plot
+//! backgrounds (the clear colour is theirs), no intermediate texture for the 3D view, back faces
+//! culled.
 
 use egui::{Color32, RichText, Sense};
 
@@ -7,19 +13,18 @@ use super::panels::{live_ui, params_ui, stats_ui, sweep_ui, tvms_ui};
 use super::{App, Intent};
 use crate::render::{Gpu, OrbitCamera, SceneRenderer};
 
-/// The egui renderer, the scene renderer and the 3D view's egui texture.
+/// The egui renderer and the scene renderer, both drawing into one pass.
 pub struct FrameRenderer {
     egui: egui_wgpu::Renderer,
     scene: SceneRenderer,
-    view_texture: Option<egui::TextureId>,
-    view_size: [u32; 2],
-    view_scale: f32,
+    format: wgpu::TextureFormat,
+    feathering: bool,
 }
 
 impl std::fmt::Debug for FrameRenderer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("FrameRenderer")
-            .field("view_size", &self.view_size)
+            .field("format", &self.format)
             .finish_non_exhaustive()
     }
 }
@@ -35,6 +40,25 @@ pub struct FrameOutput {
     pub repaint_after: Option<std::time::Duration>,
 }
 
+/// The egui context of the explorer: the light theme, whatever the desktop's (figures for
+/// reports are printed on white, and a light room projects it better).
+pub fn context() -> egui::Context {
+    let ctx = egui::Context::default();
+    ctx.set_theme(egui::Theme::Light);
+    ctx
+}
+
+/// Whether the window feathers the panels' edges on `gpu`: not on a software rasteriser
+/// (about 4 ms of its ~30 ms frame at 1280 × 800 on 2 cores), yes on a GPU. `HCR_FEATHERING=1`
+/// or `=0` overrides.
+pub fn interactive_feathering(gpu: &Gpu) -> bool {
+    match std::env::var("HCR_FEATHERING").ok().as_deref() {
+        Some("1") => true,
+        Some("0") => false,
+        _ => !gpu.is_software(),
+    }
+}
+
 /// An 8-bit colour channel as a clear-colour channel (the targets are not sRGB: egui's gamma-space
 /// values are stored as they are).
 fn unit(c: u8) -> f64 {
@@ -44,24 +68,41 @@ fn unit(c: u8) -> f64 {
 impl FrameRenderer {
     /// Renderers for a target of `format`.
     pub fn new(gpu: &Gpu, format: wgpu::TextureFormat, predictable: bool) -> Self {
-        let options = if predictable {
+        Self::with_scene(gpu, format, predictable, SceneRenderer::new(gpu, format))
+    }
+
+    /// As [`Self::new`] with a given scene renderer (tests draw both faces with it).
+    pub fn with_scene(
+        gpu: &Gpu,
+        format: wgpu::TextureFormat,
+        predictable: bool,
+        scene: SceneRenderer,
+    ) -> Self {
+        let base = if predictable {
             egui_wgpu::RendererOptions::PREDICTABLE
         } else {
             egui_wgpu::RendererOptions::default()
         };
+        // The panels share the pass of the 3D view: same samples, a depth buffer they ignore.
+        let options = egui_wgpu::RendererOptions {
+            msaa_samples: scene.samples(),
+            depth_stencil_format: Some(crate::render::DEPTH_FORMAT),
+            ..base
+        };
         Self {
             egui: egui_wgpu::Renderer::new(&gpu.device, format, options),
-            scene: SceneRenderer::new(gpu),
-            view_texture: None,
-            view_size: [640, 400],
-            view_scale: 1.0,
+            scene,
+            format,
+            feathering: true,
         }
     }
 
-    /// Renders the 3D view at `scale` (0.25–1) of the panel's pixels, shown scaled up: on a
-    /// software adapter the window uses 0.7 (half the pixels to shade); screenshots use 1.
-    pub fn set_view_scale(&mut self, scale: f32) {
-        self.view_scale = scale.clamp(0.25, 1.0);
+    /// Anti-aliases the panels' shapes by feathering their edges (on by default; text is
+    /// anti-aliased either way). Feathering adds a fringe of thin triangles to every line and
+    /// shape edge, which a software rasteriser pays for: the window turns it off there
+    /// ([`interactive_feathering`]); PNG exports and screenshots keep it.
+    pub fn set_feathering(&mut self, on: bool) {
+        self.feathering = on;
     }
 
     /// MSAA samples of the 3D view.
@@ -84,12 +125,9 @@ impl FrameRenderer {
     ) -> FrameOutput {
         app.pump();
         let mut intents = Vec::new();
-        let view_texture = self.view_texture;
-        let view_scale = self.view_scale;
-        let mut want_view = self.view_size;
-        // Software rasterisers pay for every covered pixel: the target is cleared to the panel
-        // colour and the panels draw no background of their own (one full-screen layer less);
-        // the 3D view's image covers the central panel.
+        let mut view_rect = egui::Rect::NOTHING;
+        // The target is cleared to the panel colour and the panels draw no background of their
+        // own; the 3D view shares the colour as its background.
         let panel_fill = ctx.global_style().visuals.panel_fill;
         let bare = |m: f32| egui::Frame::NONE.inner_margin(m);
         let full = ctx.run_ui(raw_input, |ui| {
@@ -112,17 +150,8 @@ impl FrameRenderer {
             });
             egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
                 let avail = ui.available_size();
-                let px = ppp * view_scale;
-                want_view = [((avail.x * px) as u32).max(16), ((avail.y * px) as u32).max(16)];
                 let (rect, response) = ui.allocate_exact_size(avail, Sense::drag());
-                if let Some(tex) = view_texture {
-                    ui.painter().image(
-                        tex,
-                        rect,
-                        egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
-                        Color32::WHITE,
-                    );
-                }
+                view_rect = rect;
                 if let Some(cam) = app.camera.as_mut() {
                     if response.dragged() {
                         let d = response.drag_delta();
@@ -174,15 +203,23 @@ impl FrameRenderer {
                 app.camera = None;
             }
         }
-        self.view_size = want_view;
 
-        // The 3D view.
+        // The 3D view's viewport in pixels, inside the target.
+        let px = |v: f32, max: u32| ((v * ppp).round().max(0.0) as u32).min(max);
+        let (x0, y0) = (px(view_rect.min.x, size[0]), px(view_rect.min.y, size[1]));
+        let (x1, y1) = (px(view_rect.max.x, size[0]), px(view_rect.max.y, size[1]));
+        let viewport = [x0, y0, x1.saturating_sub(x0), y1.saturating_sub(y0)];
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("frame"),
             });
-        if let (Some(pair), Some(frame)) = (&app.last_valid, &app.frame) {
+        let mut draw_scene = false;
+        if let (Some(pair), Some(frame), true) = (
+            &app.last_valid,
+            &app.frame,
+            viewport[2] > 0 && viewport[3] > 0,
+        ) {
             let scene = crate::scene::build(
                 pair,
                 frame,
@@ -192,27 +229,16 @@ impl FrameRenderer {
             let cam = *app
                 .camera
                 .get_or_insert_with(|| OrbitCamera::framing(scene.bounds.0, scene.bounds.1));
-            let recreated = self
-                .scene
-                .render(gpu, &mut encoder, want_view, &scene, &cam);
-            if recreated || self.view_texture.is_none() {
-                if let Some(old) = self.view_texture.take() {
-                    self.egui.free_texture(&old);
-                }
-                if let Some(view) = self.scene.color_view() {
-                    self.view_texture = Some(self.egui.register_native_texture(
-                        &gpu.device,
-                        view,
-                        wgpu::FilterMode::Linear,
-                    ));
-                }
-            }
+            self.scene
+                .prepare(gpu, [viewport[2], viewport[3]], &scene, &cam);
+            draw_scene = true;
         }
 
         // The panels.
         let mut full = full;
+        let feathering = self.feathering;
+        ctx.tessellation_options_mut(|o| o.feathering = feathering);
         let jobs = ctx.tessellate(std::mem::take(&mut full.shapes), full.pixels_per_point);
-
         let set: Vec<_> = full.textures_delta.set.drain().collect();
         let free: Vec<_> = full.textures_delta.free.drain().collect();
         for (id, deltas) in &set {
@@ -229,28 +255,24 @@ impl FrameRenderer {
             .egui
             .update_buffers(&gpu.device, &gpu.queue, &mut encoder, &jobs, &screen);
         {
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: unit(panel_fill.r()),
-                            g: unit(panel_fill.g()),
-                            b: unit(panel_fill.b()),
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            let mut pass = pass.forget_lifetime();
+            let clear = wgpu::Color {
+                r: unit(panel_fill.r()),
+                g: unit(panel_fill.g()),
+                b: unit(panel_fill.b()),
+                a: 1.0,
+            };
+            let mut pass = self.scene.begin_frame_pass(
+                &gpu.device,
+                &mut encoder,
+                target,
+                self.format,
+                size,
+                clear,
+            );
+            if draw_scene {
+                self.scene.draw(&mut pass, viewport);
+            }
+            // egui resets the viewport and sets its own scissor rectangles.
             self.egui.render(&mut pass, &jobs, &screen);
         }
         gpu.queue

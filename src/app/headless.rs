@@ -35,7 +35,7 @@ impl Headless {
         let gpu = Gpu::headless()?;
         let renderer = FrameRenderer::new(&gpu, COLOR_FORMAT, true);
         let target = crate::render::offscreen_target(&gpu, [width, height]);
-        let ctx = egui::Context::default();
+        let ctx = super::gfx::context();
         Ok(Self {
             app,
             gpu,
@@ -46,9 +46,22 @@ impl Headless {
         })
     }
 
-    /// The 3D view's render scale (see [`FrameRenderer::set_view_scale`]).
-    pub fn set_view_scale(&mut self, scale: f32) {
-        self.renderer.set_view_scale(scale);
+    /// The egui context (style and tessellation options).
+    pub fn ctx(&self) -> &egui::Context {
+        &self.ctx
+    }
+
+    /// Draws the 3D view's triangles with `faces` from now on (tests compare culled with
+    /// unculled pictures).
+    pub fn set_faces(&mut self, faces: crate::render::Faces) {
+        let scene = crate::render::SceneRenderer::with_faces(&self.gpu, COLOR_FORMAT, faces);
+        self.renderer = FrameRenderer::with_scene(&self.gpu, COLOR_FORMAT, true, scene);
+    }
+
+    /// Feathering of the panels' edges (see [`FrameRenderer::set_feathering`]; on by default,
+    /// as screenshots want).
+    pub fn set_feathering(&mut self, on: bool) {
+        self.renderer.set_feathering(on);
     }
 
     /// Draws one frame.

@@ -8,6 +8,9 @@ use super::{App, DesignChoice, Intent};
 use crate::sim::geometry::GeometryWarning;
 use crate::units::{m_to_mm, n_per_m_to_n_per_mm, rad_to_deg};
 
+/// The periodic steady state under the live trace.
+const STEADY_COLOR: Color32 = Color32::from_gray(150);
+
 /// Colours of the designs in every plot: Standard, HCR, the edited design.
 pub const DESIGN_COLORS: [Color32; 3] = [
     Color32::from_rgb(200, 60, 40),
@@ -343,18 +346,34 @@ pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
     out
 }
 
+/// A plot as the panels draw it: no background fill (the panel's colour shows through: on a
+/// software rasteriser a fill costs as much as drawing all its pixels once more), no
+/// panning by the mouse wheel, framed by [`outline`].
+fn plot(id: &str) -> Plot<'_> {
+    Plot::new(id).show_background(false).allow_scroll(false)
+}
+
+/// The thin frame around a plot's area.
+fn outline(ui: &egui::Ui, plot: &egui::Response) {
+    ui.painter().rect_stroke(
+        plot.rect,
+        2.0,
+        ui.visuals().widgets.noninteractive.bg_stroke,
+        egui::StrokeKind::Inside,
+    );
+}
+
 /// The TVMS plot: total and single pair over one mesh cycle for Standard, HCR and the edited
 /// design.
 pub fn tvms_ui(app: &App, ui: &mut egui::Ui, height: f32) {
     ui.label(
         RichText::new("Mesh stiffness over one mesh cycle (total: thick; one pair: thin)").strong(),
     );
-    Plot::new("tvms")
+    let shown = plot("tvms")
         .height(height)
         .legend(Legend::default().position(egui_plot::Corner::RightBottom))
         .x_axis_label("pinion angle in the mesh cycle (°)")
         .y_axis_label("mesh stiffness (N/mm)")
-        .allow_scroll(false)
         .show(ui, |plot| {
             let names = ["Standard", "HCR", "edited"];
             for (i, t) in app.tvms.iter().enumerate() {
@@ -389,6 +408,7 @@ pub fn tvms_ui(app: &App, ui: &mut egui::Ui, height: f32) {
                 );
             }
         });
+    outline(ui, &shown.response);
 }
 
 /// The live DMF trace and housing acceleration of the current run.
@@ -396,12 +416,17 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
     let name = app.run.as_ref().map_or(String::from("—"), |(_, i)| {
         format!("{} at {:.0} rpm", i.name, i.speed_rpm)
     });
-    ui.label(
-        RichText::new(format!(
-            "Live: {name} (slow motion; the first milliseconds are the start-up transient)"
-        ))
-        .strong(),
-    );
+    ui.label(RichText::new(format!("Live: {name}, in slow motion")).strong())
+        .on_hover_text(
+            "The run starts from the static deflection: its first milliseconds are the start-up \
+             transient, which settles onto the periodic steady state (grey).",
+        );
+    ui.horizontal(|ui| {
+        ui.spacing_mut().item_spacing.x = 4.0;
+        ui.colored_label(DESIGN_COLORS[2], "live DMF");
+        ui.label("over");
+        ui.colored_label(STEADY_COLOR, "the periodic steady state");
+    });
     let mean = if app.traces.force.is_empty() {
         0.0
     } else {
@@ -434,29 +459,31 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
                 .collect()
         })
     });
-    Plot::new("dmf")
+    let shown = plot("dmf")
         .height(height)
         .x_axis_label("time in the trace (ms)")
-        .y_axis_label("dynamic mesh force (N)")
-        .allow_scroll(false)
-        .legend(egui_plot::Legend::default())
+        .y_axis_label("DMF (N)")
         .show(ui, |plot| {
             if let Some(s) = steady {
                 plot.line(
                     Line::new("steady state (periodic solution)", PlotPoints::from(s))
-                        .color(Color32::from_gray(150)),
+                        .color(STEADY_COLOR),
                 );
             }
             plot.line(Line::new("live DMF", PlotPoints::from(dmf)).color(DESIGN_COLORS[2]));
         });
+    outline(ui, &shown.response);
     ui.horizontal(|ui| {
-        ui.label("housing point");
+        ui.label("housing");
         for p in 0..4 {
-            ui.selectable_value(&mut app.accel_choice.0, p, format!("M{}", p + 1));
+            ui.selectable_value(&mut app.accel_choice.0, p, format!("M{}", p + 1))
+                .on_hover_text("housing points: M1, M2 the pinion shaft's bearing pedestals (z = 50, 250 mm); M3, M4 the gear shaft's");
         }
-        ui.label("direction");
-        ui.selectable_value(&mut app.accel_choice.1, 0, "x");
-        ui.selectable_value(&mut app.accel_choice.1, 1, "y");
+        ui.separator();
+        for (d, name) in ["x", "y"].iter().enumerate() {
+            ui.selectable_value(&mut app.accel_choice.1, d, *name)
+                .on_hover_text("direction: x along the line of centres, y up");
+        }
     });
     let (p, a) = app.accel_choice;
     let acc: Vec<[f64; 2]> = app
@@ -466,17 +493,17 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
         .zip(&app.traces.accel[2 * p + a])
         .map(|(t, v)| [(t - t0) * 1e3, *v])
         .collect();
-    Plot::new("accel")
+    let shown = plot("accel")
         .height(height * 0.8)
         .x_axis_label("time in the trace (ms)")
-        .y_axis_label(format!("M{} {} acceleration (m/s²)", p + 1, ["x", "y"][a]))
-        .allow_scroll(false)
+        .y_axis_label(format!("M{} {} (m/s²)", p + 1, ["x", "y"][a]))
         .show(ui, |plot| {
             plot.line(
                 Line::new("acceleration", PlotPoints::from(acc))
                     .color(Color32::from_rgb(120, 80, 160)),
             );
         });
+    outline(ui, &shown.response);
 }
 
 /// Reads one number off a steady state.
@@ -567,12 +594,11 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
     }
     ui.small("grey: critical speeds · ×: unstable (Floquet) · ○: teeth separate");
-    Plot::new("sweep")
+    let shown = plot("sweep")
         .height(height)
         .legend(Legend::default())
         .x_axis_label("pinion speed (rpm)")
         .y_axis_label("DMF RMS (N)")
-        .allow_scroll(false)
         .show(ui, |plot| {
             for (i, name) in ["Standard", "HCR"].iter().enumerate() {
                 let pts: Vec<[f64; 2]> = app.sweep.points[i]
@@ -612,5 +638,6 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
                 }
             }
         });
+    outline(ui, &shown.response);
     out
 }

@@ -35,15 +35,6 @@ struct Handler {
     bench: Option<FrameBench>,
 }
 
-/// The 3D view's render scale in the window: 0.7 on a software adapter (half the pixels to
-/// shade), 1 on a GPU; `HCR_VIEW_SCALE` overrides.
-pub fn window_view_scale(gpu: &Gpu) -> f32 {
-    std::env::var("HCR_VIEW_SCALE")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(if gpu.is_software() { 0.7 } else { 1.0 })
-}
-
 /// Frame timing for `--bench-frames`.
 #[derive(Debug, Default)]
 pub struct FrameBench {
@@ -130,7 +121,7 @@ impl Handler {
         }
         config.present_mode = wgpu::PresentMode::AutoVsync;
         surface.configure(&gpu.device, &config);
-        let ctx = egui::Context::default();
+        let ctx = super::gfx::context();
         let egui_state = egui_winit::State::new(
             ctx,
             egui::ViewportId::ROOT,
@@ -140,7 +131,7 @@ impl Handler {
             Some(gpu.device.limits().max_texture_dimension_2d as usize),
         );
         let mut renderer = FrameRenderer::new(&gpu, config.format, false);
-        renderer.set_view_scale(window_view_scale(&gpu));
+        renderer.set_feathering(super::gfx::interactive_feathering(&gpu));
         eprintln!("adapter: {}", gpu.adapter_name());
         Ok(Running {
             window,
@@ -233,8 +224,6 @@ fn export_png(r: &mut Running, app: &mut App, raw: egui::RawInput, ppp: f32) {
     let renderer = r
         .export_renderer
         .get_or_insert_with(|| FrameRenderer::new(gpu, COLOR_FORMAT, false));
-    // Two passes: the first sizes the 3D view's texture, the second draws it.
-    renderer.frame(gpu, &ctx, raw.clone(), app, &view, size, ppp);
     renderer.frame(gpu, &ctx, raw, app, &view, size, ppp);
     let path = app.export_dir.join(format!(
         "hcr-explorer-{}-{}.png",

@@ -1,9 +1,8 @@
 //! wgpu pipelines that draw [`crate::scene::SceneData`]: lit triangles and lines, depth-tested,
-//! multisampled where the adapter allows, into a colour texture (the 3D view). Knows nothing of
-//! the simulation or of egui.
+//! multisampled where the adapter allows, into a viewport of the frame's render pass (the 3D
+//! view). Knows nothing of the simulation or of egui.
 
 use glam::{Mat4, Vec3};
-use wgpu::util::DeviceExt;
 
 use crate::scene::{SceneData, Vertex};
 
@@ -21,7 +20,8 @@ pub fn shader_source(pipeline: &str) -> String {
 
 /// Colour format of the 3D view and of screenshots (egui-wgpu prefers a non-sRGB target).
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
-const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Depth format of the frame pass (the panels' pipeline is built for it too).
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 /// Uniforms of both pipelines. Mirrors `Uniforms` in `shaders/common.wgsl`.
 #[repr(C)]
@@ -168,22 +168,56 @@ impl OrbitCamera {
     }
 }
 
-struct Targets {
+/// The frame pass's own attachments: the depth buffer, and the multisampled colour buffer
+/// that resolves into the target when MSAA is on.
+struct Attachments {
     size: [u32; 2],
-    color: wgpu::Texture,
-    color_view: wgpu::TextureView,
     msaa_view: Option<wgpu::TextureView>,
     depth_view: wgpu::TextureView,
 }
 
-/// The 3D view's pipelines and its colour texture.
+/// A vertex buffer that grows as needed and is rewritten every frame.
+#[derive(Default)]
+struct VertexBuffer {
+    buffer: Option<wgpu::Buffer>,
+    len: u32,
+}
+
+impl VertexBuffer {
+    fn upload(&mut self, gpu: &Gpu, label: &str, vertices: &[Vertex]) {
+        let bytes: &[u8] = bytemuck::cast_slice(vertices);
+        let fits = self
+            .buffer
+            .as_ref()
+            .is_some_and(|b| b.size() >= bytes.len() as u64);
+        if !fits && !bytes.is_empty() {
+            // Room for growth, so that a scene a little larger next frame reuses it.
+            self.buffer = Some(gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: (bytes.len() as u64 * 5 / 4).next_multiple_of(wgpu::COPY_BUFFER_ALIGNMENT),
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+        }
+        if let (Some(b), false) = (&self.buffer, bytes.is_empty()) {
+            gpu.queue.write_buffer(b, 0, bytes);
+        }
+        self.len = vertices.len() as u32;
+    }
+}
+
+/// The 3D view's pipelines. The view is drawn straight into the frame's render pass, inside a
+/// viewport, before the panels: no intermediate texture, so no full-view copy to pay for on a
+/// software rasteriser.
 pub struct SceneRenderer {
     mesh: wgpu::RenderPipeline,
     lines: wgpu::RenderPipeline,
     uniforms: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
     samples: u32,
-    targets: Option<Targets>,
+    attachments: Option<Attachments>,
+    triangles: VertexBuffer,
+    line_list: VertexBuffer,
 }
 
 impl std::fmt::Debug for SceneRenderer {
@@ -194,18 +228,33 @@ impl std::fmt::Debug for SceneRenderer {
     }
 }
 
+/// Which faces the triangle pipeline draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Faces {
+    /// Only faces wound counter-clockwise towards the camera (the solids' outsides): half the
+    /// pixels to shade. The default.
+    Front,
+    /// Both sides (to check that culling hides nothing that should be seen).
+    Both,
+}
+
 impl SceneRenderer {
-    /// Builds the pipelines; 4× MSAA on hardware adapters that support it for [`COLOR_FORMAT`].
-    pub fn new(gpu: &Gpu) -> Self {
+    /// Builds the pipelines for targets of `color_format`; 4× MSAA on hardware adapters that
+    /// support it, front faces only.
+    pub fn new(gpu: &Gpu, color_format: wgpu::TextureFormat) -> Self {
+        Self::with_faces(gpu, color_format, Faces::Front)
+    }
+
+    /// As [`Self::new`], drawing `faces`.
+    pub fn with_faces(gpu: &Gpu, color_format: wgpu::TextureFormat, faces: Faces) -> Self {
         let device = &gpu.device;
-        let flags = gpu.adapter.get_texture_format_features(COLOR_FORMAT).flags;
+        let flags = gpu.adapter.get_texture_format_features(color_format).flags;
         // 4× MSAA on a real GPU; a software rasteriser (lavapipe, llvmpipe) pays for every sample
         // on the CPU, so it draws without (HCR_MSAA=4 forces it).
-        let cpu = gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu;
         let forced = std::env::var("HCR_MSAA")
             .ok()
             .and_then(|v| v.parse::<u32>().ok());
-        let want = forced.unwrap_or(if cpu { 1 } else { 4 });
+        let want = forced.unwrap_or(if gpu.is_software() { 1 } else { 4 });
         let samples = if want > 1 && flags.sample_count_supported(want) {
             want
         } else {
@@ -243,7 +292,7 @@ impl SceneRenderer {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let make = |name: &str, src: &str, topology: wgpu::PrimitiveTopology| {
+        let make = |name: &str, src: &str, topology: wgpu::PrimitiveTopology, cull| {
             let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some(name),
                 source: wgpu::ShaderSource::Wgsl(shader_source(src).into()),
@@ -263,6 +312,8 @@ impl SceneRenderer {
                 },
                 primitive: wgpu::PrimitiveState {
                     topology,
+                    front_face: wgpu::FrontFace::Ccw,
+                    cull_mode: cull,
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
@@ -281,8 +332,9 @@ impl SceneRenderer {
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
-                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                        format: color_format,
+                        // The solids are opaque: no blending, one write per pixel.
+                        blend: None,
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),
@@ -290,23 +342,39 @@ impl SceneRenderer {
                 cache: None,
             })
         };
+        let cull = match faces {
+            Faces::Front => Some(wgpu::Face::Back),
+            Faces::Both => None,
+        };
         Self {
-            mesh: make("mesh", MESH_WGSL, wgpu::PrimitiveTopology::TriangleList),
-            lines: make("lines", LINE_WGSL, wgpu::PrimitiveTopology::LineList),
+            mesh: make(
+                "mesh",
+                MESH_WGSL,
+                wgpu::PrimitiveTopology::TriangleList,
+                cull,
+            ),
+            lines: make("lines", LINE_WGSL, wgpu::PrimitiveTopology::LineList, None),
             uniforms,
             bind_group,
             samples,
-            targets: None,
+            attachments: None,
+            triangles: VertexBuffer::default(),
+            line_list: VertexBuffer::default(),
         }
     }
 
-    /// MSAA sample count in use.
+    /// MSAA sample count in use (of the whole frame pass: the panels are drawn with it too).
     pub fn samples(&self) -> u32 {
         self.samples
     }
 
-    fn ensure_targets(&mut self, device: &wgpu::Device, size: [u32; 2]) {
-        if self.targets.as_ref().is_some_and(|t| t.size == size) {
+    fn ensure_attachments(
+        &mut self,
+        device: &wgpu::Device,
+        size: [u32; 2],
+        format: wgpu::TextureFormat,
+    ) {
+        if self.attachments.as_ref().is_some_and(|t| t.size == size) {
             return;
         }
         let extent = wgpu::Extent3d {
@@ -314,75 +382,76 @@ impl SceneRenderer {
             height: size[1].max(1),
             depth_or_array_layers: 1,
         };
-        let tex = |label: &str, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: extent,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
+        let tex = |label: &str, format| {
+            device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: extent,
+                    mip_level_count: 1,
+                    sample_count: self.samples,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
         };
-        let color = tex(
-            "scene color",
-            COLOR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
-        );
-        let msaa_view = (self.samples > 1).then(|| {
-            tex(
-                "scene msaa",
-                COLOR_FORMAT,
-                self.samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            )
-            .create_view(&Default::default())
-        });
-        let depth = tex(
-            "scene depth",
-            DEPTH_FORMAT,
-            self.samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        );
-        self.targets = Some(Targets {
+        self.attachments = Some(Attachments {
             size,
-            color_view: color.create_view(&Default::default()),
-            color,
-            msaa_view,
-            depth_view: depth.create_view(&Default::default()),
+            msaa_view: (self.samples > 1).then(|| tex("frame msaa", format)),
+            depth_view: tex("frame depth", DEPTH_FORMAT),
         });
     }
 
-    /// The view's colour texture (after [`Self::render`]).
-    pub fn color_view(&self) -> Option<&wgpu::TextureView> {
-        self.targets.as_ref().map(|t| &t.color_view)
-    }
-
-    /// The view's colour texture itself.
-    pub fn color_texture(&self) -> Option<&wgpu::Texture> {
-        self.targets.as_ref().map(|t| &t.color)
-    }
-
-    /// Draws `scene` seen by `camera` into the view's colour texture of `size` pixels. Returns
-    /// true when the texture was (re)created, so that a registered egui texture must be renewed.
-    pub fn render(
+    /// Starts the frame's one render pass on `target` (`size` pixels, `format`), cleared to
+    /// `clear` (the panels' colour, which is also the 3D view's background), with a depth
+    /// buffer for the 3D view. Everything of the frame is drawn into it: [`Self::draw`], then
+    /// the panels.
+    pub fn begin_frame_pass(
         &mut self,
-        gpu: &Gpu,
+        device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
         size: [u32; 2],
-        scene: &SceneData,
-        camera: &OrbitCamera,
-    ) -> bool {
-        let recreated = self.targets.as_ref().is_none_or(|t| t.size != size);
-        self.ensure_targets(&gpu.device, size);
-        let Some(t) = self.targets.as_ref() else {
-            return false;
+        clear: wgpu::Color,
+    ) -> wgpu::RenderPass<'static> {
+        self.ensure_attachments(device, size, format);
+        let a = self.attachments.as_ref();
+        let (view, resolve) = match a.and_then(|a| a.msaa_view.as_ref()) {
+            Some(m) => (m, Some(target)),
+            None => (target, None),
         };
+        let depth = a.map(|a| wgpu::RenderPassDepthStencilAttachment {
+            view: &a.depth_view,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        });
+        encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("frame"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target: resolve,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(clear),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: depth,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime()
+    }
+
+    /// Uploads `scene` seen by `camera` in a view of `size` pixels (before the pass).
+    pub fn prepare(&mut self, gpu: &Gpu, size: [u32; 2], scene: &SceneData, camera: &OrbitCamera) {
         let eye = camera.eye();
         let u = Uniforms {
             view_proj: camera
@@ -393,66 +462,29 @@ impl SceneRenderer {
         };
         gpu.queue
             .write_buffer(&self.uniforms, 0, bytemuck::bytes_of(&u));
-        let tri = (!scene.triangles.is_empty()).then(|| {
-            gpu.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("triangles"),
-                    contents: bytemuck::cast_slice(&scene.triangles),
-                    usage: wgpu::BufferUsages::VERTEX,
-                })
-        });
-        let lin = (!scene.lines.is_empty()).then(|| {
-            gpu.device
-                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                    label: Some("lines"),
-                    contents: bytemuck::cast_slice(&scene.lines),
-                    usage: wgpu::BufferUsages::VERTEX,
-                })
-        });
-        let (view, resolve) = match &t.msaa_view {
-            Some(m) => (m, Some(&t.color_view)),
-            None => (&t.color_view, None),
-        };
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("scene"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: resolve,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: 0.93,
-                        g: 0.94,
-                        b: 0.96,
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &t.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        self.triangles.upload(gpu, "triangles", &scene.triangles);
+        self.line_list.upload(gpu, "lines", &scene.lines);
+    }
+
+    /// Draws the prepared scene into `pass` inside the viewport `[x, y, w, h]` (pixels).
+    pub fn draw(&self, pass: &mut wgpu::RenderPass<'_>, viewport: [u32; 4]) {
+        let [x, y, w, h] = viewport;
+        if w == 0 || h == 0 {
+            return;
+        }
+        pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+        pass.set_scissor_rect(x, y, w, h);
         pass.set_bind_group(0, &self.bind_group, &[]);
-        if let Some(b) = &tri {
-            pass.set_pipeline(&self.mesh);
-            pass.set_vertex_buffer(0, b.slice(..));
-            pass.draw(0..scene.triangles.len() as u32, 0..1);
+        for (pipeline, vb) in [
+            (&self.mesh, &self.triangles),
+            (&self.lines, &self.line_list),
+        ] {
+            if let (Some(b), true) = (&vb.buffer, vb.len > 0) {
+                pass.set_pipeline(pipeline);
+                pass.set_vertex_buffer(0, b.slice(..));
+                pass.draw(0..vb.len, 0..1);
+            }
         }
-        if let Some(b) = &lin {
-            pass.set_pipeline(&self.lines);
-            pass.set_vertex_buffer(0, b.slice(..));
-            pass.draw(0..scene.lines.len() as u32, 0..1);
-        }
-        recreated
     }
 }
 
