@@ -413,3 +413,79 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
         assert!(bytes.len() > 10_000, "{name} has content");
     }
 }
+
+/// Fraction of the pixels of an RGBA image in [x0, x1) × [y0, y1) close to `rgb`.
+#[cfg(feature = "gui")]
+fn colour_share(
+    px: &[u8],
+    w: usize,
+    (x0, y0, x1, y1): (usize, usize, usize, usize),
+    rgb: [u8; 3],
+) -> f64 {
+    let mut hit = 0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = 4 * (y * w + x);
+            hit += usize::from((0..3).all(|c| px[i + c].abs_diff(rgb[c]) < 40));
+        }
+    }
+    hit as f64 / ((x1 - x0) * (y1 - y0)) as f64
+}
+
+#[cfg(feature = "gui")]
+#[test]
+fn screenshot_renders_the_explorer_with_its_sweep_and_refuses_a_bad_size() {
+    // As the window: the sweep of both designs runs first, so the sweep plot (bottom right)
+    // holds the Standard (red) and HCR (blue) curves; --no-sweep leaves it empty.
+    let dir = tmp("shots");
+    std::fs::create_dir_all(&dir).unwrap();
+    let sweep_plot = (1000, 655, 1275, 760);
+    let (red, blue) = ([200, 60, 40], [30, 100, 200]);
+    for (flag, filled) in [(None, true), (Some("--no-sweep"), false)] {
+        let out_png = dir.join(format!("explorer-{filled}.png"));
+        let mut cmd = bin();
+        cmd.args(["screenshot", "--design", "Standard", "--out"])
+            .arg(&out_png);
+        cmd.args(flag);
+        let out = cmd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let decoder = png::Decoder::new(std::io::BufReader::new(
+            std::fs::File::open(&out_png).unwrap(),
+        ));
+        let mut reader = decoder.read_info().unwrap();
+        let mut px = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut px).unwrap();
+        assert_eq!(
+            (info.width, info.height),
+            (1280, 800),
+            "native size by default"
+        );
+        assert_eq!(info.color_type, png::ColorType::Rgba);
+        for (name, rgb) in [("Standard", red), ("HCR", blue)] {
+            let share = colour_share(&px, 1280, sweep_plot, rgb);
+            assert_eq!(share > 0.002, filled, "{name} in the sweep plot: {share}");
+        }
+    }
+    // Written whole (temporary file, then rename): nothing else is left in the folder.
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    let out = bin()
+        .args(["screenshot", "--width", "20", "--out"])
+        .arg(dir.join("tiny.png"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--width 20") && err.contains("[64, 8192]"),
+        "{err}"
+    );
+    assert!(!dir.join("tiny.png").exists());
+}

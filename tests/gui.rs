@@ -386,3 +386,55 @@ fn each_gear_face_covers_its_outline_exactly_once() {
         );
     }
 }
+
+#[test]
+fn a_multisampled_frame_is_the_same_picture_with_smoother_edges() {
+    // GPUs draw the whole frame (3D view and panels in one pass) with 4× MSAA, resolved into
+    // the target; lavapipe supports it too, so that path is checked here: the same picture,
+    // and more pixels between the gear's colour and the background along the teeth.
+    let mut h = match Headless::new(app("HCR"), 640, 480) {
+        Ok(h) => h,
+        Err(e) => {
+            panic!("this test needs a graphics adapter (CI installs mesa-vulkan-drivers): {e:#}")
+        }
+    };
+    assert!(
+        h.settle(Duration::from_millis(300), Duration::from_secs(240)),
+        "steady state never arrived"
+    );
+    h.app.apply(Intent::SetRunning(false));
+    for _ in 0..5 {
+        h.frame();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    h.set_samples(1);
+    let single = h.pixels().unwrap();
+    h.set_samples(4);
+    assert_eq!(h.samples(), 4, "lavapipe supports 4× MSAA for RGBA8");
+    let msaa = h.pixels().unwrap();
+    let view = (334, 4, 636, 146);
+    let (x0, y0, x1, y1) = view;
+    let (mut n, mut far, mut mixed_1, mut mixed_4) = (0, 0, 0, 0);
+    // Between the gear's blue and the light background: neither, but on the line between.
+    let mixed = |p: &[u8]| {
+        let b = i32::from(p[2]) - i32::from(p[0]);
+        (15..40).contains(&b) && p[2] > 150
+    };
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = 4 * (y * 640 + x) as usize;
+            n += 1;
+            far += usize::from((0..3).any(|c| single[i + c].abs_diff(msaa[i + c]) > 60));
+            mixed_1 += usize::from(mixed(&single[i..i + 3]));
+            mixed_4 += usize::from(mixed(&msaa[i..i + 3]));
+        }
+    }
+    assert!(
+        (far as f64) < 0.02 * n as f64,
+        "{far} of {n} pixels differ by more than an edge would"
+    );
+    assert!(
+        mixed_4 > mixed_1 + mixed_1 / 2 + 20,
+        "edge pixels: {mixed_1} without MSAA, {mixed_4} with"
+    );
+}

@@ -58,6 +58,18 @@ impl Headless {
         self.renderer = FrameRenderer::with_scene(&self.gpu, COLOR_FORMAT, true, scene);
     }
 
+    /// Draws whole frames with `samples` MSAA samples per pixel from now on, as on a GPU (where
+    /// the adapter supports it; [`Self::samples`] tells).
+    pub fn set_samples(&mut self, samples: u32) {
+        let scene = crate::render::SceneRenderer::with_options(
+            &self.gpu,
+            COLOR_FORMAT,
+            crate::render::Faces::Front,
+            samples,
+        );
+        self.renderer = FrameRenderer::with_scene(&self.gpu, COLOR_FORMAT, true, scene);
+    }
+
     /// Feathering of the panels' edges (see [`FrameRenderer::set_feathering`]; on by default,
     /// as screenshots want).
     pub fn set_feathering(&mut self, on: bool) {

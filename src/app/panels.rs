@@ -596,7 +596,7 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
     ui.small("grey: critical speeds · ×: unstable (Floquet) · ○: teeth separate");
     let shown = plot("sweep")
         .height(height)
-        .legend(Legend::default())
+        .legend(Legend::default().position(egui_plot::Corner::LeftTop))
         .x_axis_label("pinion speed (rpm)")
         .y_axis_label("DMF RMS (N)")
         .show(ui, |plot| {

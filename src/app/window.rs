@@ -38,10 +38,14 @@ struct Handler {
 /// Frame timing for `--bench-frames`.
 #[derive(Debug, Default)]
 pub struct FrameBench {
-    /// Frames to time.
+    /// Frames to time with no sweep running.
     pub frames: usize,
-    /// Frame times, s.
+    /// Frame times with no sweep running, s.
     pub times: Vec<f64>,
+    /// Frame times while the speed sweep runs in the background (the first seconds), s.
+    pub during_sweep: Vec<f64>,
+    /// The first frame (the adapter compiles the pipelines, egui builds its font atlas), s.
+    pub first: Option<f64>,
 }
 
 /// Opens the window and runs until it is closed.
@@ -68,7 +72,7 @@ pub fn run(
         export_next: false,
         bench: bench_frames.map(|frames| FrameBench {
             frames,
-            times: Vec::new(),
+            ..FrameBench::default()
         }),
     };
     event_loop
@@ -84,19 +88,32 @@ pub fn run(
 }
 
 fn report_bench(b: &FrameBench) {
-    let mut t = b.times.clone();
-    if t.is_empty() {
-        return;
+    let stats = |v: &[f64]| {
+        let mut t = v.to_vec();
+        t.sort_by(f64::total_cmp);
+        let at = |q: f64| t[((t.len() as f64 * q) as usize).min(t.len() - 1)] * 1e3;
+        (at(0.5), at(0.95), t.last().copied().unwrap_or(0.0) * 1e3)
+    };
+    if let Some(t) = b.first {
+        println!(
+            "first frame (pipelines compiled, font atlas built): {:.0} ms",
+            t * 1e3
+        );
     }
-    t.sort_by(f64::total_cmp);
-    let median = t[t.len() / 2];
-    let p95 = t[((t.len() as f64 * 0.95) as usize).min(t.len() - 1)];
-    println!(
-        "frames: {}, frame time median {:.1} ms, p95 {:.1} ms",
-        t.len(),
-        median * 1e3,
-        p95 * 1e3
-    );
+    if !b.times.is_empty() {
+        let (m, p95, _) = stats(&b.times);
+        println!(
+            "frames: {}, frame time median {m:.1} ms, p95 {p95:.1} ms",
+            b.times.len()
+        );
+    }
+    if !b.during_sweep.is_empty() {
+        let (m, p95, max) = stats(&b.during_sweep);
+        println!(
+            "frames while the sweep ran: {}, median {m:.1} ms, p95 {p95:.1} ms, max {max:.1} ms",
+            b.during_sweep.len()
+        );
+    }
 }
 
 impl Handler {
@@ -149,6 +166,7 @@ impl Handler {
             return;
         };
         let t0 = Instant::now();
+        let sweeping = self.app.sweep.running;
         let texture = match r.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t)
             | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,
@@ -187,7 +205,14 @@ impl Handler {
             export_png(r, &mut self.app, raw, ppp);
         }
         if let Some(b) = self.bench.as_mut() {
-            b.times.push(t0.elapsed().as_secs_f64());
+            let t = t0.elapsed().as_secs_f64();
+            if b.first.is_none() {
+                b.first = Some(t);
+            } else if sweeping {
+                b.during_sweep.push(t);
+            } else {
+                b.times.push(t);
+            }
             if b.times.len() >= b.frames {
                 el.exit();
             }

@@ -74,9 +74,10 @@ pub struct ScreenshotArgs {
     /// Design: a pair of the study (Standard, HCR).
     #[arg(long, default_value = "HCR")]
     pub design: String,
-    /// Also run the speed sweep of both designs and wait for it, so the sweep plot is filled.
+    /// Leave the speed sweep out (the window runs it at start-up; by default the screenshot
+    /// waits for it too, a few seconds, so that the sweep plot is filled).
     #[arg(long)]
-    pub sweep: bool,
+    pub no_sweep: bool,
 }
 
 /// Options of the window (no subcommand).
@@ -85,7 +86,8 @@ pub struct WindowArgs {
     /// Study file (TOML); default: the embedded study with the paper's two pairs.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Draw this many frames, print the frame time (median, p95) and exit.
+    /// Draw this many frames after the start-up sweep, print the frame time (median, p95; and
+    /// that of the frames drawn while the sweep ran) and exit.
     #[arg(long, value_name = "N")]
     pub bench_frames: Option<usize>,
 }
@@ -360,7 +362,7 @@ fn screenshot(args: &ScreenshotArgs) -> anyhow::Result<ExitCode> {
     let study = args.study.load()?;
     check_design(&study, &args.design)?;
     let app = crate::app::App::new(study, Some(&args.design), args.speed, None)?;
-    crate::app::headless::screenshot(app, args.width, args.height, &args.out, args.sweep)?;
+    crate::app::headless::screenshot(app, args.width, args.height, &args.out, !args.no_sweep)?;
     eprintln!("wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)
 }
@@ -372,7 +374,13 @@ fn open_window(args: &WindowArgs) -> anyhow::Result<ExitCode> {
         None => Study::embedded_default()?,
     };
     crate::app::window::run(
-        |waker| crate::app::App::new(study, Some("HCR"), 3000.0, Some(waker)),
+        |waker| {
+            let mut app = crate::app::App::new(study, Some("HCR"), 3000.0, Some(waker))?;
+            // The speed sweep of both designs is quick (seconds): run it at once, so that the
+            // sweep plot is filled when the window opens.
+            app.apply(crate::app::Intent::StartSweep);
+            Ok(app)
+        },
         args.bench_frames,
     )?;
     Ok(ExitCode::SUCCESS)

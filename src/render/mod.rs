@@ -247,16 +247,28 @@ impl SceneRenderer {
 
     /// As [`Self::new`], drawing `faces`.
     pub fn with_faces(gpu: &Gpu, color_format: wgpu::TextureFormat, faces: Faces) -> Self {
-        let device = &gpu.device;
-        let flags = gpu.adapter.get_texture_format_features(color_format).flags;
         // 4× MSAA on a real GPU; a software rasteriser (lavapipe, llvmpipe) pays for every sample
         // on the CPU, so it draws without (HCR_MSAA=4 forces it).
         let forced = std::env::var("HCR_MSAA")
             .ok()
             .and_then(|v| v.parse::<u32>().ok());
         let want = forced.unwrap_or(if gpu.is_software() { 1 } else { 4 });
-        let samples = if want > 1 && flags.sample_count_supported(want) {
-            want
+        Self::with_options(gpu, color_format, faces, want)
+    }
+
+    /// As [`Self::new`], drawing `faces` with `samples` MSAA samples per pixel where the adapter
+    /// supports that count for `color_format` (else 1). The panels share the pass, so the whole
+    /// frame is multisampled and resolved into the target.
+    pub fn with_options(
+        gpu: &Gpu,
+        color_format: wgpu::TextureFormat,
+        faces: Faces,
+        samples: u32,
+    ) -> Self {
+        let device = &gpu.device;
+        let flags = gpu.adapter.get_texture_format_features(color_format).flags;
+        let samples = if samples > 1 && flags.sample_count_supported(samples) {
+            samples
         } else {
             1
         };
