@@ -252,11 +252,9 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
     assert!(h.samples() >= 1);
 }
 
-#[test]
-fn culling_back_faces_hides_nothing_that_is_seen_from_any_side() {
-    // The 3D view draws only front faces (half the pixels to shade on a software rasteriser).
-    // That is right only if every solid is closed and wound outwards: then a picture drawn
-    // with both faces is the same picture. Compared from the front, from behind and from below.
+/// The HCR explorer at 640 × 480 offscreen, settled, then paused so that every picture of it is
+/// the same scene. Fails (does not skip) without an adapter.
+fn paused_hcr_640x480() -> Headless {
     let mut h = match Headless::new(app("HCR"), 640, 480) {
         Ok(h) => h,
         Err(e) => {
@@ -272,6 +270,15 @@ fn culling_back_faces_hides_nothing_that_is_seen_from_any_side() {
         h.frame();
         std::thread::sleep(Duration::from_millis(20));
     }
+    h
+}
+
+#[test]
+fn culling_back_faces_hides_nothing_that_is_seen_from_any_side() {
+    // The 3D view draws only front faces (half the pixels to shade on a software rasteriser).
+    // That is right only if every solid is closed and wound outwards: then a picture drawn
+    // with both faces is the same picture. Compared from the front, from behind and from below.
+    let mut h = paused_hcr_640x480();
     let framing = h.app.camera.expect("the first frame places the camera");
     let views = [
         ("front", framing),
@@ -392,21 +399,7 @@ fn a_multisampled_frame_is_the_same_picture_with_smoother_edges() {
     // GPUs draw the whole frame (3D view and panels in one pass) with 4× MSAA, resolved into
     // the target; lavapipe supports it too, so that path is checked here: the same picture,
     // and more pixels between the gear's colour and the background along the teeth.
-    let mut h = match Headless::new(app("HCR"), 640, 480) {
-        Ok(h) => h,
-        Err(e) => {
-            panic!("this test needs a graphics adapter (CI installs mesa-vulkan-drivers): {e:#}")
-        }
-    };
-    assert!(
-        h.settle(Duration::from_millis(300), Duration::from_secs(240)),
-        "steady state never arrived"
-    );
-    h.app.apply(Intent::SetRunning(false));
-    for _ in 0..5 {
-        h.frame();
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut h = paused_hcr_640x480();
     h.set_samples(1);
     let single = h.pixels().unwrap();
     h.set_samples(4);
