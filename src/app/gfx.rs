@@ -105,7 +105,7 @@ impl FrameRenderer {
         self.feathering = on;
     }
 
-    /// MSAA samples of the 3D view.
+    /// MSAA samples per pixel of the frame (the 3D view and the panels share its pass).
     pub fn samples(&self) -> u32 {
         self.scene.samples()
     }

@@ -137,7 +137,7 @@ impl Headless {
         self.size
     }
 
-    /// MSAA samples of the 3D view.
+    /// MSAA samples per pixel of the frame (the 3D view and the panels share its pass).
     pub fn samples(&self) -> u32 {
         self.renderer.samples()
     }
