@@ -71,6 +71,21 @@ pub fn percent_difference(ours: f64, reference: f64) -> f64 {
     (ours - reference) / reference * 100.0
 }
 
+/// `x` to six significant figures without trailing zeros, as messages show numbers: a bound
+/// computed as 1.291430686488283 reads 1.29143; 0.3 stays 0.3 and 100000 stays 100000.
+pub fn six_figures(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let decimals = (5 - x.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

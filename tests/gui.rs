@@ -431,3 +431,102 @@ fn a_multisampled_frame_is_the_same_picture_with_smoother_edges() {
         "edge pixels: {mixed_1} without MSAA, {mixed_4} with"
     );
 }
+
+#[test]
+fn the_3d_view_draws_the_running_pair_until_the_edit_is_released() {
+    // While a slider is dragged (or an edit fails a check) the editor's design changes but the
+    // run does not: the frames, their contacts and angles, belong to the running pair, and the
+    // 3D view must draw that pair's gears. After the release the new run's pair is drawn.
+    let mut h = paused_hcr_640x480();
+    h.app.apply(Intent::SetRunning(true));
+    // The contact ratio of the pair the 3D view draws.
+    let eps = |p: &Option<std::sync::Arc<hcr_explorer::sim::geometry::GearPair>>| {
+        p.as_ref().map(|p| p.contact_ratio)
+    };
+    let running = eps(&h.app.frame_pair).expect("a frame is drawn with its pair");
+    assert!((running - 2.3747).abs() < 5e-4, "{running}");
+    h.app.params.pressure_angle_deg = 20.0;
+    h.app.revalidate();
+    let edited = h.app.last_valid.as_ref().unwrap().contact_ratio;
+    assert!(
+        (edited - running).abs() > 0.05,
+        "the edit changes ε: {edited}"
+    );
+    for _ in 0..10 {
+        h.frame();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(
+        eps(&h.app.frame_pair),
+        Some(running),
+        "still the running pair"
+    );
+    h.app.apply(Intent::Reconfigure);
+    let start = std::time::Instant::now();
+    while eps(&h.app.frame_pair) != Some(edited) && start.elapsed() < Duration::from_secs(60) {
+        h.frame();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert_eq!(
+        eps(&h.app.frame_pair),
+        Some(edited),
+        "the released edit runs and is drawn"
+    );
+    let frame = h.app.frame.as_ref().unwrap();
+    assert_eq!(Some(frame.run_id), h.app.run.as_ref().map(|r| r.0));
+}
+
+#[test]
+fn a_png_export_from_a_bgra_window_is_the_picture_in_rgba_with_its_text() {
+    // Windows present in BGRA on most systems; the export renders with the window's renderer
+    // (which holds egui's font texture) into a texture of that format and must swap the
+    // channels back. Compared with the RGBA picture of the same paused scene.
+    let mut h = paused_hcr_640x480();
+    let rgba = h.pixels().unwrap();
+    let ctx = hcr_explorer::app::gfx::context();
+    let mut bgra =
+        hcr_explorer::app::gfx::FrameRenderer::new(&h.gpu, wgpu::TextureFormat::Bgra8Unorm, true);
+    let input = || egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(
+            egui::Pos2::ZERO,
+            egui::vec2(640.0, 480.0),
+        )),
+        ..Default::default()
+    };
+    let mut px = Vec::new();
+    // Two passes: egui sizes its windows in the first.
+    for _ in 0..2 {
+        px = bgra
+            .snapshot(&h.gpu, &ctx, input(), &mut h.app, [640, 480], 1.0)
+            .unwrap()
+            .1;
+    }
+    let (x0, y0, x1, y1) = (334, 4, 636, 146);
+    let mut differ = 0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = 4 * (y * 640 + x) as usize;
+            differ += usize::from((0..3).any(|c| rgba[i + c].abs_diff(px[i + c]) > 8));
+        }
+    }
+    assert!(
+        differ < 50,
+        "{differ} pixels of the 3D view differ between the BGRA export and the RGBA picture"
+    );
+    let orange = |p: &[u8]| p[0] > p[1] && p[1] > p[2] && i32::from(p[0]) - i32::from(p[2]) > 60;
+    let blue = |p: &[u8]| i32::from(p[2]) - i32::from(p[0]) > 40 && p[2] > p[1];
+    let count = |f: &dyn Fn(&[u8]) -> bool| px.chunks_exact(4).filter(|p| f(p)).count();
+    assert!(
+        count(&orange) > 500 && count(&blue) > 1000,
+        "the gears' hues, not swapped"
+    );
+    // The panel's text: dark pixels in the parameter panel.
+    let mut dark = 0;
+    for y in 0..480 {
+        for x in 0..320 {
+            let i = 4 * (y * 640 + x) as usize;
+            dark += usize::from(px[i] < 120 && px[i + 1] < 120 && px[i + 2] < 120);
+        }
+    }
+    assert!(dark > 2000, "the panel has its text ({dark} dark pixels)");
+}

@@ -105,6 +105,29 @@ impl FrameRenderer {
         self.feathering = on;
     }
 
+    /// Lays out and draws one frame of `app` offscreen (`size` pixels, `ppp` pixels per point)
+    /// with this renderer, feathered whatever [`Self::set_feathering`] says, and returns it as
+    /// RGBA8 pixels: PNG exports and screenshots. This renderer, not a new one, because it holds
+    /// the egui textures (the font atlas) that egui sent it once.
+    #[allow(clippy::too_many_arguments)]
+    pub fn snapshot(
+        &mut self,
+        gpu: &Gpu,
+        ctx: &egui::Context,
+        raw_input: egui::RawInput,
+        app: &mut App,
+        size: [u32; 2],
+        ppp: f32,
+    ) -> Result<(FrameOutput, Vec<u8>), crate::render::RenderError> {
+        let target = crate::render::offscreen_target(gpu, size, self.format);
+        let view = target.create_view(&Default::default());
+        let interactive = self.feathering;
+        self.feathering = true;
+        let out = self.frame(gpu, ctx, raw_input, app, &view, size, ppp);
+        self.feathering = interactive;
+        Ok((out, crate::render::read_texture(gpu, &target, size)?))
+    }
+
     /// MSAA samples per pixel of the frame (the 3D view and the panels share its pass).
     pub fn samples(&self) -> u32 {
         self.scene.samples()
@@ -165,11 +188,12 @@ impl FrameRenderer {
                     }
                 }
                 let painter = ui.painter_at(rect);
-                let info = match (&app.geometry, &app.run) {
-                    (Ok(p), Some((_, r))) => format!(
+                // The running design, also while an edit is dragged or fails a check.
+                let info = match &app.run {
+                    Some((_, r)) => format!(
                         "{} · ε = {:.3} · {:.0} rpm · deflection ×{:.0} · slow motion {:.2} ms/s",
                         r.name,
-                        p.contact_ratio,
+                        r.pair.contact_ratio,
                         r.speed_rpm,
                         app.amplification,
                         app.time_scale * 1e3
@@ -216,7 +240,7 @@ impl FrameRenderer {
             });
         let mut draw_scene = false;
         if let (Some(pair), Some(frame), true) = (
-            &app.last_valid,
+            &app.frame_pair,
             &app.frame,
             viewport[2] > 0 && viewport[3] > 0,
         ) {

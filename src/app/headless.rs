@@ -7,7 +7,7 @@ use anyhow::Context;
 
 use super::gfx::FrameRenderer;
 use super::App;
-use crate::render::{read_texture, Gpu, COLOR_FORMAT};
+use crate::render::{Gpu, COLOR_FORMAT};
 
 /// An offscreen window: the app, the GPU and a target texture of a fixed size.
 pub struct Headless {
@@ -34,7 +34,7 @@ impl Headless {
     pub fn new(app: App, width: u32, height: u32) -> anyhow::Result<Self> {
         let gpu = Gpu::headless()?;
         let renderer = FrameRenderer::new(&gpu, COLOR_FORMAT, true);
-        let target = crate::render::offscreen_target(&gpu, [width, height]);
+        let target = crate::render::offscreen_target(&gpu, [width, height], COLOR_FORMAT);
         let ctx = super::gfx::context();
         Ok(Self {
             app,
@@ -76,15 +76,20 @@ impl Headless {
         self.renderer.set_feathering(on);
     }
 
-    /// Draws one frame.
-    pub fn frame(&mut self) -> super::gfx::FrameOutput {
-        let input = egui::RawInput {
+    /// The raw input of a frame: the whole target, no events.
+    fn input(&self) -> egui::RawInput {
+        egui::RawInput {
             screen_rect: Some(egui::Rect::from_min_size(
                 egui::Pos2::ZERO,
                 egui::vec2(self.size[0] as f32, self.size[1] as f32),
             )),
             ..Default::default()
-        };
+        }
+    }
+
+    /// Draws one frame.
+    pub fn frame(&mut self) -> super::gfx::FrameOutput {
+        let input = self.input();
         let view = self.target.create_view(&Default::default());
         let out = self.renderer.frame(
             &self.gpu,
@@ -126,10 +131,21 @@ impl Headless {
         }
     }
 
-    /// The current frame as tightly packed RGBA8 pixels.
+    /// The current frame as tightly packed RGBA8 pixels, as a PNG export draws it
+    /// ([`FrameRenderer::snapshot`]).
     pub fn pixels(&mut self) -> anyhow::Result<Vec<u8>> {
-        self.frame();
-        Ok(read_texture(&self.gpu, &self.target, self.size)?)
+        let (out, px) = self.renderer.snapshot(
+            &self.gpu,
+            &self.ctx,
+            self.input(),
+            &mut self.app,
+            self.size,
+            1.0,
+        )?;
+        for i in out.intents {
+            self.app.apply(i);
+        }
+        Ok(px)
     }
 
     /// Size in pixels.

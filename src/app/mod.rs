@@ -110,6 +110,8 @@ pub struct App {
     pub geometry: Result<GearPair, String>,
     /// The last valid geometry (what runs).
     pub last_valid: Option<GearPair>,
+    /// The pair of the run that [`Self::frame`] belongs to: the one the 3D view draws.
+    pub frame_pair: Option<std::sync::Arc<GearPair>>,
     /// TVMS of Standard, HCR and the edited design.
     pub tvms: [Option<Tvms>; 3],
     /// The runner.
@@ -201,6 +203,7 @@ impl App {
             running: true,
             geometry: Err(String::new()),
             last_valid: None,
+            frame_pair: None,
             tvms: [None, None, None],
             runner: Some(runner),
             run: None,
@@ -402,11 +405,7 @@ impl App {
         let Some(runner) = &self.runner else { return };
         let current = runner.current_run();
         let events = runner.drain_events();
-        if let Some(f) = runner.take_frame() {
-            if f.run_id == current {
-                self.frame = Some(f);
-            }
-        }
+        let frame = runner.take_frame();
         for e in events {
             match e {
                 Event::Started { run_id, info } if run_id == current => {
@@ -487,6 +486,13 @@ impl App {
                     ));
                 }
                 _ => {}
+            }
+        }
+        // A frame is drawn with the pair of its own run (known once its Started event is in).
+        if let (Some(f), Some((id, info))) = (frame, &self.run) {
+            if f.run_id == current && f.run_id == *id {
+                self.frame_pair = Some(info.pair.clone());
+                self.frame = Some(f);
             }
         }
         if self.runner.as_ref().is_some_and(|r| !r.is_alive()) && self.error.is_none() {

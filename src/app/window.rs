@@ -11,7 +11,7 @@ use winit::window::{Window, WindowId};
 
 use super::gfx::FrameRenderer;
 use super::{App, Intent};
-use crate::render::{read_texture, Gpu, COLOR_FORMAT};
+use crate::render::Gpu;
 
 /// Wakes the event loop from the sim thread.
 #[derive(Debug, Clone, Copy)]
@@ -24,7 +24,6 @@ struct Running {
     gpu: Gpu,
     egui_state: egui_winit::State,
     renderer: FrameRenderer,
-    export_renderer: Option<FrameRenderer>,
 }
 
 struct Handler {
@@ -157,7 +156,6 @@ impl Handler {
             gpu,
             egui_state,
             renderer,
-            export_renderer: None,
         })
     }
 
@@ -242,22 +240,18 @@ fn export_csv(app: &mut App) {
 
 fn export_png(r: &mut Running, app: &mut App, raw: egui::RawInput, ppp: f32) {
     let size = [r.config.width, r.config.height];
-    let target = crate::render::offscreen_target(&r.gpu, size);
-    let view = target.create_view(&Default::default());
     let ctx = r.egui_state.egui_ctx().clone();
-    let gpu = &r.gpu;
-    let renderer = r
-        .export_renderer
-        .get_or_insert_with(|| FrameRenderer::new(gpu, COLOR_FORMAT, false));
-    renderer.frame(gpu, &ctx, raw, app, &view, size, ppp);
     let path = app.export_dir.join(format!(
         "hcr-explorer-{}-{}.png",
         app.design_name().replace([' ', '(', ')'], "_"),
         stamp()
     ));
-    let result = read_texture(gpu, &target, size)
+    // The window's own renderer, into an offscreen texture of the window's format.
+    let result = r
+        .renderer
+        .snapshot(&r.gpu, &ctx, raw, app, size, ppp)
         .map_err(anyhow::Error::from)
-        .and_then(|px| crate::io::plot::encode_png(&px, size[0], size[1], 4))
+        .and_then(|(_, px)| crate::io::plot::encode_png(&px, size[0], size[1], 4))
         .and_then(|png| crate::io::write::write_atomic(&path, &png));
     app.status = match result {
         Ok(()) => format!("wrote {}", path.display()),

@@ -32,7 +32,7 @@ use crate::sim::geometry::{GearPair, GearPairSpec, GeometryError};
 use crate::sim::stiffness::{FoundationUf, RootModel, StiffnessOptions};
 use crate::sim::tvms::MeshStiffnessLookup;
 use crate::sim::tvms::DEFAULT_SAMPLES_PER_CYCLE;
-use crate::units::{deg_to_rad, gpa_to_pa, mm_to_m};
+use crate::units::{deg_to_rad, gpa_to_pa, mm_to_m, six_figures};
 
 /// The embedded default study: the paper's Standard and HCR pairs (Table 1).
 pub const DEFAULT_STUDY_TOML: &str = include_str!("../../assets/default_study.toml");
@@ -87,7 +87,10 @@ pub enum ConfigError {
     },
     /// A value outside its allowed range.
     #[error(
-        "{file}: pair \"{pair}\": {field} = {value} is outside the allowed range [{min}, {max}]"
+        "{file}: pair \"{pair}\": {field} = {} is outside the allowed range [{}, {}]",
+        six_figures(*value),
+        six_figures(*min),
+        six_figures(*max)
     )]
     OutOfRange {
         /// The file.
@@ -114,7 +117,12 @@ pub enum ConfigError {
         source: GeometryError,
     },
     /// A value of the `[gearbox]`, `[simulation]` or `[sweep]` section outside its range.
-    #[error("{file}: [{section}] {field} = {value} is outside the allowed range [{min}, {max}]")]
+    #[error(
+        "{file}: [{section}] {field} = {} is outside the allowed range [{}, {}]",
+        six_figures(*value),
+        six_figures(*min),
+        six_figures(*max)
+    )]
     SectionOutOfRange {
         /// The file.
         file: PathBuf,

@@ -500,8 +500,8 @@ impl SceneRenderer {
     }
 }
 
-/// A [`COLOR_FORMAT`] texture to render a whole frame into and read back (screenshots).
-pub fn offscreen_target(gpu: &Gpu, size: [u32; 2]) -> wgpu::Texture {
+/// A texture of `format` to render a whole frame into and read back (screenshots, exports).
+pub fn offscreen_target(gpu: &Gpu, size: [u32; 2], format: wgpu::TextureFormat) -> wgpu::Texture {
     gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("offscreen frame"),
         size: wgpu::Extent3d {
@@ -512,13 +512,14 @@ pub fn offscreen_target(gpu: &Gpu, size: [u32; 2]) -> wgpu::Texture {
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: COLOR_FORMAT,
+        format,
         usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     })
 }
 
-/// Copies an RGBA8 texture of `size` to memory: tightly packed rows, top row first.
+/// Copies an RGBA8 or BGRA8 texture of `size` to memory as RGBA8: tightly packed rows, top row
+/// first.
 pub fn read_texture(
     gpu: &Gpu,
     texture: &wgpu::Texture,
@@ -578,6 +579,14 @@ pub fn read_texture(
     for row in 0..h as usize {
         let start = row * padded as usize;
         out.extend_from_slice(&data[start..start + unpadded as usize]);
+    }
+    if matches!(
+        texture.format(),
+        wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+    ) {
+        for px in out.chunks_exact_mut(4) {
+            px.swap(0, 2);
+        }
     }
     drop(data);
     buffer.unmap();

@@ -100,6 +100,8 @@ pub enum Command {
 pub struct RunInfo {
     /// Design name.
     pub name: String,
+    /// The running pair (the 3D view draws this one, whatever the editor holds meanwhile).
+    pub pair: Arc<GearPair>,
     /// Pinion speed, rpm.
     pub speed_rpm: f64,
     /// Mesh period, s.

@@ -186,6 +186,7 @@ fn run_loop(
                 let omega = rpm_to_rad_s(config.speed_rpm);
                 let info = RunInfo {
                     name: config.name.clone(),
+                    pair: Arc::new(config.pair.clone()),
                     speed_rpm: config.speed_rpm,
                     mesh_period: m.mesh_period(omega),
                     static_force: m.static_mesh_force(),

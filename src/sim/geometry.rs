@@ -88,7 +88,12 @@ pub struct GearPairSpec {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GeometryError {
     /// An input outside the range the model accepts.
-    #[error("{field} = {value} is outside the allowed range [{min}, {max}]")]
+    #[error(
+        "{field} = {} is outside the allowed range [{}, {}]",
+        crate::units::six_figures(*value),
+        crate::units::six_figures(*min),
+        crate::units::six_figures(*max)
+    )]
     OutOfRange {
         /// The input's name (SI, as in [`GearPairSpec`]).
         field: &'static str,

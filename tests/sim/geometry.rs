@@ -225,3 +225,36 @@ fn swapping_the_members_mirrors_the_path_of_contact() {
         assert!((s.contact_ratio - pair.contact_ratio).abs() < 1e-12);
     }
 }
+
+#[test]
+fn a_computed_bound_reads_to_six_figures() {
+    // ha* beyond the pointed-rack limit π/(4 tan α) − c* (1.29143 at α = 27°, c* = 0.25): the
+    // message gives the bound as a reader would write it, not 1.291430686488283.
+    let mut spec = paper_pairs()[1].spec.clone();
+    assert_eq!(spec.tip_clearance_coefficient, 0.25);
+    spec.pressure_angle = deg_to_rad(27.0);
+    spec.addendum_coefficient = 1.3283;
+    let e = GearPair::new(spec).unwrap_err().to_string();
+    let bound = std::f64::consts::PI / (4.0 * deg_to_rad(27.0).tan()) - 0.25;
+    assert!((bound - 1.29143).abs() < 5e-6, "{bound}");
+    assert_eq!(
+        e,
+        "addendum_coefficient = 1.3283 is outside the allowed range [0.3, 1.29143]"
+    );
+}
+
+#[test]
+fn numbers_in_messages_have_six_significant_figures() {
+    use hcr_explorer::units::six_figures;
+    for (x, shown) in [
+        (1.291_430_686_488_283, "1.29143"),
+        (0.3, "0.3"),
+        (100_000.0, "100000"),
+        (8192.0, "8192"),
+        (0.000_123_456_789, "0.000123457"),
+        (-2.5, "-2.5"),
+        (0.0, "0"),
+    ] {
+        assert_eq!(six_figures(x), shown, "{x}");
+    }
+}
