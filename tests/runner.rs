@@ -164,3 +164,72 @@ fn a_failing_configuration_yields_a_failed_event_and_the_thread_lives_on() {
     .is_some());
     assert!(h.is_alive());
 }
+
+/// Names and nice values of this process's threads (Linux /proc).
+#[cfg(target_os = "linux")]
+fn thread_nice_values() -> Vec<(String, i64)> {
+    let mut out = Vec::new();
+    for task in std::fs::read_dir("/proc/self/task").unwrap().flatten() {
+        let dir = task.path();
+        let (Ok(comm), Ok(stat)) = (
+            std::fs::read_to_string(dir.join("comm")),
+            std::fs::read_to_string(dir.join("stat")),
+        ) else {
+            continue;
+        };
+        // Fields after the parenthesised name: state is field 3, nice field 19.
+        let after = &stat[stat.rfind(')').unwrap() + 2..];
+        let nice = after.split(' ').nth(16).unwrap().parse().unwrap();
+        out.push((comm.trim().to_string(), nice));
+    }
+    out
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_speed_sweep_runs_below_the_window_in_priority_and_the_table_does_not() {
+    // On two cores a sweep would take the CPU the software rasteriser draws with: the user's
+    // speed sweep runs at nice 10 so that the window stays responsive; the steady-state table
+    // (wanted right after a slider release) keeps the normal priority.
+    use hcr_explorer::runner::{Command, SweepLane, SweepRequest};
+    let h = RunnerHandle::spawn(Box::new(|| {})).unwrap();
+    let speeds: Vec<f64> = (10..=150).map(|k| f64::from(k) * 100.0).collect();
+    h.send(Command::StartSweep(SweepRequest {
+        designs: vec![config(3000.0)],
+        speeds,
+        lane: SweepLane::Speed,
+    }));
+    // The pool's threads (hcr-sweep-0, -1, …) lower their priority as they start, the sweep's
+    // own thread (hcr-sweep) first thing: look once the pool is up and running.
+    let start = Instant::now();
+    while !thread_nice_values()
+        .iter()
+        .any(|(n, _)| n.starts_with("hcr-sweep-"))
+        && start.elapsed() < Duration::from_secs(30)
+    {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    let seen: Vec<_> = thread_nice_values()
+        .into_iter()
+        .filter(|(name, _)| name.starts_with("hcr-sweep"))
+        .collect();
+    assert!(seen.len() >= 2, "the sweep's thread and its pool: {seen:?}");
+    assert!(seen.iter().all(|(_, nice)| *nice == 10), "{seen:?}");
+    let others: Vec<_> = thread_nice_values()
+        .into_iter()
+        .filter(|(name, _)| !name.starts_with("hcr-sweep"))
+        .collect();
+    assert!(others.iter().all(|(_, nice)| *nice < 10), "{others:?}");
+    h.send(Command::CancelSweep);
+    // The table lane: its sweep thread stays at the process's priority.
+    h.send(Command::StartSweep(SweepRequest {
+        designs: vec![config(3000.0)],
+        speeds: vec![3000.0],
+        lane: SweepLane::Table,
+    }));
+    let done = wait_for(&h, Duration::from_secs(60), |e| {
+        matches!(e, Event::SweepPoint { .. })
+    });
+    assert!(done.is_some(), "the table point arrives");
+}

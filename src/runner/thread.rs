@@ -484,7 +484,37 @@ fn start_stats(
     }
 }
 
-/// Runs a sweep on a worker thread (rayon inside), one event per point.
+/// Lowers the calling thread's scheduling priority (nice 10 on Linux, a per-thread value there):
+/// a background sweep then yields the cores to the window's drawing, which on a software
+/// rasteriser needs both. Elsewhere a no-op.
+fn lower_priority_of_this_thread() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: gettid and setpriority take plain integers and touch no memory of ours; a failure
+    // (e.g. a sandbox that forbids it) leaves the priority as it was, which is harmless.
+    unsafe {
+        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+        let _ = libc::setpriority(libc::PRIO_PROCESS, tid, 10);
+    }
+}
+
+/// The threads of the user's speed sweeps: as many as cores, at a lower priority
+/// ([`lower_priority_of_this_thread`]). `None` if the pool cannot be built (the sweep then
+/// runs in rayon's global pool).
+fn background_pool() -> Option<&'static rayon::ThreadPool> {
+    static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .thread_name(|i| format!("hcr-sweep-{i}"))
+            .start_handler(|_| lower_priority_of_this_thread())
+            .build()
+            .ok()
+    })
+    .as_ref()
+}
+
+/// Runs a sweep on a worker thread (rayon inside), one event per point. The user's speed
+/// sweep runs at a lower priority than drawing; the steady-state table (two points, wanted at
+/// once after a slider release) at the normal one.
 fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<Shared>) {
     let cancel = Arc::new(std::sync::atomic::AtomicBool::new(false));
     if let Ok(mut flag) = shared.sweep_cancel[req.lane.index()].lock() {
@@ -493,70 +523,94 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
     }
     let tx_err = tx.clone();
     let spawned = std::thread::Builder::new()
-        .name("hcr-sweep".into())
+        .name(match req.lane {
+            SweepLane::Speed => "hcr-sweep".into(),
+            SweepLane::Table => "hcr-table".into(),
+        })
         .spawn(move || {
-            let max_speed = req.speeds.iter().copied().fold(0.0, f64::max);
-            let built: Vec<Result<(PreparedDesign, Option<ReducedModel>), String>> = req
-                .designs
-                .par_iter()
-                .map(|c| {
-                    let (d, _) = build(c)?;
-                    let red = if d.uses_periodic(&c.settings) {
-                        Some(
-                            d.reduced(&c.settings, max_speed.max(REDUCTION_SPEED_RPM))
-                                .map_err(|e| e.to_string())?,
-                        )
-                    } else {
-                        None
-                    };
-                    Ok((d, red))
-                })
-                .collect();
-            let jobs: Vec<(usize, f64)> = (0..req.designs.len())
-                .flat_map(|d| req.speeds.iter().map(move |&s| (d, s)))
-                .collect();
-            let total = jobs.len();
-            let done = std::sync::atomic::AtomicUsize::new(0);
-            jobs.par_iter().for_each(|&(di, speed)| {
-                if cancel.load(Ordering::Relaxed) {
-                    return;
+            let pool = match req.lane {
+                SweepLane::Speed => {
+                    lower_priority_of_this_thread();
+                    background_pool()
                 }
-                let result = match &built[di] {
-                    Ok((d, red)) => d
-                        .steady_state(red.as_ref(), speed, &req.designs[di].settings, false)
-                        .map(|(s, _)| s)
-                        .map_err(|e| e.to_string()),
-                    Err(e) => Err(e.clone()),
-                };
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                send(
-                    &tx,
-                    &shared,
-                    Event::SweepPoint {
-                        sweep_id,
-                        point: SweepPoint {
-                            design: di,
-                            speed_rpm: speed,
-                            result,
-                        },
-                        done: n,
-                        total,
-                    },
-                );
-            });
-            let cancelled = cancel.load(Ordering::Relaxed);
-            send(
-                &tx,
-                &shared,
-                Event::SweepFinished {
-                    sweep_id,
-                    cancelled,
-                },
-            );
+                SweepLane::Table => None,
+            };
+            match pool {
+                Some(p) => p.install(|| run_sweep(sweep_id, &req, &tx, &shared, &cancel)),
+                None => run_sweep(sweep_id, &req, &tx, &shared, &cancel),
+            }
         });
     if let Err(e) = spawned {
         let _ = tx_err.try_send(Event::Panicked {
             message: format!("cannot start the sweep thread: {e}"),
         });
     }
+}
+
+/// The body of [`start_sweep`], in whichever rayon pool it is installed.
+fn run_sweep(
+    sweep_id: u64,
+    req: &SweepRequest,
+    tx: &Sender<Event>,
+    shared: &Arc<Shared>,
+    cancel: &std::sync::atomic::AtomicBool,
+) {
+    let max_speed = req.speeds.iter().copied().fold(0.0, f64::max);
+    let built: Vec<Result<(PreparedDesign, Option<ReducedModel>), String>> = req
+        .designs
+        .par_iter()
+        .map(|c| {
+            let (d, _) = build(c)?;
+            let red = if d.uses_periodic(&c.settings) {
+                Some(
+                    d.reduced(&c.settings, max_speed.max(REDUCTION_SPEED_RPM))
+                        .map_err(|e| e.to_string())?,
+                )
+            } else {
+                None
+            };
+            Ok((d, red))
+        })
+        .collect();
+    let jobs: Vec<(usize, f64)> = (0..req.designs.len())
+        .flat_map(|d| req.speeds.iter().map(move |&s| (d, s)))
+        .collect();
+    let total = jobs.len();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    jobs.par_iter().for_each(|&(di, speed)| {
+        if cancel.load(Ordering::Relaxed) {
+            return;
+        }
+        let result = match &built[di] {
+            Ok((d, red)) => d
+                .steady_state(red.as_ref(), speed, &req.designs[di].settings, false)
+                .map(|(s, _)| s)
+                .map_err(|e| e.to_string()),
+            Err(e) => Err(e.clone()),
+        };
+        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+        send(
+            tx,
+            shared,
+            Event::SweepPoint {
+                sweep_id,
+                point: SweepPoint {
+                    design: di,
+                    speed_rpm: speed,
+                    result,
+                },
+                done: n,
+                total,
+            },
+        );
+    });
+    let cancelled = cancel.load(Ordering::Relaxed);
+    send(
+        tx,
+        shared,
+        Event::SweepFinished {
+            sweep_id,
+            cancelled,
+        },
+    );
 }
