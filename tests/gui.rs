@@ -185,18 +185,25 @@ fn share(
     hit as f64 / n.max(1) as f64
 }
 
-#[test]
-fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action() {
-    let mut h = match Headless::new(app("Standard"), 1280, 800) {
+/// `design` offscreen at `w` × `h`, settled with `live_ms` of live run. Fails (does not skip)
+/// without an adapter: CI installs lavapipe.
+fn settled(design: &str, w: u32, h: u32, live_ms: u64) -> Headless {
+    let mut h = match Headless::new(app(design), w, h) {
         Ok(h) => h,
         Err(e) => {
             panic!("this test needs a graphics adapter (CI installs mesa-vulkan-drivers): {e:#}")
         }
     };
     assert!(
-        h.settle(Duration::from_millis(800), Duration::from_secs(240)),
+        h.settle(Duration::from_millis(live_ms), Duration::from_secs(240)),
         "steady state never arrived"
     );
+    h
+}
+
+#[test]
+fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action() {
+    let mut h = settled("Standard", 1280, 800, 800);
     let px = h.pixels().unwrap();
     let w = 1280;
     // The 3D view (right of the 330-point panel, above the 330-point plots) holds the pinion
@@ -255,16 +262,7 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
 /// The HCR explorer at 640 × 480 offscreen, settled, then paused so that every picture of it is
 /// the same scene. Fails (does not skip) without an adapter.
 fn paused_hcr_640x480() -> Headless {
-    let mut h = match Headless::new(app("HCR"), 640, 480) {
-        Ok(h) => h,
-        Err(e) => {
-            panic!("this test needs a graphics adapter (CI installs mesa-vulkan-drivers): {e:#}")
-        }
-    };
-    assert!(
-        h.settle(Duration::from_millis(300), Duration::from_secs(240)),
-        "steady state never arrived"
-    );
+    let mut h = settled("HCR", 640, 480, 300);
     h.app.apply(Intent::SetRunning(false));
     for _ in 0..5 {
         h.frame();
