@@ -3,7 +3,9 @@
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use hcr_explorer::io::config::Study;
-use hcr_explorer::sim::gearbox::{GearboxModel, Newmark, NewmarkParams, PreparedDesign};
+use hcr_explorer::sim::gearbox::{
+    GearboxModel, Newmark, NewmarkParams, PeriodGrid, PreparedDesign,
+};
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::Tvms;
 use hcr_explorer::units::rpm_to_rad_s;
@@ -18,9 +20,9 @@ fn bench(c: &mut Criterion) {
         let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup()).expect("model");
         let d = PreparedDesign::new(&p.name, model).expect("design");
         let omega = rpm_to_rad_s(6000.0);
-        let dt = d.model.mesh_period(omega) / 64.0;
+        let grid = PeriodGrid::new(&d.model.mesh.stiffness, omega, 64);
         let mut nm =
-            Newmark::new(d.model.system(), omega, dt, NewmarkParams::default()).expect("newmark");
+            Newmark::new(d.model.system(), grid, NewmarkParams::default()).expect("newmark");
         let mut state = nm.initial_state(d.static_state.u.clone()).expect("state");
         group.bench_function(format!("{}_1000_steps", p.name), |b| {
             b.iter(|| {

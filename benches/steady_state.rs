@@ -16,12 +16,11 @@ use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::newmark::{sparse_sum, SparseCholesky};
 use hcr_explorer::sim::gearbox::periodic::periodic_steady_state;
 use hcr_explorer::sim::gearbox::{
-    speed_grid, steady_state, sweep, GearboxModel, Newmark, PreparedDesign, RunSettings,
-    SteadyMethod,
+    speed_grid, steady_state, sweep, GearboxModel, Newmark, PeriodGrid, PreparedDesign,
+    RunSettings, SteadyMethod,
 };
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::Tvms;
-use hcr_explorer::units::rpm_to_rad_s;
 
 fn designs() -> Vec<PreparedDesign> {
     let study = Study::embedded_default().expect("embedded study");
@@ -38,19 +37,22 @@ fn designs() -> Vec<PreparedDesign> {
 
 /// The baseline: average-acceleration Newmark that assembles K_eff(t) = K₀ + k(t) v vᵀ + a₀M
 /// + a₁(C₀ + c_m v vᵀ) and factors it at every step.
+///
+/// It steps the first piece of the grid (between the pair entry and the first pair exit) over
+/// and over, which costs what any step costs.
 struct RefactorNewmark<'a> {
     d: &'a PreparedDesign,
-    omega: f64,
+    grid: PeriodGrid,
+    i: usize,
     dt: f64,
     vv: SparseColMat<usize, f64>,
-    t: f64,
     u: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
 }
 
 impl<'a> RefactorNewmark<'a> {
-    fn new(d: &'a PreparedDesign, omega: f64, dt: f64, nm: &Newmark<'_>) -> Self {
+    fn new(d: &'a PreparedDesign, grid: PeriodGrid, nm: &Newmark<'_>) -> Self {
         let m = &d.model.mesh;
         let mut trip = Vec::new();
         for (a, &i) in m.dofs.iter().enumerate() {
@@ -63,10 +65,10 @@ impl<'a> RefactorNewmark<'a> {
         let s = nm.initial_state(d.static_state.u.clone()).expect("state");
         Self {
             d,
-            omega,
-            dt,
+            dt: grid.pieces[0].dt,
+            grid,
+            i: 0,
             vv,
-            t: 0.0,
             u: s.u,
             v: s.v,
             a: s.a,
@@ -77,8 +79,10 @@ impl<'a> RefactorNewmark<'a> {
         let model = &self.d.model;
         let (dt, n) = (self.dt, self.u.len());
         let (a0, a1) = (4.0 / (dt * dt), 2.0 / dt);
-        let t1 = self.t + dt;
-        let k1 = model.mesh.stiffness.at(self.omega * t1);
+        let steps = self.grid.pieces[0].steps;
+        let k1 = self
+            .grid
+            .stiffness(&model.mesh.stiffness, 0, self.i % steps + 1);
         let c_m = model.mesh.damping;
         let k_eff = sparse_sum(&[
             (1.0, &model.stiffness),
@@ -105,7 +109,7 @@ impl<'a> RefactorNewmark<'a> {
             *a = a_new;
         }
         self.u = r;
-        self.t = t1;
+        self.i += 1;
         k1 * model.mesh.deflection(&self.u) + c_m * model.mesh.deflection(&self.v)
     }
 }
@@ -119,10 +123,8 @@ fn bench_step(c: &mut Criterion) {
     let d = &ds[1];
     let s = RunSettings::default();
     let rpm = 6000.0;
-    let omega = rpm_to_rad_s(rpm);
-    let steps = s.steps_at(&d.modes, d.model.teeth[0], rpm);
-    let dt = d.model.mesh_period(omega) / steps as f64;
-    let red = d.reduced(&s, 15000.0).expect("reduced");
+    let grid = s.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
+    let red = d.reduced(&s, rpm).expect("reduced");
     let mut group = c.benchmark_group(format!(
         "step_{}dof_full_vs_{}state_reduced",
         d.model.len(),
@@ -131,12 +133,13 @@ fn bench_step(c: &mut Criterion) {
     const STEPS: u64 = 100;
     group.throughput(Throughput::Elements(STEPS));
 
-    let mut nm = Newmark::new(d.model.system(), omega, dt, s.newmark).expect("newmark");
-    // The baseline agrees with the fast step (a wrong baseline would make the ratio meaningless).
+    let mut nm = Newmark::new(d.model.system(), grid.clone(), s.newmark).expect("newmark");
+    // The baseline agrees with the fast step over the first piece (a wrong baseline would make
+    // the ratio meaningless).
     {
         let mut fast = nm.initial_state(d.static_state.u.clone()).expect("state");
-        let mut slow = RefactorNewmark::new(d, omega, dt, &nm);
-        for _ in 0..200 {
+        let mut slow = RefactorNewmark::new(d, grid.clone(), &nm);
+        for _ in 0..grid.pieces[0].steps {
             let f = nm.step(&mut fast).expect("step").force;
             let g = slow.step();
             assert!((f - g).abs() < 1e-6 * f.abs(), "baseline {g} vs fast {f}");
@@ -150,7 +153,7 @@ fn bench_step(c: &mut Criterion) {
             }
         })
     });
-    let mut slow = RefactorNewmark::new(d, omega, dt, &nm);
+    let mut slow = RefactorNewmark::new(d, grid.clone(), &nm);
     group.bench_function("full_refactor_every_step_baseline", |b| {
         b.iter(|| {
             for _ in 0..STEPS {
@@ -158,34 +161,27 @@ fn bench_step(c: &mut Criterion) {
             }
         })
     });
-    let (kappa, k) = red.kappa(rpm, steps);
-    let stepper = red.stepper(dt).expect("stepper");
+    let map = red.period_map(&grid).expect("period map");
     let mut z = red.static_z().to_vec();
-    let mut fy = red.modal_deflection(&z);
-    let mut i = 0usize;
-    group.bench_function("reduced_mesh_force", |b| {
+    // One period per iteration: the throughput is its steps.
+    group.throughput(Throughput::Elements(grid.steps() as u64));
+    group.bench_function("reduced_mesh_force_one_period", |b| {
         b.iter(|| {
-            for _ in 0..STEPS {
-                let i1 = (i + 1) % steps;
-                fy = stepper
-                    .step(&mut z, fy, kappa[i], kappa[i1], true)
-                    .expect("step");
-                std::hint::black_box(red.sample(&z, fy, k[i1]).force);
-                i = i1;
-            }
+            map.run(&mut z, true, |p, i, z, fy| {
+                let k = grid.stiffness(red.lookup(), p, i);
+                std::hint::black_box(red.sample(z, fy, k).force);
+            })
+            .expect("period")
         })
     });
-    group.bench_function("reduced_mesh_force_and_8_accelerations", |b| {
+    group.bench_function("reduced_mesh_force_and_8_accelerations_one_period", |b| {
         b.iter(|| {
-            for _ in 0..STEPS {
-                let i1 = (i + 1) % steps;
-                fy = stepper
-                    .step(&mut z, fy, kappa[i], kappa[i1], true)
-                    .expect("step");
-                std::hint::black_box(red.sample(&z, fy, k[i1]).force);
-                std::hint::black_box(red.accelerations(&z, fy, kappa[i1]));
-                i = i1;
-            }
+            map.run(&mut z, true, |p, i, z, fy| {
+                let k = grid.stiffness(red.lookup(), p, i);
+                std::hint::black_box(red.sample(z, fy, k).force);
+                std::hint::black_box(red.accelerations(z, fy, map.segments()[p].kappa(i)));
+            })
+            .expect("period")
         })
     });
     group.finish();
@@ -195,10 +191,10 @@ fn bench_steady(c: &mut Criterion) {
     let ds = designs();
     let d = &ds[1];
     let s = RunSettings::default();
-    let red = d.reduced(&s, 15000.0).expect("reduced");
     let mut group = c.benchmark_group("steady_state_one_speed_HCR");
     group.sample_size(10);
     for rpm in [3000.0, 12000.0] {
+        let red = d.reduced(&s, rpm).expect("reduced");
         group.bench_function(format!("periodic_reduced_{rpm:.0}rpm"), |b| {
             b.iter(|| periodic_steady_state(&red, &d.modes, rpm, &s, false).expect("periodic"))
         });

@@ -1,28 +1,43 @@
-//! Cross-check of the fast steady-state paths against long full-model Newmark runs, speed by
-//! speed, for both designs of the embedded study: DMF RMS and P-P, and the housing acceleration
-//! at every point and direction (the largest relative difference of the eight).
+//! Cross-check of the default steady-state path (the reduced model's periodic solution) against
+//! the step-converged full model integrated by Newmark from the static state, speed by speed,
+//! for both designs of the embedded study.
 //!
 //! ```text
 //! cargo run --release --no-default-features --example steady_compare -- [STEP_RPM] [MIN] [MAX]
 //! ```
 //!
-//! Columns: the full model by Newmark until settled to 1e-5 (tolerance) — the reference; the
-//! periodic (shooting) solution of the reduced model; a transient run of the reduced model
-//! (same settling rule as the reference is not used: the periodic orbit is its limit).
-//! Unstable speeds (largest Floquet multiplier > 1) have no steady state and are listed as such.
+//! The reference is independent of the fast path in everything but the model: the full 168-DOF
+//! model in physical coordinates (no modal truncation, no shooting), integrated by Newmark from
+//! the static state for `SETTLE_S` seconds (default 3: the slowest mesh-coupled mode, ζω ≈ 4/s,
+//! has decayed by e⁻¹² by then), then measured over 40 mesh periods; that on two grids, 8 and 16
+//! times finer than the default coarse grid, and extrapolated, x* = (4 x₁₆ − x₈) / 3 (the
+//! method is second order on the jump-aware grid, see `examples/convergence.rs`). Columns: the
+//! reference, ours (the default settings), the relative differences of DMF RMS and P-P and the
+//! largest of the sixteen housing-acceleration figures, and the reference's own step error (its
+//! finer grid against its extrapolation). Unstable speeds have no steady state.
 
 use std::time::Instant;
 
 use hcr_explorer::io::cli::prepare_designs;
 use hcr_explorer::io::config::Study;
+use hcr_explorer::sim::gearbox::response::fixed_time_run;
 use hcr_explorer::sim::gearbox::{
-    default_cutoff_hz, periodic_steady_state, response::fixed_time_run, speed_grid, ReducedModel,
-    RunSettings, RunStatus,
+    periodic_steady_state, speed_grid, ReducedModels, RunStatus, SteadyState,
 };
 use rayon::prelude::*;
 
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(1e-12)
+}
+
+/// DMF RMS, DMF P-P, then the sixteen acceleration figures.
+fn figures(s: &SteadyState) -> Vec<f64> {
+    let mut v = vec![s.dmf.rms, s.dmf.pp];
+    for a in s.accel.iter().flatten() {
+        v.push(a.rms);
+        v.push(a.pp);
+    }
+    v
 }
 
 fn main() -> anyhow::Result<()> {
@@ -34,117 +49,120 @@ fn main() -> anyhow::Result<()> {
     let min = args.get(1).copied().unwrap_or(1000.0);
     let max = args.get(2).copied().unwrap_or(15000.0);
     let study = Study::embedded_default()?;
+    let settings = study.run_settings;
     let designs = prepare_designs(&study, &[])?;
     let speeds = speed_grid(min, max, step);
     let settle: f64 = std::env::var("SETTLE_S")
         .ok()
         .and_then(|s| s.parse().ok())
-        .unwrap_or(8.0);
-    // REF_GAMMA > 0.5 gives the reference Newmark run numerical damping (β = (γ + ½)²/4),
-    // which removes the ringing of the full model's stiffest modes (see the README).
-    let gamma: f64 = std::env::var("REF_GAMMA")
-        .ok()
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(0.5);
-    let reference = RunSettings {
-        tolerance: 1e-4,
-        newmark: hcr_explorer::sim::gearbox::NewmarkParams {
-            gamma,
-            beta: (gamma + 0.5).powi(2) / 4.0,
-        },
-        ..RunSettings::default()
-    };
-    let fast = RunSettings::default();
+        .unwrap_or(3.0);
+    let reduced = ReducedModels::build(&designs, &speeds, &settings);
     println!(
-        "speed  design     status      DMF RMS ref  periodic  ΔRMS %   DMF P-P ref  periodic  ΔPP %   max Δacc %   |μ|max"
+        "{:>7} {:<9} {:>13} {:>13} {:>8} {:>8} {:>10} {:>11}",
+        "rpm", "design", "ref DMF RMS", "ours", "ΔRMS %", "ΔP-P %", "max Δacc %", "ref err %"
     );
-    let mut worst = (0.0f64, 0.0f64, 0.0f64);
-    for d in &designs {
-        let factor: f64 = std::env::var("CUTOFF_FACTOR")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(fast.cutoff_factor);
-        let cutoff = default_cutoff_hz(d.model.teeth[0], max.max(15000.0), factor);
-        let red = ReducedModel::new(&d.model, &d.modes, cutoff)?;
-        eprintln!(
-            "{}: {} of {} elastic modes kept (cut-off {:.0} Hz), {} rigid velocities, state size {}, residual mesh compliance {:.3e} m/N (k̄ρ = {:.4}), W condition {:.1e}",
-            d.name,
-            red.modes_kept,
-            red.modes_total,
-            cutoff,
-            red.rigid_kept,
-            red.len(),
-            red.residual_compliance,
-            red.residual_compliance * red.mean_stiffness,
-            red.basis().condition()
-        );
-        let t0 = Instant::now();
-        let rows: Vec<_> = speeds
-            .par_iter()
-            .map(|&s| {
-                let r = fixed_time_run(
-                    &d.model,
-                    &d.modes,
-                    &d.static_state,
-                    s,
-                    &reference,
-                    settle,
-                    40,
-                );
-                let p = periodic_steady_state(&red, &d.modes, s, &fast, false).map(|x| x.0);
-                (s, r, p)
-            })
-            .collect();
-        eprintln!("{}: {:.1} s", d.name, t0.elapsed().as_secs_f64());
-        for (s, r, p) in rows {
-            let p = p?;
-            // A reference run that blew up grew without bound: unstable.
-            let r = match r {
-                Ok(r) => r,
-                Err(e) => {
-                    println!(
-                        "{s:5.0}  {:9}  reference failed ({e}); periodic {:?}  |μ|max {:.6}",
-                        d.name,
-                        p.status,
-                        p.max_multiplier.unwrap_or(f64::NAN)
-                    );
-                    continue;
-                }
+    let t0 = Instant::now();
+    let jobs: Vec<(usize, f64)> = (0..designs.len())
+        .flat_map(|d| speeds.iter().map(move |&s| (d, s)))
+        .collect();
+    let rows: Vec<_> = jobs
+        .par_iter()
+        .map(|&(di, rpm)| {
+            let d = &designs[di];
+            let ours = match reduced.get(&designs, di, rpm, &settings) {
+                Some(Ok(red)) => periodic_steady_state(red, &d.modes, rpm, &settings, false)
+                    .map(|x| x.0)
+                    .map_err(|e| e.to_string()),
+                _ => Err("no reduced model".to_string()),
             };
-            let mu = p.max_multiplier.unwrap_or(f64::NAN);
-            if p.status == RunStatus::Unstable || r.status != RunStatus::Converged {
+            let grid = settings.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
+            let refs: Vec<Result<SteadyState, String>> = [8, 16]
+                .iter()
+                .map(|&f| {
+                    fixed_time_run(
+                        &d.model,
+                        &d.static_state,
+                        rpm,
+                        grid.refined(f),
+                        &settings,
+                        settle,
+                        40,
+                    )
+                    .map_err(|e| e.to_string())
+                })
+                .collect();
+            (di, rpm, ours, refs)
+        })
+        .collect();
+    let mut worst = [0.0f64; 4];
+    for (di, rpm, ours, refs) in rows {
+        let name = &designs[di].name;
+        let ours = match ours {
+            Ok(o) => o,
+            Err(e) => {
+                println!("{rpm:>7.0} {name:<9} ours failed: {e}");
+                continue;
+            }
+        };
+        let (r8, r16) = match (&refs[0], &refs[1]) {
+            (Ok(a), Ok(b))
+                if a.status == RunStatus::Converged && b.status == RunStatus::Converged =>
+            {
+                (a, b)
+            }
+            (a, b) => {
+                let st = |r: &Result<SteadyState, String>| match r {
+                    Ok(s) => format!("{:?}", s.status),
+                    Err(e) => format!("failed ({e})"),
+                };
                 println!(
-                    "{s:5.0}  {:9}  ref {:?}, periodic {:?}  |μ|max {mu:.6}",
-                    d.name, r.status, p.status
+                    "{rpm:>7.0} {name:<9} reference {} / {}; ours {:?}, |μ| {:.6}",
+                    st(a),
+                    st(b),
+                    ours.status,
+                    ours.max_multiplier().unwrap_or(f64::NAN)
                 );
                 continue;
             }
-            let e_rms = rel(p.dmf.rms, r.dmf.rms);
-            let e_pp = rel(p.dmf.pp, r.dmf.pp);
-            let mut e_acc: f64 = 0.0;
-            for (a, b) in p.accel.iter().flatten().zip(r.accel.iter().flatten()) {
-                e_acc = e_acc.max(rel(a.rms, b.rms)).max(rel(a.pp, b.pp));
-            }
-            worst = (worst.0.max(e_rms), worst.1.max(e_pp), worst.2.max(e_acc));
+        };
+        if ours.status != RunStatus::Converged {
             println!(
-                "{s:5.0}  {:9}  {:10}  {:11.2}  {:8.2}  {:6.3}   {:11.2}  {:8.2}  {:6.3}   {:9.3}   {mu:.6}",
-                d.name,
-                "converged",
-                r.dmf.rms,
-                p.dmf.rms,
-                100.0 * e_rms,
-                r.dmf.pp,
-                p.dmf.pp,
-                100.0 * e_pp,
-                100.0 * e_acc
+                "{rpm:>7.0} {name:<9} ours {:?} (|μ| {:.6}) but the reference settled",
+                ours.status,
+                ours.max_multiplier().unwrap_or(f64::NAN)
             );
+            continue;
         }
+        let (a, b, o) = (figures(r8), figures(r16), figures(&ours));
+        let star: Vec<f64> = a.iter().zip(&b).map(|(x, y)| (4.0 * y - x) / 3.0).collect();
+        let e: Vec<f64> = o.iter().zip(&star).map(|(x, y)| rel(*x, *y)).collect();
+        let acc = e[2..].iter().copied().fold(0.0, f64::max);
+        let ref_err = b
+            .iter()
+            .zip(&star)
+            .map(|(x, y)| rel(*x, *y))
+            .fold(0.0, f64::max);
+        for (w, v) in worst.iter_mut().zip([e[0], e[1], acc, ref_err]) {
+            *w = w.max(v);
+        }
+        println!(
+            "{rpm:>7.0} {name:<9} {:>13.2} {:>13.2} {:>8.3} {:>8.3} {:>10.3} {:>11.3}",
+            star[0],
+            o[0],
+            100.0 * e[0],
+            100.0 * e[1],
+            100.0 * acc,
+            100.0 * ref_err
+        );
     }
     println!(
-        "worst over converged speeds: DMF RMS {:.3} %, DMF P-P {:.3} %, housing acceleration (RMS or P-P) {:.3} %",
-        100.0 * worst.0,
-        100.0 * worst.1,
-        100.0 * worst.2
+        "worst over the speeds with a steady state: DMF RMS {:.3} %, DMF P-P {:.3} %, housing \
+         acceleration (RMS or P-P) {:.3} %; the reference's own step error up to {:.3} % ({:.0} s)",
+        100.0 * worst[0],
+        100.0 * worst[1],
+        100.0 * worst[2],
+        100.0 * worst[3],
+        t0.elapsed().as_secs_f64()
     );
     Ok(())
 }

@@ -47,7 +47,7 @@ fn main() -> anyhow::Result<()> {
                 .flat_map(|d| &d.points)
                 .filter(|p| {
                     p.as_ref()
-                        .is_ok_and(|p| p.max_multiplier.unwrap_or(0.0) > 1.0)
+                        .is_ok_and(|p| p.max_multiplier().unwrap_or(0.0) > 1.0)
                 })
                 .count();
         }

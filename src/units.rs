@@ -61,6 +61,11 @@ pub fn rpm_to_rad_s(rpm: f64) -> f64 {
     rpm * 2.0 * PI / 60.0
 }
 
+/// Revolutions per minute to revolutions per second, Hz.
+pub fn rpm_to_hz(rpm: f64) -> f64 {
+    rpm / 60.0
+}
+
 /// rad/s to revolutions per minute.
 pub fn rad_s_to_rpm(w: f64) -> f64 {
     w * 60.0 / (2.0 * PI)

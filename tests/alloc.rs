@@ -1,6 +1,6 @@
-//! The time steps allocate nothing: the full model's Newmark step (one factorization, rank-one
-//! mesh update) and the reduced model's step, counted by a global allocator that tallies every
-//! allocation on this test's thread.
+//! The time steps allocate nothing: the full model's Newmark step (one factorization per piece of
+//! the grid, rank-one mesh update) and the reduced model's steps over whole periods, counted by a
+//! global allocator that tallies every allocation on this test's thread.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -9,7 +9,6 @@ use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::{GearboxModel, Newmark, PreparedDesign, RunSettings};
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::Tvms;
-use hcr_explorer::units::rpm_to_rad_s;
 
 struct Counting;
 
@@ -51,35 +50,34 @@ fn newmark_and_reduced_steps_allocate_nothing() {
     let d = PreparedDesign::new(&p.name, model).unwrap();
     let s = RunSettings::default();
     let rpm = 6000.0;
-    let omega = rpm_to_rad_s(rpm);
-    let steps = s.steps_at(&d.modes, d.model.teeth[0], rpm);
-    let dt = d.model.mesh_period(omega) / steps as f64;
+    let grid = s.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
 
-    let mut nm = Newmark::new(d.model.system(), omega, dt, s.newmark).unwrap();
+    let mut nm = Newmark::new(d.model.system(), grid.clone(), s.newmark).unwrap();
     let mut state = nm.initial_state(d.static_state.u.clone()).unwrap();
     nm.step(&mut state).unwrap();
     let before = allocations();
     let mut f = 0.0;
+    // Several periods: the steps at the stiffness jumps (acceleration jump, another piece's
+    // factorization) are among them.
     for _ in 0..1000 {
         f += nm.step(&mut state).unwrap().force;
     }
+    assert!(1000 > 3 * grid.steps(), "more than three periods");
     assert_eq!(allocations(), before, "the full-model step allocated");
     assert!(f.is_finite() && f > 0.0);
 
-    let red = d.reduced(&s, 15000.0).unwrap();
-    let (kappa, k) = red.kappa(rpm, steps);
-    let stepper = red.stepper(dt).unwrap();
+    let red = d.reduced(&s, rpm).unwrap();
+    let map = red.period_map(&grid).unwrap();
     let mut z = red.static_z().to_vec();
-    let mut fy = red.modal_deflection(&z);
     let before = allocations();
     let mut g = 0.0;
-    for i in 0..1000 {
-        let (i0, i1) = (i % steps, (i + 1) % steps);
-        fy = stepper
-            .step(&mut z, fy, kappa[i0], kappa[i1], true)
-            .unwrap();
-        g += red.sample(&z, fy, k[i1]).force;
-        g += red.accelerations(&z, fy, kappa[i1])[3][1] * 0.0;
+    for _ in 0..10 {
+        map.run(&mut z, true, |p, i, z, fy| {
+            let k = grid.stiffness(red.lookup(), p, i);
+            g += red.sample(z, fy, k).force;
+            g += red.accelerations(z, fy, map.segments()[p].kappa(i))[3][1] * 0.0;
+        })
+        .unwrap();
     }
     assert_eq!(allocations(), before, "the reduced step allocated");
     assert!(g.is_finite() && g > 0.0);

@@ -244,14 +244,28 @@ fn run_writes_a_time_history_with_units() {
     // The default (periodic) solution is recorded over one mesh period of at least 64 steps.
     assert!(rows.len() >= 64, "one mesh period of at least 64 steps");
     assert!(summary.contains("Floquet multiplier"), "{summary}");
-    // DMF is the mesh force minus its window mean: it averages to zero.
-    let mean_dmf = rows.iter().map(|r| r[4]).sum::<f64>() / rows.len() as f64;
-    assert!(mean_dmf.abs() < 1e-2, "{mean_dmf}");
-    // Time advances by a fixed step.
-    let dt = rows[1][0] - rows[0][0];
-    assert!(rows
+    // The time column is exact: from 0 to one mesh period T = 60 / (z₁ n), never backwards;
+    // a row repeats its time only at a stiffness jump (the value before it, then after), once
+    // per period here (a pair leaves contact; the entry is at the period's ends).
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let period = 60.0 / (36.0 * 9000.0);
+    assert!(t[0].abs() < 1e-15 && (t[t.len() - 1] - period).abs() < 1e-9 * period);
+    assert!(t.windows(2).all(|w| w[1] >= w[0]));
+    let repeats = t.windows(2).filter(|w| w[1] == w[0]).count();
+    assert_eq!(repeats, 1, "one jump inside the period");
+    let jump = t.windows(2).position(|w| w[1] == w[0]).unwrap();
+    assert!(
+        (rows[jump][2] - rows[jump + 1][2]).abs() > 1e7,
+        "the mesh stiffness jumps there"
+    );
+    // DMF is the mesh force minus its time mean over the window: its time average is zero.
+    let mean_dmf = t
         .windows(2)
-        .all(|w| ((w[1][0] - w[0][0]) - dt).abs() < 1e-6 * dt));
+        .zip(rows.windows(2))
+        .map(|(tw, rw)| 0.5 * (tw[1] - tw[0]) * (rw[0][4] + rw[1][4]))
+        .sum::<f64>()
+        / period;
+    assert!(mean_dmf.abs() < 1e-2, "{mean_dmf}");
 }
 
 #[test]
@@ -392,21 +406,41 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
         String::from_utf8_lossy(&out.stderr)
     );
     let report = String::from_utf8(out.stdout).unwrap();
-    for needle in [
-        "Table 3",
-        "Table 4",
-        "Table 5",
-        "188.3",
-        "largest DMF RMS peaks",
-    ] {
+    for needle in ["Table 3", "Table 4", "Table 5", "largest DMF RMS peaks"] {
         assert!(report.contains(needle), "missing {needle}:\n{report}");
     }
     let csv = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
     assert!(header.starts_with("design,speed_rpm,status,periods,steps_per_period,mean_force_n,dmf_rms_n,dmf_pp_n,m1_x_rms_m_s2"));
-    assert!(header.ends_with("max_floquet_multiplier,error"), "{header}");
-    assert_eq!(lines.count(), 4, "2 designs × 2 speeds");
+    assert!(
+        header.ends_with("max_floquet_multiplier,floquet_growth_rate_1_s,floquet_mode,error"),
+        "{header}"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 4, "2 designs × 2 speeds");
+    // Table 3's row at 10,000 rpm shows the DMF RMS the CSV has for each design there.
+    let table3 = report
+        .lines()
+        .skip_while(|l| !l.starts_with("Table 3"))
+        .take_while(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join("\n");
+    for design in ["Standard", "HCR"] {
+        let row = rows
+            .iter()
+            .find(|r| r.starts_with(&format!("{design},10000.0,")))
+            .unwrap();
+        let rms: f64 = row.split(',').nth(6).unwrap().parse().unwrap();
+        assert!(rms > 1.0, "{row}");
+        let cell = format!("{rms:.1}");
+        assert!(
+            table3
+                .lines()
+                .any(|l| l.contains(design) && l.contains(&cell)),
+            "Table 3 has no {design} row with {cell}:\n{table3}"
+        );
+    }
     for name in ["dmf_rms.png", "dmf_pp.png", "m1x_rms.png", "m4y_rms.png"] {
         let bytes = std::fs::read(dir.join(name)).unwrap();
         assert_eq!(&bytes[1..4], b"PNG", "{name}");
@@ -488,4 +522,56 @@ fn screenshot_renders_the_explorer_with_its_sweep_and_refuses_a_bad_size() {
         "{err}"
     );
     assert!(!dir.join("tiny.png").exists());
+}
+
+#[test]
+fn run_and_sweeps_of_any_range_give_one_answer_at_a_speed() {
+    // The modal basis is chosen by the speed, not by the range asked (a sweep that ended at
+    // 1,000 rpm once gave 44 N there, one ending at 2,000 rpm 684 N, a longer one 775 N).
+    let json = |args: &[&str]| -> serde_json::Value {
+        let out = bin().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let dir = tmp("ranges");
+    let dir = dir.to_str().unwrap();
+    let run = json(&[
+        "run", "--pair", "Standard", "--speed", "1000", "--format", "json",
+    ]);
+    let want = run["dmf"]["rms"].as_f64().unwrap();
+    assert!(want > 100.0, "{want}");
+    for range in [
+        ["1000", "1000", "100"],
+        ["1000", "2000", "500"],
+        ["1000", "15000", "1000"],
+    ] {
+        let sweep = json(&[
+            "sweep",
+            "--pair",
+            "Standard",
+            "--from",
+            range[0],
+            "--to",
+            range[1],
+            "--step",
+            range[2],
+            "--no-plots",
+            "--format",
+            "json",
+            "--out-dir",
+            dir,
+        ]);
+        let p = &sweep[0]["points"][0];
+        assert_eq!(p["speed_rpm"].as_f64(), Some(1000.0));
+        let got = p["dmf"]["rms"].as_f64().unwrap();
+        assert!(
+            (got - want).abs() <= 1e-9 * want,
+            "range {range:?}: {got} vs run {want}"
+        );
+        assert_eq!(p["accel"], run["accel"], "range {range:?}");
+    }
 }

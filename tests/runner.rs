@@ -233,3 +233,47 @@ fn a_speed_sweep_runs_below_the_window_in_priority_and_the_table_does_not() {
     });
     assert!(done.is_some(), "the table point arrives");
 }
+
+#[test]
+fn the_explorers_steady_state_and_sweep_give_the_numbers_of_the_command_line() {
+    // One answer per design and speed: the run's steady state (the explorer's table and trace)
+    // and a speed sweep through the runner give the core's numbers, bit for bit, whatever the
+    // sweep's range.
+    use hcr_explorer::io::cli::prepare_designs;
+    use hcr_explorer::runner::{Command, SweepLane, SweepRequest};
+    use hcr_explorer::sim::gearbox::periodic_steady_state;
+    let study = Study::embedded_default().unwrap();
+    let rpm = 1000.0;
+    let d = &prepare_designs(&study, &["HCR".to_string()]).unwrap()[0];
+    let red = d.reduced(&study.run_settings, rpm).unwrap();
+    let (want, _) = periodic_steady_state(&red, &d.modes, rpm, &study.run_settings, false).unwrap();
+
+    let h = RunnerHandle::spawn(Box::new(|| {})).unwrap();
+    h.configure(config_from(&study, rpm));
+    let stats = wait_for(&h, Duration::from_secs(60), |e| {
+        matches!(e, Event::Stats { .. })
+    });
+    let Some(Event::Stats { steady, .. }) = stats else {
+        panic!("no steady state")
+    };
+    assert_eq!(steady.dmf.rms.to_bits(), want.dmf.rms.to_bits());
+    assert_eq!(steady.dmf.pp.to_bits(), want.dmf.pp.to_bits());
+    assert_eq!(steady.accel, want.accel);
+    h.send(Command::StartSweep(SweepRequest {
+        designs: vec![config_from(&study, rpm)],
+        speeds: vec![rpm, 8000.0, 15000.0],
+        lane: SweepLane::Speed,
+    }));
+    let point = wait_for(
+        &h,
+        Duration::from_secs(60),
+        |e| matches!(e, Event::SweepPoint { point, .. } if point.speed_rpm == rpm),
+    );
+    let Some(Event::SweepPoint { point, .. }) = point else {
+        panic!("no sweep point")
+    };
+    let p = point.result.unwrap();
+    assert_eq!(p.dmf.rms.to_bits(), want.dmf.rms.to_bits());
+    assert_eq!(p.accel, want.accel);
+    h.shutdown();
+}

@@ -443,21 +443,12 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
     // The periodic steady state (one mesh period from the shooting solver) laid under the live
     // trace at the same times: the transient settles onto it.
     let steady: Option<Vec<[f64; 2]>> = app.own_history.as_ref().and_then(|h| {
-        let n = h.force.len();
-        let dt = *h.t.first()?;
-        let period = *h.t.last()?;
-        (n > 1 && dt > 0.0).then(|| {
-            let mean = h.force.iter().sum::<f64>() / n as f64;
-            app.traces
-                .t
-                .iter()
-                .map(|&t| {
-                    // Sample i of the period is at (i + 1) Δt.
-                    let i = ((t.rem_euclid(period) / dt).round() as usize + n - 1) % n;
-                    [(t - t0) * 1e3, h.force[i] - mean]
-                })
-                .collect()
-        })
+        let mean = h.mean_force();
+        app.traces
+            .t
+            .iter()
+            .map(|&t| Some([(t - t0) * 1e3, h.periodic_value(&h.force, t)? - mean]))
+            .collect()
     });
     let shown = plot("dmf")
         .height(height)

@@ -489,7 +489,7 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let d = &designs[0];
     let settings = &study.run_settings;
     let reduced = if d.uses_periodic(settings) {
-        Some(d.reduced(settings, args.speed.max(study.sweep.speed_max_rpm))?)
+        Some(d.reduced(settings, args.speed)?)
     } else {
         None
     };

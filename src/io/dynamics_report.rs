@@ -186,16 +186,23 @@ pub fn status_text(s: RunStatus) -> &'static str {
 /// A one-paragraph summary of a run.
 pub fn run_summary(design: &str, s: &SteadyState, static_force: f64) -> String {
     let mut out = String::new();
-    match s.max_multiplier {
-        Some(mu) => {
+    match &s.floquet {
+        Some(f) => {
             let _ = writeln!(
                 out,
                 "{design} at {:.0} rpm: {}; periodic steady state by shooting ({} steps per mesh \
-                 period), largest Floquet multiplier |μ| = {mu:.6}{}",
+                 period)",
                 s.speed_rpm,
                 status_text(s.status),
                 s.steps_per_period,
-                if mu > 1.0 {
+            );
+            let _ = writeln!(
+                out,
+                "  largest Floquet multiplier |μ| = {:.6} ({}), growth rate {:+.2} 1/s{}",
+                f.max_multiplier,
+                f.mode,
+                f.growth_rate_per_s,
+                if f.max_multiplier > 1.0 {
                     ": no steady state exists, the numbers below describe an orbit the system leaves"
                 } else {
                     ""
@@ -256,7 +263,8 @@ pub fn history_csv(h: &History) -> Result<String, csv::Error> {
         header.push(format!("m{p}_y_m_s2"));
     }
     w.write_record(&header)?;
-    let mean = h.force.iter().sum::<f64>() / h.force.len().max(1) as f64;
+    // DMF about the time mean (the rows are not equally spaced: two share each jump's time).
+    let mean = h.mean_force();
     for i in 0..h.t.len() {
         let mut rec = vec![
             format!("{:.12e}", h.t[i]),
@@ -400,7 +408,7 @@ pub fn sweep_table(sweeps: &[DesignSweep], speeds: &[f64], designs: &[PreparedDe
     let periodic = sweeps
         .iter()
         .flat_map(|s| &s.points)
-        .any(|p| p.as_ref().is_ok_and(|p| p.max_multiplier.is_some()));
+        .any(|p| p.as_ref().is_ok_and(|p| p.floquet.is_some()));
     let _ = writeln!(
         out,
         "{}\n",
@@ -588,6 +596,8 @@ pub fn sweep_csv(sweeps: &[DesignSweep]) -> Result<String, csv::Error> {
     header.push("separated_steps".into());
     header.push("window_steps".into());
     header.push("max_floquet_multiplier".into());
+    header.push("floquet_growth_rate_1_s".into());
+    header.push("floquet_mode".into());
     header.push("error".into());
     w.write_record(&header)?;
     for s in sweeps {
@@ -612,10 +622,14 @@ pub fn sweep_csv(sweeps: &[DesignSweep]) -> Result<String, csv::Error> {
                     }
                     rec.push(p.separated_steps.to_string());
                     rec.push(p.window_steps.to_string());
-                    rec.push(
-                        p.max_multiplier
-                            .map_or(String::new(), |m| format!("{m:.8}")),
-                    );
+                    match &p.floquet {
+                        Some(f) => rec.extend([
+                            format!("{:.8}", f.max_multiplier),
+                            format!("{:.5}", f.growth_rate_per_s),
+                            f.mode.clone(),
+                        ]),
+                        None => rec.extend([String::new(), String::new(), String::new()]),
+                    }
                     rec.push(String::new());
                 }
                 Err(e) => {

@@ -287,8 +287,11 @@ pub struct SimulationConfig {
     /// How the steady state is found: `periodic` (shooting on the reduced model, with Floquet
     /// stability; the default) or `newmark` (time integration of the full model).
     pub method: SteadyMethod,
-    /// Modal cut-off of the reduced model as a multiple of the sweep's highest mesh frequency.
-    pub modal_cutoff_factor: f64,
+    /// Modal cut-off of the reduced model: every mode up to this multiple of the highest
+    /// mesh-coupled natural frequency …
+    pub modal_cutoff_mode_factor: f64,
+    /// … and up to this multiple of the mesh frequency at the speed.
+    pub modal_cutoff_mesh_factor: f64,
 }
 
 impl Default for SimulationConfig {
@@ -303,7 +306,8 @@ impl Default for SimulationConfig {
             min_window_periods: d.min_window_periods,
             extra_time_s: d.extra_time,
             method: d.method,
-            modal_cutoff_factor: d.cutoff_factor,
+            modal_cutoff_mode_factor: d.cutoff_mode_factor,
+            modal_cutoff_mesh_factor: d.cutoff_mesh_factor,
         }
     }
 }
@@ -322,7 +326,8 @@ impl SimulationConfig {
             tolerance: self.steady_state_tolerance,
             extra_time: self.extra_time_s,
             method: self.method,
-            cutoff_factor: self.modal_cutoff_factor,
+            cutoff_mode_factor: self.modal_cutoff_mode_factor,
+            cutoff_mesh_factor: self.modal_cutoff_mesh_factor,
             ..RunSettings::default()
         }
     }
@@ -357,7 +362,18 @@ impl SimulationConfig {
                 100_000.0,
             ),
             ("extra_time_s", self.extra_time_s, 0.0, 1000.0),
-            ("modal_cutoff_factor", self.modal_cutoff_factor, 1.0, 100.0),
+            (
+                "modal_cutoff_mode_factor",
+                self.modal_cutoff_mode_factor,
+                1.0,
+                100.0,
+            ),
+            (
+                "modal_cutoff_mesh_factor",
+                self.modal_cutoff_mesh_factor,
+                1.0,
+                100.0,
+            ),
         ];
         checks
             .into_iter()

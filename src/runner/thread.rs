@@ -14,7 +14,7 @@ use super::{
     SweepRequest,
 };
 use crate::sim::gearbox::{
-    Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ReducedModel, ShaftId, SimError, State,
+    Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ReducedModels, ShaftId, SimError, State,
 };
 use crate::sim::tvms::Tvms;
 use crate::units::rpm_to_rad_s;
@@ -244,11 +244,14 @@ fn live(
 ) -> Flow {
     let d = &built.design;
     let omega = rpm_to_rad_s(config.speed_rpm);
-    let steps = config
-        .settings
-        .steps_at(&d.modes, d.model.teeth[0], config.speed_rpm);
-    let dt = d.model.mesh_period(omega) / steps as f64;
-    let mut nm = match Newmark::new(d.model.system(), omega, dt, config.settings.newmark) {
+    let grid = config.settings.grid(
+        &d.modes,
+        &d.model.mesh.stiffness,
+        d.model.teeth[0],
+        config.speed_rpm,
+    );
+    let dt = grid.max_dt();
+    let mut nm = match Newmark::new(d.model.system(), grid, config.settings.newmark) {
         Ok(nm) => nm,
         Err(e) => {
             fail(tx, shared, waker, run_id, e.to_string());
@@ -309,7 +312,10 @@ fn live(
         let mut batch = SampleBatch::default();
         let stride = wanted.div_ceil(MAX_BATCH).max(1);
         let mut done = 0;
-        while done < wanted {
+        let t_start = state.t;
+        // Steps differ a little in size (the grid has a node at every stiffness jump): step by
+        // simulated time, not by count.
+        while state.t - t_start + 0.5 * nm.next_dt(&state) < sim_debt {
             match nm.step(&mut state) {
                 Ok(out) => {
                     if done % stride == 0 {
@@ -335,7 +341,7 @@ fn live(
         }
         // What the budget did not allow is dropped, not owed: the view slows down instead of
         // falling ever further behind.
-        sim_debt = 0.0_f64.max(sim_debt - done as f64 * dt).min(dt);
+        sim_debt = 0.0_f64.max(sim_debt - (state.t - t_start)).min(dt);
         if !batch.t.is_empty() {
             send(tx, shared, Event::Samples { run_id, batch });
         }
@@ -419,10 +425,6 @@ fn frame(run_id: RunId, built: &Built, omega: f64, state: &State) -> Frame {
     }
 }
 
-/// The reduced model is built for speeds up to at least this (the default sweep's top), so that
-/// the explorer's numbers match the sweep's.
-const REDUCTION_SPEED_RPM: f64 = 15_000.0;
-
 /// The steady state of `d` at `speed_rpm` by the method of `settings` (the periodic solver of
 /// the reduced model by default), with its time history when `record`.
 fn steady_of(
@@ -438,7 +440,7 @@ fn steady_of(
     SimError,
 > {
     let red = if d.uses_periodic(settings) {
-        Some(d.reduced(settings, speed_rpm.max(REDUCTION_SPEED_RPM))?)
+        Some(d.reduced(settings, speed_rpm)?)
     } else {
         None
     };
@@ -555,20 +557,15 @@ fn run_sweep(
     shared: &Arc<Shared>,
     cancel: &std::sync::atomic::AtomicBool,
 ) {
-    let max_speed = req.speeds.iter().copied().fold(0.0, f64::max);
-    let built: Vec<Result<(PreparedDesign, Option<ReducedModel>), String>> = req
+    // One design per configuration (each carries its own settings).
+    let built: Vec<Result<(PreparedDesign, ReducedModels), String>> = req
         .designs
         .par_iter()
         .map(|c| {
             let (d, _) = build(c)?;
-            let red = if d.uses_periodic(&c.settings) {
-                Some(
-                    d.reduced(&c.settings, max_speed.max(REDUCTION_SPEED_RPM))
-                        .map_err(|e| e.to_string())?,
-                )
-            } else {
-                None
-            };
+            let d = [d];
+            let red = ReducedModels::build(&d, &req.speeds, &c.settings);
+            let [d] = d;
             Ok((d, red))
         })
         .collect();
@@ -582,10 +579,9 @@ fn run_sweep(
             return;
         }
         let result = match &built[di] {
-            Ok((d, red)) => d
-                .steady_state(red.as_ref(), speed, &req.designs[di].settings, false)
-                .map(|(s, _)| s)
-                .map_err(|e| e.to_string()),
+            Ok((d, red)) => {
+                red.steady_state(std::slice::from_ref(d), 0, speed, &req.designs[di].settings)
+            }
             Err(e) => Err(e.clone()),
         };
         let n = done.fetch_add(1, Ordering::Relaxed) + 1;

@@ -71,6 +71,18 @@ pub enum FloquetError {
     /// A value became NaN or infinite.
     #[error("the solution became non-finite")]
     NonFinite,
+    /// The periodic orbit on the fine grid did not converge.
+    #[error(
+        "the periodic orbit on the fine grid did not converge in {iterations} iterations \
+         (residual {residual:.1e} of the state): the coarse grid's monodromy is too far from the \
+         fine one here, which happens next to a multiplier of +1"
+    )]
+    FineOrbit {
+        /// Iterations made.
+        iterations: usize,
+        /// The last relative residual.
+        residual: f64,
+    },
 }
 
 /// The constant part diagonalised into real blocks, with e, f, b₀ in those coordinates.
@@ -257,6 +269,18 @@ impl BlockBasis {
             .collect()
     }
 
+    /// The state y = W x of complex block coordinates x (an eigenvector of the monodromy).
+    pub fn from_block_complex(&self, x: &[Complex<f64>]) -> Vec<Complex<f64>> {
+        let n = self.len();
+        let mut y = vec![Complex::new(0.0, 0.0); n];
+        for (j, xj) in x.iter().enumerate() {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi += self.w[(i, j)] * xj;
+            }
+        }
+        y
+    }
+
     /// A read-out cᵀy as a row acting on block coordinates: (Wᵀ c)ᵀ z.
     pub fn row(&self, c: &[f64]) -> Vec<f64> {
         (self.w.transpose() * DVector::from_column_slice(c))
@@ -415,24 +439,121 @@ impl<'b> Stepper<'b> {
         }
         Ok(fr + s * self.gamma)
     }
+}
 
-    /// The monodromy matrix over one period of `kappa` (κ at t₀ … t_{N−1}; κ_N = κ₀), in block
-    /// coordinates.
-    pub fn monodromy(&self, kappa: &[f64]) -> Result<DMatrix<f64>, FloquetError> {
-        let n_steps = kappa.len();
-        if n_steps < 2 {
-            return Err(FloquetError::Samples(n_steps));
+/// One piece of a period: `steps` equal steps of one size, with κ at the piece's `steps + 1`
+/// nodes. The values at the two ends are one-sided limits from inside the piece, so that a
+/// jump of κ between pieces sits on a node and each step integrates a smooth parameter.
+#[derive(Debug, Clone)]
+pub struct Segment<'b> {
+    stepper: Stepper<'b>,
+    kappa: Vec<f64>,
+}
+
+impl<'b> Segment<'b> {
+    /// A piece of steps `dt` (s) with κ at its nodes (`kappa.len()` = steps + 1 ≥ 2).
+    pub fn new(basis: &'b BlockBasis, dt: f64, kappa: Vec<f64>) -> Result<Self, FloquetError> {
+        if kappa.len() < 2 {
+            return Err(FloquetError::Samples(kappa.len()));
         }
+        Ok(Self {
+            stepper: Stepper::new(basis, dt)?,
+            kappa,
+        })
+    }
+
+    /// Steps in the piece.
+    pub fn steps(&self) -> usize {
+        self.kappa.len() - 1
+    }
+
+    /// Step size, s.
+    pub fn dt(&self) -> f64 {
+        2.0 * self.stepper.h
+    }
+
+    /// κ at node `i` (0 ..= steps) of the piece.
+    pub fn kappa(&self, i: usize) -> f64 {
+        self.kappa[i]
+    }
+
+    /// The stepper of the piece.
+    pub fn stepper(&self) -> &Stepper<'b> {
+        &self.stepper
+    }
+}
+
+/// One period of a [`RankOneSystem`] as a sequence of [`Segment`]s: its monodromy matrix, its
+/// periodic steady state, and stepping through it.
+#[derive(Debug, Clone)]
+pub struct PeriodMap<'b> {
+    basis: &'b BlockBasis,
+    segments: Vec<Segment<'b>>,
+}
+
+impl<'b> PeriodMap<'b> {
+    /// The period made of `segments`, in order.
+    pub fn new(basis: &'b BlockBasis, segments: Vec<Segment<'b>>) -> Result<Self, FloquetError> {
+        if segments.is_empty() {
+            return Err(FloquetError::Samples(0));
+        }
+        Ok(Self { basis, segments })
+    }
+
+    /// The pieces.
+    pub fn segments(&self) -> &[Segment<'b>] {
+        &self.segments
+    }
+
+    /// Steps in one period.
+    pub fn steps(&self) -> usize {
+        self.segments.iter().map(Segment::steps).sum()
+    }
+
+    /// The basis stepped.
+    pub fn basis(&self) -> &'b BlockBasis {
+        self.basis
+    }
+
+    /// Runs one period from block coordinates `z` (forced or homogeneous), calling
+    /// `visit(segment, node, z, fᵀy)` at node 0 of each piece (before its first step) and after
+    /// every step (node 1 ..= steps). Returns fᵀy at the end.
+    pub fn run(
+        &self,
+        z: &mut [f64],
+        forced: bool,
+        mut visit: impl FnMut(usize, usize, &[f64], f64),
+    ) -> Result<f64, FloquetError> {
+        let mut fy = dot(&self.basis.f, z);
+        for (p, seg) in self.segments.iter().enumerate() {
+            visit(p, 0, z, fy);
+            for i in 0..seg.steps() {
+                fy = seg
+                    .stepper
+                    .step(z, fy, seg.kappa[i], seg.kappa[i + 1], forced)?;
+                visit(p, i + 1, z, fy);
+            }
+        }
+        Ok(fy)
+    }
+
+    /// The monodromy matrix Φ of one period, in block coordinates.
+    pub fn monodromy(&self) -> Result<DMatrix<f64>, FloquetError> {
         let n = self.basis.len();
         let mut z = DMatrix::<f64>::identity(n, n);
         // fᵀy of every column: f̂ᵀ I = f̂ᵀ.
         let mut fy: Vec<f64> = self.basis.f.clone();
-        for i in 0..n_steps {
-            let (k0, k1) = (kappa[i], kappa[(i + 1) % n_steps]);
-            for (c, zs) in z.as_mut_slice().chunks_exact_mut(n).enumerate() {
-                fy[c] = self
-                    .step(zs, fy[c], k0, k1, false)
-                    .map_err(|_| FloquetError::SingularStep(i))?;
+        let mut step_index = 0;
+        for seg in &self.segments {
+            for i in 0..seg.steps() {
+                let (k0, k1) = (seg.kappa[i], seg.kappa[i + 1]);
+                for (c, zs) in z.as_mut_slice().chunks_exact_mut(n).enumerate() {
+                    fy[c] = seg
+                        .stepper
+                        .step(zs, fy[c], k0, k1, false)
+                        .map_err(|_| FloquetError::SingularStep(step_index))?;
+                }
+                step_index += 1;
             }
         }
         if z.iter().any(|x| !x.is_finite()) {
@@ -441,29 +562,118 @@ impl<'b> Stepper<'b> {
         Ok(z)
     }
 
-    /// The periodic steady state: block coordinates z₀ at t = 0 with z_N = z₀ under the forcing,
-    /// and the monodromy matrix used.
-    pub fn periodic_start(&self, kappa: &[f64]) -> Result<(Vec<f64>, DMatrix<f64>), FloquetError> {
-        let phi = self.monodromy(kappa)?;
+    /// The periodic steady state of this (fine) map, found with the factors of I − Φ_c of a
+    /// coarser grid's monodromy Φ_c as the Jacobian: z ← z + (I − Φ_c)⁻¹ (P(z) − z), P one
+    /// forced period of this map. Each iteration costs one period (O(N n), against O(N n²) for
+    /// this map's own monodromy); the error contracts by about ‖(I − Φ_c)⁻¹ (Φ − Φ_c)‖ per
+    /// iteration, small because the two maps differ by the coarse grid's O(Δt²) error. Stops
+    /// when the residual is below `tol` relative to z, or fails after `max_iter` iterations.
+    /// `start` is the first guess (the coarse grid's periodic solution is a good one). Returns
+    /// z₀ and the iterations used.
+    pub fn periodic_start_with(
+        &self,
+        coarse: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+        start: Vec<f64>,
+        tol: f64,
+        max_iter: usize,
+    ) -> Result<(Vec<f64>, usize), FloquetError> {
+        let n = self.basis.len();
+        if start.len() != n {
+            return Err(FloquetError::Dimension("the start has the wrong size"));
+        }
+        let mut z = DVector::<f64>::from_vec(start);
+        let mut y = vec![0.0; n];
+        let mut residual = f64::INFINITY;
+        for k in 1..=max_iter {
+            y.copy_from_slice(z.as_slice());
+            self.run(&mut y, true, |_, _, _, _| {})?;
+            let r = DVector::from_column_slice(&y) - &z;
+            let scale = z.norm().max(DVector::from_column_slice(&y).norm());
+            if !(scale.is_finite() && r.norm().is_finite()) {
+                return Err(FloquetError::NonFinite);
+            }
+            residual = r.norm() / scale.max(f64::MIN_POSITIVE);
+            if residual <= tol {
+                return Ok((y, k));
+            }
+            let dz = coarse.solve(&r).ok_or(FloquetError::Resonant)?;
+            z += dz;
+        }
+        Err(FloquetError::FineOrbit {
+            iterations: max_iter,
+            residual,
+        })
+    }
+
+    /// The periodic steady state: block coordinates z₀ at the start of the period with
+    /// z(T) = z₀ under the forcing, and the monodromy matrix used.
+    pub fn periodic_start(&self) -> Result<(Vec<f64>, DMatrix<f64>), FloquetError> {
+        let phi = self.monodromy()?;
         let n = self.basis.len();
         // c: one forced period from rest at the origin.
         let mut c = vec![0.0; n];
-        let mut fy = 0.0;
-        let n_steps = kappa.len();
-        for i in 0..n_steps {
-            fy = self
-                .step(&mut c, fy, kappa[i], kappa[(i + 1) % n_steps], true)
-                .map_err(|_| FloquetError::SingularStep(i))?;
-        }
+        self.run(&mut c, true, |_, _, _, _| {})?;
         let a = DMatrix::<f64>::identity(n, n) - &phi;
-        let lu = a.lu();
-        let z0 = lu
+        let z0 = a
+            .lu()
             .solve(&DVector::from_column_slice(&c))
             .ok_or(FloquetError::Resonant)?;
         if z0.iter().any(|x| !x.is_finite()) {
             return Err(FloquetError::Resonant);
         }
         Ok((z0.iter().copied().collect(), phi))
+    }
+}
+
+/// An eigenvector of `phi` for its eigenvalue `mu`, unit norm, by inverse iteration: two solves
+/// with the LU factors of Φ − σI, σ a hair off μ so that the factors are not singular.
+pub fn eigenvector(
+    phi: &DMatrix<f64>,
+    mu: Complex<f64>,
+) -> Result<Vec<Complex<f64>>, FloquetError> {
+    use faer::linalg::solvers::Solve;
+    let n = phi.nrows();
+    if phi.ncols() != n || n == 0 {
+        return Err(FloquetError::Dimension("the matrix is not square"));
+    }
+    let sigma = mu + Complex::new(1e-10 * mu.norm().max(1e-300), 0.0);
+    let a = faer::Mat::<faer::c64>::from_fn(n, n, |i, j| {
+        let d = if i == j {
+            sigma
+        } else {
+            Complex::new(0.0, 0.0)
+        };
+        faer::c64::new(phi[(i, j)] - d.re, -d.im)
+    });
+    let lu = a.partial_piv_lu();
+    let mut x = faer::Mat::<faer::c64>::from_fn(n, 1, |_, _| faer::c64::new(1.0, 0.0));
+    for _ in 0..2 {
+        x = lu.solve(&x);
+        let norm = x.norm_l2();
+        if !(norm.is_finite() && norm > 0.0) {
+            return Err(FloquetError::NonFinite);
+        }
+        x /= faer::Scale(faer::c64::new(norm, 0.0));
+    }
+    Ok((0..n)
+        .map(|i| Complex::new(x[(i, 0)].re, x[(i, 0)].im))
+        .collect())
+}
+
+/// A Floquet mode: its index in the sorted multipliers, its multiplier and unit eigenvector.
+pub type FloquetMode = (usize, Complex<f64>, Vec<Complex<f64>>);
+
+/// The least stable Floquet mode whose index in `mu` (the multipliers of `phi`, largest modulus
+/// first) is not in `excluded`: its index, multiplier and unit eigenvector; `None` if every
+/// multiplier is excluded.
+pub fn least_stable(
+    phi: &DMatrix<f64>,
+    mu: &[Complex<f64>],
+    excluded: &[usize],
+) -> Result<Option<FloquetMode>, FloquetError> {
+    match (0..mu.len()).find(|i| !excluded.contains(i)) {
+        Some(i) => Ok(Some((i, mu[i], eigenvector(phi, mu[i])?))),
+        None => Ok(None),
     }
 }
 

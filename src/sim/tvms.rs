@@ -441,6 +441,32 @@ impl MeshStiffnessLookup {
         r.values[i] + (r.values[i + 1] - r.values[i]) * f
     }
 
+    /// The regions of constant pair count, in cycle order: (σ start, σ end) each, m along the
+    /// line of action. k is smooth inside each and jumps between them.
+    pub fn regions(&self) -> Vec<(f64, f64)> {
+        self.regions
+            .iter()
+            .map(|r| (r.sigma_start, r.sigma_end))
+            .collect()
+    }
+
+    /// k at cycle position `sigma` (m) evaluated inside region `region`: at the region's ends
+    /// this is the one-sided limit from within it, so the two sides of a jump are each exact.
+    #[inline]
+    pub fn at_in_region(&self, region: usize, sigma: f64) -> f64 {
+        let r = &self.regions[region.min(self.regions.len() - 1)];
+        let n = r.values.len() - 1;
+        let t = ((sigma - r.sigma_start) * r.inv_step).clamp(0.0, n as f64);
+        let i = (t as usize).min(n - 1);
+        let f = t - i as f64;
+        r.values[i] + (r.values[i + 1] - r.values[i]) * f
+    }
+
+    /// One base pitch p_b, m (the cycle in σ).
+    pub fn base_pitch(&self) -> f64 {
+        self.base_pitch
+    }
+
     /// Time mean of k over a cycle, N/m.
     pub fn mean(&self) -> f64 {
         self.mean

@@ -334,8 +334,9 @@ fn newmark_period_error_of_the_average_acceleration_rule() {
     let sdof = Sdof::new(m, 0.0, k);
     for steps_per_period in [10.0, 20.0, 40.0] {
         let dt = 2.0 * PI / w / steps_per_period;
+        let grid = PeriodGrid::uniform(&sdof.mesh.stiffness, 1.0, dt, 1);
         let mut nm =
-            Newmark::new(sdof.system(), 1.0, dt, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
+            Newmark::new(sdof.system(), grid, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
         let mut s = nm.initial_state(vec![1e-3]).unwrap();
         let mut crossings = vec![];
         let mut amp: f64 = 0.0;
@@ -372,8 +373,9 @@ fn newmark_matches_the_damped_oscillator_under_harmonic_force() {
         let big_w = ratio * wn;
         let want = f0 / ((k - m * big_w * big_w).powi(2) + (c * big_w).powi(2)).sqrt();
         let dt = 2.0 * PI / big_w / 400.0;
+        let grid = PeriodGrid::uniform(&sdof.mesh.stiffness, 1.0, dt, 1);
         let mut nm =
-            Newmark::new(sdof.system(), 1.0, dt, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
+            Newmark::new(sdof.system(), grid, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
         let mut s = nm.initial_state(vec![0.0]).unwrap();
         // Transients decay as e^(−ζ ω_n t): run 30 time constants, then measure 5 periods.
         let settle = 30.0 / (zeta * wn);
@@ -429,13 +431,8 @@ fn undamped_linear_gearbox_conserves_energy() {
     let mut u0 = vec![0.0; model.len()];
     u0[model.dofs.shaft(model.gear_nodes[0], Dof::X)] = 1e-5;
     u0[model.dofs.shaft(model.gear_nodes[0], Dof::Rz)] = 2e-4;
-    let mut nm = Newmark::new(
-        model.system(),
-        1000.0,
-        2e-6,
-        NewmarkParams::AVERAGE_ACCELERATION,
-    )
-    .unwrap();
+    let grid = PeriodGrid::uniform(&model.mesh.stiffness, 1000.0, 2e-6, 1);
+    let mut nm = Newmark::new(model.system(), grid, NewmarkParams::AVERAGE_ACCELERATION).unwrap();
     let mut s = nm.initial_state(u0).unwrap();
     let e0 = energy(&s);
     let mut worst: f64 = 0.0;
@@ -464,6 +461,7 @@ fn constant_mesh_stiffness_gives_no_dynamic_mesh_force() {
     // negligible force (1e-6 of the static load); that takes about 3 s of simulated time here.
     let settings = RunSettings {
         extra_time: 4.0,
+        refinement: 1,
         ..RunSettings::default()
     };
     let (ss, _) = steady_state(&d.model, &d.modes, &perturbed, 8000.0, &settings, false).unwrap();
@@ -478,7 +476,10 @@ fn constant_mesh_stiffness_gives_no_dynamic_mesh_force() {
         &real.modes,
         &real.static_state,
         8000.0,
-        &RunSettings::default(),
+        &RunSettings {
+            refinement: 1,
+            ..RunSettings::default()
+        },
         false,
     )
     .unwrap();
@@ -520,12 +521,12 @@ fn nonlinear_contact_has_no_mesh_force_while_the_teeth_are_apart() {
     let d_lin = PreparedDesign::new("linear", linear).unwrap();
     let d_nl = PreparedDesign::new("nonlinear", nonlinear).unwrap();
     let omega = hcr_explorer::units::rpm_to_rad_s(7500.0);
-    let dt = d_lin.model.mesh_period(omega) / 64.0;
     let tol = 1e-3 * d_lin.static_state.deflection;
     let mut apart = [0usize; 2];
     let mut pulling = [0usize; 2];
     for (k, d) in [&d_lin, &d_nl].into_iter().enumerate() {
-        let mut nm = Newmark::new(d.model.system(), omega, dt, NewmarkParams::default()).unwrap();
+        let grid = PeriodGrid::new(&d.model.mesh.stiffness, omega, 64);
+        let mut nm = Newmark::new(d.model.system(), grid, NewmarkParams::default()).unwrap();
         let mut s = nm.initial_state(d.static_state.u.clone()).unwrap();
         for _ in 0..64 * 3000 {
             let out = nm.step(&mut s).unwrap();

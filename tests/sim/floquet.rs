@@ -2,7 +2,9 @@
 //! (rectangular parametric stiffness, monodromy in closed form), the constant system (the
 //! trapezoidal rule's own multipliers), and a forced periodic solution against a long run.
 
-use hcr_explorer::sim::floquet::{multipliers, BlockBasis, RankOneSystem, Stepper};
+use hcr_explorer::sim::floquet::{
+    least_stable, multipliers, BlockBasis, PeriodMap, RankOneSystem, Segment,
+};
 use nalgebra::{DMatrix, DVector, Matrix2};
 
 /// ẍ + 2ζω₀ẋ + ω₀²(1 + ε s(t)) x = 0 with s = +1 on the first half period, −1 on the second.
@@ -38,21 +40,13 @@ fn meissner_exact(omega0: f64, zeta: f64, eps: f64, t: f64) -> f64 {
     (-zeta * omega0 * t).exp() * rho
 }
 
-fn rectangular(omega0: f64, eps: f64, n: usize) -> Vec<f64> {
-    // Sampled at t_i = iT/N; the jumps at T/2 and T fall on samples, given their mean there
-    // (what the trapezoidal rule integrates exactly for a piecewise constant parameter).
-    (0..n)
-        .map(|i| {
-            let k = eps * omega0 * omega0;
-            if i == 0 || 2 * i == n {
-                0.0
-            } else if 2 * i < n {
-                k
-            } else {
-                -k
-            }
-        })
-        .collect()
+/// One period T of the rectangular parameter, κ = +εω₀² on the first half and −εω₀² on the
+/// second: two segments of n/2 steps, so that both jumps (T/2 and T) sit on nodes and each
+/// step sees a constant κ.
+fn rectangular(basis: &BlockBasis, omega0: f64, eps: f64, t: f64, n: usize) -> PeriodMap<'_> {
+    let k = eps * omega0 * omega0;
+    let half = |v: f64| Segment::new(basis, t / n as f64, vec![v; n / 2 + 1]).unwrap();
+    PeriodMap::new(basis, vec![half(k), half(-k)]).unwrap()
 }
 
 #[test]
@@ -68,8 +62,7 @@ fn damped_meissner_multipliers_match_the_closed_form_inside_and_outside_the_firs
     for k in 0..=40 {
         let big_omega = omega0 * (1.6 + 0.02 * f64::from(k));
         let t = 2.0 * std::f64::consts::PI / big_omega;
-        let stepper = Stepper::new(&basis, t / n as f64).unwrap();
-        let phi = stepper.monodromy(&rectangular(omega0, eps, n)).unwrap();
+        let phi = rectangular(&basis, omega0, eps, t, n).monodromy().unwrap();
         let ours = multipliers(&phi).unwrap()[0].norm();
         let exact = meissner_exact(omega0, zeta, eps, t);
         assert!(
@@ -104,8 +97,7 @@ fn damping_closes_the_tongue_below_its_threshold() {
     let n = 4000;
     for (zeta, want_unstable) in [(0.8 * zeta_star, true), (1.2 * zeta_star, false)] {
         let basis = BlockBasis::new(&meissner(omega0, zeta)).unwrap();
-        let stepper = Stepper::new(&basis, t / n as f64).unwrap();
-        let phi = stepper.monodromy(&rectangular(omega0, eps, n)).unwrap();
+        let phi = rectangular(&basis, omega0, eps, t, n).monodromy().unwrap();
         let mu = multipliers(&phi).unwrap()[0].norm();
         assert_eq!(
             mu > 1.0,
@@ -137,10 +129,11 @@ fn constant_system_multipliers_are_the_trapezoidal_rules_own() {
     };
     let basis = BlockBasis::new(&sys).unwrap();
     let (dt, n) = (1e-3, 50);
-    let phi = Stepper::new(&basis, dt)
-        .unwrap()
-        .monodromy(&vec![0.0; n])
-        .unwrap();
+    let map = PeriodMap::new(
+        &basis,
+        vec![Segment::new(&basis, dt, vec![0.0; n + 1]).unwrap()],
+    );
+    let phi = map.unwrap().monodromy().unwrap();
     let mut ours: Vec<f64> = multipliers(&phi)
         .unwrap()
         .iter()
@@ -191,34 +184,27 @@ fn forced_periodic_solution_is_the_limit_of_a_long_run_and_closes_on_itself() {
     let basis = BlockBasis::new(&sys).unwrap();
     let n = 80;
     let period = 0.02;
-    let kappa: Vec<f64> = (0..n)
+    let kappa: Vec<f64> = (0..=n)
         .map(|i| 3.0e3 * (2.0 * std::f64::consts::PI * i as f64 / n as f64).sin())
         .collect();
-    let stepper = Stepper::new(&basis, period / n as f64).unwrap();
-    let (z0, phi) = stepper.periodic_start(&kappa).unwrap();
+    let map = PeriodMap::new(
+        &basis,
+        vec![Segment::new(&basis, period / n as f64, kappa).unwrap()],
+    )
+    .unwrap();
+    let (z0, phi) = map.periodic_start().unwrap();
     assert!(multipliers(&phi).unwrap()[0].norm() < 1.0);
-    let fy = |z: &[f64]| -> f64 { basis.f().iter().zip(z).map(|(a, b)| a * b).sum() };
     // Closure: one period from z₀ returns to z₀.
     let mut z = z0.clone();
-    let mut f = fy(&z);
-    for i in 0..n {
-        f = stepper
-            .step(&mut z, f, kappa[i], kappa[(i + 1) % n], true)
-            .unwrap();
-    }
+    map.run(&mut z, true, |_, _, _, _| {}).unwrap();
     let scale = z0.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     for (a, b) in z.iter().zip(&z0) {
         assert!((a - b).abs() < 1e-9 * scale);
     }
     // A long run from rest converges to it.
     let mut z = vec![0.0; 4];
-    let mut f = 0.0;
     for _ in 0..400 {
-        for i in 0..n {
-            f = stepper
-                .step(&mut z, f, kappa[i], kappa[(i + 1) % n], true)
-                .unwrap();
-        }
+        map.run(&mut z, true, |_, _, _, _| {}).unwrap();
     }
     for (a, b) in z.iter().zip(&z0) {
         assert!((a - b).abs() < 1e-7 * scale, "{z:?} vs {z0:?}");
@@ -226,4 +212,59 @@ fn forced_periodic_solution_is_the_limit_of_a_long_run_and_closes_on_itself() {
     // And the state is the real one: back in y, the constant-force static part is there.
     let y = basis.from_block(&z0);
     assert!(y.iter().all(|v| v.is_finite()));
+    // The same orbit from a grid 8 times finer, found with the coarse monodromy as Jacobian,
+    // closes on itself to the tolerance asked and differs from the coarse one by O(Δt²).
+    let kappa_fine: Vec<f64> = (0..=8 * n)
+        .map(|i| 3.0e3 * (2.0 * std::f64::consts::PI * i as f64 / (8 * n) as f64).sin())
+        .collect();
+    let fine = PeriodMap::new(
+        &basis,
+        vec![Segment::new(&basis, period / (8 * n) as f64, kappa_fine).unwrap()],
+    )
+    .unwrap();
+    let lu = (DMatrix::<f64>::identity(4, 4) - &phi).lu();
+    let (zf, iterations) = fine
+        .periodic_start_with(&lu, z0.clone(), 1e-12, 30)
+        .unwrap();
+    assert!(iterations <= 10, "{iterations} iterations");
+    let mut z = zf.clone();
+    fine.run(&mut z, true, |_, _, _, _| {}).unwrap();
+    for (a, b) in z.iter().zip(&zf) {
+        assert!((a - b).abs() < 1e-10 * scale);
+    }
+    let (zf_direct, _) = fine.periodic_start().unwrap();
+    for (a, b) in zf.iter().zip(&zf_direct) {
+        assert!((a - b).abs() < 1e-9 * scale, "{zf:?} vs {zf_direct:?}");
+    }
+}
+
+#[test]
+fn damped_meissner_growth_rate_converges_at_second_order_to_the_closed_form() {
+    // Inside the first tongue (Ω = 2ω₀) the least stable Floquet mode grows at
+    // ln|μ|/T = ln(ρ e^{−ζω₀T})/T. With the jumps on nodes the trapezoidal rule's error in it
+    // falls by 4 per halving of the step (a uniform grid straddling a jump gives order 1).
+    let omega0 = 2.0 * std::f64::consts::PI * 100.0;
+    let (zeta, eps) = (0.005, 0.3);
+    let t = 2.0 * std::f64::consts::PI / (2.0 * omega0);
+    let exact = meissner_exact(omega0, zeta, eps, t).ln() / t;
+    assert!(exact > 0.0, "unstable at the tongue's centre");
+    let basis = BlockBasis::new(&meissner(omega0, zeta)).unwrap();
+    let rate = |n: usize| {
+        let phi = rectangular(&basis, omega0, eps, t, n).monodromy().unwrap();
+        let mu = multipliers(&phi).unwrap();
+        let (_, m, _) = least_stable(&phi, &mu, &[]).unwrap().unwrap();
+        m.norm().ln() / t
+    };
+    let errors: Vec<f64> = [64, 128, 256, 512]
+        .iter()
+        .map(|&n| (rate(n) - exact).abs())
+        .collect();
+    for w in errors.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (3.5..4.5).contains(&ratio),
+            "error ratio {ratio}: {errors:?}"
+        );
+    }
+    assert!(errors[3] < 1e-3 * exact, "{errors:?} vs {exact}");
 }

@@ -2,6 +2,7 @@
 //!
 //! - [`spec`]: the description (SI), with the reference gearbox of `shared/model/gearbox.md`;
 //! - [`beam`]: the Timoshenko beam element;
+//! - [`grid`]: the time grid of a mesh period, with a node at every stiffness jump;
 //! - [`model`]: the DOF map and the sparse global matrices, the mesh element, the loads;
 //! - [`modes`]: natural frequencies, energy labels, critical speeds;
 //! - [`newmark`]: Newmark-β with one factorization and a rank-one mesh update;
@@ -12,6 +13,7 @@
 //! - [`stability`]: the stability chart over speed and mesh damping.
 
 pub mod beam;
+pub mod grid;
 pub mod model;
 pub mod modes;
 pub mod newmark;
@@ -22,14 +24,15 @@ pub mod spec;
 pub mod stability;
 pub mod sweep;
 
+pub use grid::PeriodGrid;
 pub use model::{Dof, DofMap, GearboxModel, ModelError, NodeId, ShaftId};
 pub use modes::{CriticalSpeed, Mode, Modes};
 pub use newmark::{LinearSystem, Newmark, NewmarkParams, SimError, State};
-pub use periodic::{floquet, periodic_steady_state, FloquetResult};
-pub use reduced::{default_cutoff_hz, ReducedModel};
+pub use periodic::{floquet, periodic_steady_state, periodic_steady_state_on, FloquetResult};
+pub use reduced::ReducedModel;
 pub use response::{
-    steady_state, Amplitude, History, RunSettings, RunStatus, StaticState, SteadyMethod,
-    SteadyState,
+    steady_state, Amplitude, FloquetMargin, History, RunSettings, RunStatus, StaticState,
+    SteadyMethod, SteadyState,
 };
 pub use spec::{BearingSpec, ContactLaw, GearboxSpec, Housing, SegmentSpec, ShaftSpec};
-pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign};
+pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign, ReducedModels};

@@ -1,11 +1,12 @@
 //! Newmark-β time integration of M ü + (C₀ + c_m v vᵀ) u̇ + (K₀ + k(Ωt) v vᵀ) u = f, with one
-//! factorization for every step.
+//! factorization per piece of the time grid ([`super::grid`]: a node at every stiffness jump).
 //!
 //! With a₀ = 1/(βΔt²), a₁ = γ/(βΔt), a₂ = 1/(βΔt), a₃ = 1/(2β) − 1, a₄ = γ/β − 1,
 //! a₅ = Δt (γ/(2β) − 1), each step solves
 //!
 //! (A + κ v vᵀ) u₊ = f + M (a₀ u + a₂ u̇ + a₃ ü) + C (a₁ u + a₄ u̇ + a₅ ü),
-//! A = K₀ + a₀ M + a₁ C₀ (constant, factored once by sparse Cholesky), κ = k(Ω t₊) + a₁ c_m,
+//! A = K₀ + a₀ M + a₁ C₀ (constant within a piece, factored once by sparse Cholesky),
+//! κ = k(Ω t₊) + a₁ c_m,
 //!
 //! by Sherman–Morrison: x = A⁻¹ r, w = A⁻¹ v (once), u₊ = x − w κ (vᵀ x) / (1 + κ vᵀ w); then
 //! ü₊ = a₀ (u₊ − u) − a₂ u̇ − a₃ ü and u̇₊ = u̇ + Δt ((1 − γ) ü + γ ü₊). γ = 1/2, β = 1/4 is the
@@ -22,6 +23,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 
+use super::grid::PeriodGrid;
 use super::model::{spmv_add, MeshElement};
 use super::spec::ContactLaw;
 use crate::sim::tvms::MeshStiffnessLookup;
@@ -65,9 +67,12 @@ pub struct State {
     pub v: Vec<f64>,
     /// Accelerations ü.
     pub a: Vec<f64>,
-    /// Steps taken: t = t₀ + steps Δt is computed from it (a running sum of Δt drifts by
+    /// Steps taken: t is computed from it on the grid (a running sum of Δt drifts by
     /// rounding, which moves samples across a stiffness jump).
     pub steps: u64,
+    /// The mesh stiffness the acceleration belongs to, N/m (at a jump node, the side the last
+    /// step ended on until the next step moves it across).
+    pub stiffness: f64,
 }
 
 /// Why a run failed.
@@ -222,17 +227,31 @@ pub struct StepOutput {
     pub separated: bool,
 }
 
-/// The integrator and its workspace for one model, speed and time step.
+/// The constant part of a step of one piece of the grid: its coefficients, the factored
+/// A = K₀ + a₀M + a₁C₀ and w = A⁻¹v.
 #[derive(Debug)]
-pub struct Newmark<'m> {
-    sys: LinearSystem<'m>,
-    omega: f64,
+struct PieceSolver {
     dt: f64,
-    params: NewmarkParams,
     c: [f64; 6],
     a_chol: SparseCholesky,
     w: Vec<f64>,
     vtw: f64,
+}
+
+/// The integrator and its workspace for one model and speed, on a [`PeriodGrid`] (a node at
+/// every stiffness jump; one factorization per piece).
+///
+/// At a jump node the displacement and velocity are continuous but the acceleration is not:
+/// M ü jumps by −(k⁺ − k⁻) δ v. The step that starts there uses ü⁺ = ü⁻ − M⁻¹v (k⁺ − k⁻) δ,
+/// so each step is the trapezoidal rule for a smooth k and the scheme stays second order.
+#[derive(Debug)]
+pub struct Newmark<'m> {
+    sys: LinearSystem<'m>,
+    grid: PeriodGrid,
+    params: NewmarkParams,
+    pieces: Vec<PieceSolver>,
+    /// M⁻¹ v, for the acceleration jump at a stiffness jump.
+    minv_v: Vec<f64>,
     rhs: Vec<f64>,
     tmp_m: Vec<f64>,
     tmp_c: Vec<f64>,
@@ -241,21 +260,12 @@ pub struct Newmark<'m> {
 }
 
 impl<'m> Newmark<'m> {
-    /// Prepares the integration of `sys` at pinion speed `omega` (rad/s) with step `dt` (s).
+    /// Prepares the integration of `sys` on `grid` (the speed is the grid's).
     pub fn new(
         sys: LinearSystem<'m>,
-        omega: f64,
-        dt: f64,
+        grid: PeriodGrid,
         params: NewmarkParams,
     ) -> Result<Self, SimError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(SimError::OutOfRange {
-                field: "time step",
-                value: dt,
-                min: f64::MIN_POSITIVE,
-                max: f64::INFINITY,
-            });
-        }
         if !(params.gamma >= 0.5 && params.gamma <= 1.0) {
             return Err(SimError::OutOfRange {
                 field: "newmark_gamma",
@@ -272,30 +282,48 @@ impl<'m> Newmark<'m> {
                 max: 0.5,
             });
         }
-        let (g, b) = (params.gamma, params.beta);
-        let c = [
-            1.0 / (b * dt * dt),
-            g / (b * dt),
-            1.0 / (b * dt),
-            1.0 / (2.0 * b) - 1.0,
-            g / b - 1.0,
-            dt * (g / (2.0 * b) - 1.0),
-        ];
-        let a = sparse_sum(&[(1.0, sys.stiffness), (c[0], sys.mass), (c[1], sys.damping)]);
-        let mut a_chol = SparseCholesky::new(&a, "the effective stiffness K₀ + a₀M + a₁C₀")?;
         let n = sys.force.len();
-        let mut w = sys.mesh.dense_v(n);
-        a_chol.solve_in_place(&mut w);
-        let vtw = sys.mesh.deflection(&w);
+        let (g, b) = (params.gamma, params.beta);
+        let mut pieces = Vec::with_capacity(grid.pieces.len());
+        for piece in &grid.pieces {
+            let dt = piece.dt;
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(SimError::OutOfRange {
+                    field: "time step",
+                    value: dt,
+                    min: f64::MIN_POSITIVE,
+                    max: f64::INFINITY,
+                });
+            }
+            let c = [
+                1.0 / (b * dt * dt),
+                g / (b * dt),
+                1.0 / (b * dt),
+                1.0 / (2.0 * b) - 1.0,
+                g / b - 1.0,
+                dt * (g / (2.0 * b) - 1.0),
+            ];
+            let a = sparse_sum(&[(1.0, sys.stiffness), (c[0], sys.mass), (c[1], sys.damping)]);
+            let mut a_chol = SparseCholesky::new(&a, "the effective stiffness K₀ + a₀M + a₁C₀")?;
+            let mut w = sys.mesh.dense_v(n);
+            a_chol.solve_in_place(&mut w);
+            let vtw = sys.mesh.deflection(&w);
+            pieces.push(PieceSolver {
+                dt,
+                c,
+                a_chol,
+                w,
+                vtw,
+            });
+        }
+        let mut minv_v = sys.mesh.dense_v(n);
+        SparseCholesky::new(sys.mass, "the mass matrix")?.solve_in_place(&mut minv_v);
         Ok(Self {
             sys,
-            omega,
-            dt,
+            grid,
             params,
-            c,
-            a_chol,
-            w,
-            vtw,
+            pieces,
+            minv_v,
             rhs: vec![0.0; n],
             tmp_m: vec![0.0; n],
             tmp_c: vec![0.0; n],
@@ -304,9 +332,9 @@ impl<'m> Newmark<'m> {
         })
     }
 
-    /// Time step, s.
-    pub fn dt(&self) -> f64 {
-        self.dt
+    /// The time grid.
+    pub fn grid(&self) -> &PeriodGrid {
+        &self.grid
     }
 
     /// The mesh stiffness lookup in use.
@@ -314,56 +342,97 @@ impl<'m> Newmark<'m> {
         &self.sys.mesh.stiffness
     }
 
-    /// The state at t = 0 from displacements `u0` at rest: ü₀ = M⁻¹ (f − K(0) u₀).
+    /// (period, piece, step within the piece) of the step that starts at state `s`.
+    #[inline]
+    fn position(&self, s: &State) -> (u64, usize, usize) {
+        let n = self.grid.steps() as u64;
+        let (p, i) = self.grid.locate((s.steps % n) as usize);
+        (s.steps / n, p, i)
+    }
+
+    /// The size of the step that starts at state `s`, s.
+    pub fn next_dt(&self, s: &State) -> f64 {
+        let (_, p, _) = self.position(s);
+        self.pieces[p].dt
+    }
+
+    /// True when the step that starts at `s` is the first of a piece (the node is a jump).
+    pub fn at_piece_start(&self, s: &State) -> bool {
+        self.position(s).2 == 0
+    }
+
+    /// The state at t = 0 from displacements `u0` at rest: ü₀ = M⁻¹ (f − K(0⁺) u₀).
     pub fn initial_state(&self, u0: Vec<f64>) -> Result<State, SimError> {
         let n = u0.len();
-        self.state_at_start(u0, vec![0.0; n], None)
+        self.state_at_start(u0, vec![0.0; n])
     }
 
     /// The state at t = 0 from displacements `u0` and velocities `v0`, with the consistent
-    /// acceleration ü₀ = M⁻¹ (f − C(0) v₀ − K(0) u₀) (`m_chol`: the factored mass matrix, to
-    /// reuse over many starts).
-    pub fn state_at_start(
-        &self,
-        u0: Vec<f64>,
-        v0: Vec<f64>,
-        m_chol: Option<&mut SparseCholesky>,
-    ) -> Result<State, SimError> {
+    /// acceleration ü₀ = M⁻¹ (f − C v₀ − K(0⁺) u₀).
+    pub fn state_at_start(&self, u0: Vec<f64>, v0: Vec<f64>) -> Result<State, SimError> {
         let sys = self.sys;
+        let k0 = self.grid.stiffness(&sys.mesh.stiffness, 0, 0);
         let mut r = sys.force.to_vec();
         spmv_add(sys.stiffness, &u0, -1.0, &mut r);
         spmv_add(sys.damping, &v0, -1.0, &mut r);
         let delta = sys.mesh.deflection(&u0);
         let ddelta = sys.mesh.deflection(&v0);
-        let f0 = sys.mesh.stiffness.at(0.0) * delta + sys.mesh.damping * ddelta;
+        let f0 = k0 * delta + sys.mesh.damping * ddelta;
         for (&i, vi) in sys.mesh.dofs.iter().zip(&sys.mesh.v) {
             r[i] -= f0 * vi;
         }
-        match m_chol {
-            Some(m) => m.solve_in_place(&mut r),
-            None => SparseCholesky::new(sys.mass, "the mass matrix")?.solve_in_place(&mut r),
-        }
+        SparseCholesky::new(sys.mass, "the mass matrix")?.solve_in_place(&mut r);
         Ok(State {
             t: 0.0,
             u: u0,
             v: v0,
             a: r,
             steps: 0,
+            stiffness: k0,
         })
     }
 
-    /// Mesh force and deflection of a state.
+    /// Mesh force and deflection of a state (at the stiffness its acceleration belongs to).
     pub fn mesh_output(&self, s: &State) -> StepOutput {
         let mesh = self.sys.mesh;
         let delta = mesh.deflection(&s.u);
-        let k = mesh.stiffness.at(self.omega * s.t);
-        let force = k * delta + mesh.damping * mesh.deflection(&s.v);
+        let k = s.stiffness;
+        let on = self.sys.contact == ContactLaw::Linear || self.in_contact;
+        let force = if on {
+            k * delta + mesh.damping * mesh.deflection(&s.v)
+        } else {
+            0.0
+        };
         StepOutput {
             delta,
             stiffness: k,
             force,
-            separated: force < 0.0,
+            separated: if self.sys.contact == ContactLaw::Nonlinear {
+                !on
+            } else {
+                force < 0.0
+            },
         }
+    }
+
+    /// Makes `s` the start of its next step: at a stiffness jump, moves its acceleration to the
+    /// other side of the jump (ü⁺ = ü⁻ − M⁻¹v (k⁺ − k⁻) δ). Returns the output there, seen by
+    /// the next step (the limit after a jump). [`Newmark::step`] does this itself; call it to
+    /// observe the sample after a jump.
+    pub fn node_output(&mut self, s: &mut State) -> StepOutput {
+        let (_, p, i) = self.position(s);
+        let k0 = self.grid.stiffness(&self.sys.mesh.stiffness, p, i);
+        if k0 != s.stiffness {
+            let on = self.sys.contact == ContactLaw::Linear || self.in_contact;
+            if on {
+                let jump = (k0 - s.stiffness) * self.sys.mesh.deflection(&s.u);
+                for (a, m) in s.a.iter_mut().zip(&self.minv_v) {
+                    *a -= m * jump;
+                }
+            }
+            s.stiffness = k0;
+        }
+        self.mesh_output(s)
     }
 
     /// Advances `s` by one step.
@@ -378,12 +447,17 @@ impl<'m> Newmark<'m> {
         s: &mut State,
         extra_force: Option<&[f64]>,
     ) -> Result<StepOutput, SimError> {
+        let (period, p, i) = self.position(s);
+        if i == 0 {
+            self.node_output(s);
+        }
         let sys = self.sys;
         let mesh = sys.mesh;
-        let c = self.c;
+        let piece = &mut self.pieces[p];
+        let c = piece.c;
         let n = s.u.len();
-        let t1 = (s.steps + 1) as f64 * self.dt;
-        let k1 = mesh.stiffness.at(self.omega * t1);
+        let t1 = self.grid.time(period, p, i + 1);
+        let k1 = self.grid.stiffness(&mesh.stiffness, p, i + 1);
         for i in 0..n {
             self.tmp_m[i] = c[0] * s.u[i] + c[2] * s.v[i] + c[3] * s.a[i];
             self.tmp_c[i] = c[1] * s.u[i] + c[4] * s.v[i] + c[5] * s.a[i];
@@ -396,10 +470,11 @@ impl<'m> Newmark<'m> {
         }
         spmv_add(sys.mass, &self.tmp_m, 1.0, &mut self.rhs);
         spmv_add(sys.damping, &self.tmp_c, 1.0, &mut self.rhs);
-        self.a_chol.solve_in_place(&mut self.rhs);
+        piece.a_chol.solve_in_place(&mut self.rhs);
         // x = A⁻¹ r₀ (+ c_m (vᵀ tmp_c) w while in contact).
         let damp_term = mesh.damping * mesh.deflection(&self.tmp_c);
         let x_v = mesh.deflection(&self.rhs);
+        let vtw = piece.vtw;
         let solve = |on: bool| -> (f64, f64) {
             // Returns (scale of w in u₊ = rhs + scale w, δ₊).
             let (kappa, extra) = if on {
@@ -407,10 +482,10 @@ impl<'m> Newmark<'m> {
             } else {
                 (0.0, 0.0)
             };
-            let xv = x_v + extra * self.vtw;
-            let corr = kappa * xv / (1.0 + kappa * self.vtw);
+            let xv = x_v + extra * vtw;
+            let corr = kappa * xv / (1.0 + kappa * vtw);
             let scale = extra - corr;
-            (scale, x_v + scale * self.vtw)
+            (scale, x_v + scale * vtw)
         };
         let mut on = true;
         let (mut scale, mut delta) = solve(on);
@@ -428,9 +503,9 @@ impl<'m> Newmark<'m> {
             self.in_contact = on;
         }
         for i in 0..n {
-            self.u_new[i] = self.rhs[i] + scale * self.w[i];
+            self.u_new[i] = self.rhs[i] + scale * piece.w[i];
         }
-        let (g, dt) = (self.params.gamma, self.dt);
+        let (g, dt) = (self.params.gamma, piece.dt);
         for i in 0..n {
             let a_new = c[0] * (self.u_new[i] - s.u[i]) - c[2] * s.v[i] - c[3] * s.a[i];
             s.v[i] += dt * ((1.0 - g) * s.a[i] + g * a_new);
@@ -439,6 +514,7 @@ impl<'m> Newmark<'m> {
         std::mem::swap(&mut s.u, &mut self.u_new);
         s.t = t1;
         s.steps += 1;
+        s.stiffness = k1;
         let ddelta = mesh.deflection(&s.v);
         let force = if on {
             k1 * delta + mesh.damping * ddelta

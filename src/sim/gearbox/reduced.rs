@@ -14,6 +14,11 @@
 //! - the drivetrain's rigid rotation keeps only its velocity (nothing depends on the angle), and
 //!   only when damping couples it to the elastic modes.
 //!
+//! The first-order state is y = (p, q̇, ṙ) with p = Ω q (Ω the diagonal of natural frequencies):
+//! then A₀ = [0 Ω; −Ω −C̃] has entries of one order of magnitude, which the dense eigensolver of
+//! the block basis needs (with q itself the rows mix 1 and ω² ≈ 10¹¹ and its QR iteration can
+//! stall).
+//!
 //! Outputs: the mesh force F = k δ + c_m w̃ᵀq̇, and the housing accelerations Φ_p q̈ at M1–M4
 //! (the quasi-static part adds none). Newmark's average acceleration in these coordinates is
 //! the trapezoidal rule of [`crate::sim::floquet`]; with every mode kept the model is the full
@@ -21,10 +26,11 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use super::grid::PeriodGrid;
 use super::model::GearboxModel;
 use super::modes::Modes;
 use super::newmark::SimError;
-use crate::sim::floquet::{BlockBasis, FloquetError, RankOneSystem, Stepper};
+use crate::sim::floquet::{BlockBasis, FloquetError, PeriodMap, RankOneSystem, Segment};
 use crate::sim::tvms::MeshStiffnessLookup;
 
 impl From<FloquetError> for SimError {
@@ -33,9 +39,9 @@ impl From<FloquetError> for SimError {
     }
 }
 
-/// The highest mesh frequency of a speed range times `factor`: the default modal cut-off, Hz.
-pub fn default_cutoff_hz(teeth_pinion: u32, max_speed_rpm: f64, factor: f64) -> f64 {
-    factor * f64::from(teeth_pinion) * max_speed_rpm / 60.0
+/// C φ.
+fn c_phi_of(c: &DMatrix<f64>, phi: &DVector<f64>) -> DVector<f64> {
+    c * phi
 }
 
 /// The reduced model of one design.
@@ -45,10 +51,16 @@ pub struct ReducedModel {
     pub cutoff_hz: f64,
     /// Elastic modes kept.
     pub modes_kept: usize,
+    /// Elastic modes below the cut-off left out because nothing couples them to the mesh or to
+    /// an output (the axial modes).
+    pub modes_decoupled: usize,
     /// Elastic modes of the full model.
     pub modes_total: usize,
     /// Rigid-body velocities kept (coupled by damping).
     pub rigid_kept: usize,
+    /// The decay rate of each kept rigid-body velocity on its own, φ_rᵀ C φ_r (1/s): a rigid
+    /// rotation left alone slows down as e^{−c_r t}.
+    pub rigid_decay: Vec<f64>,
     /// Residual mesh compliance ρ of the truncated modes, m/N.
     pub residual_compliance: f64,
     /// Static mesh deflection carried by the truncated modes, m.
@@ -71,6 +83,19 @@ pub struct ReducedModel {
     acc_b: [f64; 8],
     /// The static state (mean stiffness, at rest) in block coordinates.
     static_z: Vec<f64>,
+    /// The number (1-based, in the list of elastic modes) of each kept modal coordinate.
+    mode_numbers: Vec<usize>,
+}
+
+/// What a coordinate of the reduced model is: an elastic mode of the mean system (its number
+/// in the list of elastic modes, 1-based, as `hcr-explorer modes` prints it) or the
+/// drivetrain's rigid-body rotation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ModalCoordinate {
+    /// Elastic mode number (1-based).
+    Mode(usize),
+    /// The rigid-body rotation (its velocity).
+    Rigid,
 }
 
 /// One sample of a reduced run.
@@ -100,11 +125,87 @@ impl ReducedModel {
         let f = DVector::from_column_slice(&model.force);
         let c_full = model.dense_damping();
         let two_pi = 2.0 * std::f64::consts::PI;
-        let kept: Vec<&super::modes::Mode> = modes
+        // Modes below the cut-off, less those no term of the model connects to the mesh or the
+        // outputs (the axial modes: the shafts' axial bars and the pedestals' z motion share no
+        // entry of M, K or C with the rest); dropping those changes no output at all.
+        let below: Vec<(usize, &super::modes::Mode)> = modes
             .elastic
             .iter()
-            .filter(|m| m.frequency_hz <= cutoff_hz)
+            .enumerate()
+            .filter(|(_, m)| m.frequency_hz <= cutoff_hz)
             .collect();
+        let outputs: Vec<usize> = model.measurement_dofs.iter().flatten().copied().collect();
+        let c_phi: Vec<DVector<f64>> = below
+            .iter()
+            .map(|(_, m)| &c_full * DVector::from_column_slice(&m.shape))
+            .collect();
+        let rigid_shapes: Vec<DVector<f64>> = modes
+            .rigid
+            .iter()
+            .map(|r| DVector::from_column_slice(&r.shape))
+            .collect();
+        // Seeds: the modes the mesh or an output sees. Then every mode damping couples to a
+        // kept one, until nothing changes (the axial subsystem is coupled within itself only).
+        let tiny = |x: f64, scale: f64| x.abs() <= 1e-10 * scale;
+        let shapes: Vec<DVector<f64>> = below
+            .iter()
+            .map(|(_, m)| DVector::from_column_slice(&m.shape))
+            .collect();
+        let c_diag: Vec<f64> = shapes
+            .iter()
+            .zip(&c_phi)
+            .map(|(p, cp)| p.dot(cp).abs())
+            .collect();
+        let mut keep_flags: Vec<bool> = shapes
+            .iter()
+            .map(|phi| {
+                let peak = phi.amax();
+                !tiny(phi.dot(&v), peak * v.amax())
+                    || outputs.iter().any(|&d| !tiny(phi[d], peak))
+                    || rigid_shapes.iter().any(|r| {
+                        let crr = r.dot(&(&c_full * r)).abs();
+                        !tiny(
+                            r.dot(&c_phi_of(&c_full, phi)),
+                            (crr * peak).max(f64::MIN_POSITIVE),
+                        )
+                    })
+            })
+            .collect();
+        loop {
+            let mut changed = false;
+            for a in 0..shapes.len() {
+                if keep_flags[a] {
+                    continue;
+                }
+                let linked = (0..shapes.len()).any(|b| {
+                    keep_flags[b]
+                        && !tiny(
+                            shapes[a].dot(&c_phi[b]),
+                            (c_diag[a] * c_diag[b]).sqrt().max(f64::MIN_POSITIVE),
+                        )
+                });
+                if linked {
+                    keep_flags[a] = true;
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let kept: Vec<&super::modes::Mode> = below
+            .iter()
+            .zip(&keep_flags)
+            .filter(|(_, &k)| k)
+            .map(|((_, m), _)| *m)
+            .collect();
+        let mode_numbers: Vec<usize> = below
+            .iter()
+            .zip(&keep_flags)
+            .filter(|(_, &k)| k)
+            .map(|((i, _), _)| i + 1)
+            .collect();
+        let decoupled = below.len() - kept.len();
         let (mut rho, mut d_f) = (0.0, 0.0);
         for m in modes.elastic.iter().filter(|m| m.frequency_hz > cutoff_hz) {
             let phi = DVector::from_column_slice(&m.shape);
@@ -138,12 +239,15 @@ impl ReducedModel {
         let c_red = basis_cols.transpose() * &c_full * &basis_cols;
         let w_t = phi_f.transpose() * &v;
         let f_t = phi_f.transpose() * &f;
-        // First-order state y = (q, q̇, ṙ).
+        // First-order state y = (p, q̇, ṙ), p = Ω q.
         let n = 2 * m + r_n;
         let mut a0 = DMatrix::zeros(n, n);
         for i in 0..m {
-            a0[(i, m + i)] = 1.0;
-            a0[(m + i, i)] = -lambda[i];
+            // Scaled coordinates p = ω q: ṗ = ω q̇, q̈ = −ω p − …; every entry of A₀ is then of
+            // the order of ω (with q itself, −ω² next to 1: Hessenberg QR can stall).
+            let w = lambda[i].sqrt();
+            a0[(i, m + i)] = w;
+            a0[(m + i, i)] = -w;
         }
         let mr = m + r_n;
         for i in 0..mr {
@@ -157,7 +261,7 @@ impl ReducedModel {
         let mut vel = vec![0.0; n];
         for i in 0..m {
             e[m + i] = -w_t[i];
-            fo[i] = w_t[i];
+            fo[i] = w_t[i] / lambda[i].sqrt();
             b0[m + i] = f_t[i];
             vel[m + i] = w_t[i];
         }
@@ -186,14 +290,16 @@ impl ReducedModel {
         }
         let mut y_s = vec![0.0; n];
         for i in 0..m {
-            y_s[i] = f_t[i] / lambda[i];
+            y_s[i] = f_t[i] / lambda[i].sqrt();
         }
         let static_z = basis.to_block(&y_s);
         Ok(Self {
             cutoff_hz,
             modes_kept: m,
+            modes_decoupled: decoupled,
             modes_total: modes.elastic.len(),
             rigid_kept: r_n,
+            rigid_decay: (0..r_n).map(|k| c_red[(m + k, m + k)]).collect(),
             residual_compliance: rho,
             residual_deflection: d_f,
             mean_stiffness: model.mesh.mean_stiffness,
@@ -206,6 +312,7 @@ impl ReducedModel {
             acc_e,
             acc_b,
             static_z,
+            mode_numbers,
         })
     }
 
@@ -229,16 +336,52 @@ impl ReducedModel {
         &self.static_z
     }
 
-    /// κ at every step of one mesh period of `steps` steps at `speed_rpm`, and k at each.
-    pub fn kappa(&self, speed_rpm: f64, steps: usize) -> (Vec<f64>, Vec<f64>) {
-        let omega = crate::units::rpm_to_rad_s(speed_rpm);
-        let period = 2.0 * std::f64::consts::PI / (omega * f64::from(self.teeth_pinion));
-        let dt = period / steps as f64;
-        let k: Vec<f64> = (0..steps)
-            .map(|i| self.lookup.at(omega * dt * i as f64))
+    /// The mesh stiffness lookup.
+    pub fn lookup(&self) -> &MeshStiffnessLookup {
+        &self.lookup
+    }
+
+    /// One mesh period on `grid`: a segment per piece with κ at its nodes (one-sided at the
+    /// jumps).
+    pub fn period_map(&self, grid: &PeriodGrid) -> Result<PeriodMap<'_>, SimError> {
+        let segments = grid
+            .pieces
+            .iter()
+            .enumerate()
+            .map(|(p, piece)| {
+                let kappa = (0..=piece.steps)
+                    .map(|i| self.kappa_of(grid.stiffness(&self.lookup, p, i)))
+                    .collect();
+                Segment::new(&self.basis, piece.dt, kappa)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(PeriodMap::new(&self.basis, segments)?)
+    }
+
+    /// The share of each coordinate (elastic mode or rigid rotation) in a vector `x` of block
+    /// coordinates (complex, e.g. a Floquet eigenvector), largest first. The share of mode j
+    /// is its energy ω_j²|q_j|² + |q̇_j|² (mass-normalised; the state holds p_j = ω_j q_j), of
+    /// the rigid rotation |ṙ|², divided by the sum.
+    pub fn shares(&self, x: &[nalgebra::Complex<f64>]) -> Vec<(ModalCoordinate, f64)> {
+        let y = self.basis.from_block_complex(x);
+        let m = self.modes_kept;
+        let mut out: Vec<(ModalCoordinate, f64)> = (0..m)
+            .map(|j| {
+                let e = y[j].norm_sqr() + y[m + j].norm_sqr();
+                (ModalCoordinate::Mode(self.mode_numbers[j]), e)
+            })
+            .chain((0..self.rigid_kept).map(|r| (ModalCoordinate::Rigid, y[2 * m + r].norm_sqr())))
             .collect();
-        let kappa = k.iter().map(|&k| self.kappa_of(k)).collect();
-        (kappa, k)
+        let total: f64 = out
+            .iter()
+            .map(|(_, e)| e)
+            .sum::<f64>()
+            .max(f64::MIN_POSITIVE);
+        for (_, e) in &mut out {
+            *e /= total;
+        }
+        out.sort_by(|a, b| b.1.total_cmp(&a.1));
+        out
     }
 
     /// κ = k̃/(1 + k̃ρ) for mesh stiffness `k`.
@@ -279,11 +422,6 @@ impl ReducedModel {
             [acc[4], acc[5]],
             [acc[6], acc[7]],
         ]
-    }
-
-    /// A stepper at step `dt`.
-    pub fn stepper(&self, dt: f64) -> Result<Stepper<'_>, SimError> {
-        Ok(Stepper::new(&self.basis, dt)?)
     }
 
     /// Modal mesh deflection fᵀy of block state `z`.

@@ -21,9 +21,11 @@
 
 use nalgebra::DVector;
 
+use super::grid::PeriodGrid;
 use super::model::GearboxModel;
 use super::modes::Modes;
-use super::newmark::{Newmark, NewmarkParams, SimError, State};
+use super::newmark::{Newmark, NewmarkParams, SimError, State, StepOutput};
+use crate::sim::tvms::MeshStiffnessLookup;
 
 /// The static solution under the load torque at mean mesh stiffness.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,15 +86,35 @@ pub struct RunSettings {
     /// How the steady state is found.
     #[serde(default)]
     pub method: SteadyMethod,
-    /// Modal cut-off of the reduced model as a multiple of the highest mesh frequency.
-    #[serde(default = "default_cutoff_factor")]
-    pub cutoff_factor: f64,
+    /// The steady state is measured on a grid this many times finer than the one the Floquet
+    /// multipliers come from (the periodic path finds the fine orbit with the coarse
+    /// monodromy; the Newmark path integrates on the fine grid).
+    #[serde(default = "default_refinement")]
+    pub refinement: usize,
+    /// Modal cut-off of the reduced model, first part: every mode up to this multiple of the
+    /// highest mesh-coupled natural frequency (the modes a stiffness jump rings).
+    #[serde(default = "default_cutoff_mode_factor")]
+    pub cutoff_mode_factor: f64,
+    /// Modal cut-off, second part: and every mode up to this multiple of the mesh frequency at
+    /// the speed (the mesh harmonics that drive the modes).
+    #[serde(default = "default_cutoff_mesh_factor")]
+    pub cutoff_mesh_factor: f64,
 }
 
-/// 4.5 × the highest mesh frequency: 3 × keeps DMF within 0.05 % of the full model but lets the
-/// housing accelerations drift by up to 0.5 % at some speeds (the 27–40 kHz modes answer mesh
-/// harmonics 5–8 dynamically); 4.5 × brings them within 0.15 % (see `examples/steady_compare.rs`).
-fn default_cutoff_factor() -> f64 {
+/// 16: the default grid's O(Δt²) error (up to 6 % at resonances) divided by 256.
+fn default_refinement() -> usize {
+    16
+}
+
+/// 5 × the highest mesh-coupled mode (40 kHz for the reference gearbox): the truncation
+/// error it leaves is measured in `examples/convergence.rs` and stated in the README.
+fn default_cutoff_mode_factor() -> f64 {
+    5.0
+}
+
+/// 4.5 × the mesh frequency: matters only above the speed where it exceeds the first part
+/// (about 15,000 rpm for the reference gearbox).
+fn default_cutoff_mesh_factor() -> f64 {
     4.5
 }
 
@@ -119,7 +141,9 @@ impl Default for RunSettings {
             tolerance: 1e-3,
             extra_time: 1.0,
             method: SteadyMethod::Periodic,
-            cutoff_factor: default_cutoff_factor(),
+            refinement: default_refinement(),
+            cutoff_mode_factor: default_cutoff_mode_factor(),
+            cutoff_mesh_factor: default_cutoff_mesh_factor(),
         }
     }
 }
@@ -127,12 +151,37 @@ impl Default for RunSettings {
 impl RunSettings {
     /// Time steps per mesh period at pinion speed `speed_rpm` for `modes` and `teeth_pinion`.
     pub fn steps_at(&self, modes: &Modes, teeth_pinion: u32, speed_rpm: f64) -> usize {
-        let f_mesh = f64::from(teeth_pinion) * speed_rpm / 60.0;
+        let f_mesh = f64::from(teeth_pinion) * crate::units::rpm_to_hz(speed_rpm);
         let f_res = modes
             .highest_mesh_frequency(self.mode_mesh_share)
             .unwrap_or(0.0);
         let n = (self.steps_per_mode_period as f64 * f_res / f_mesh).ceil() as usize;
         self.steps_per_period.max(n)
+    }
+
+    /// The time grid of one mesh period at `speed_rpm`: [`RunSettings::steps_at`] steps split
+    /// at the stiffness jumps of `lookup`.
+    pub fn grid(
+        &self,
+        modes: &Modes,
+        lookup: &MeshStiffnessLookup,
+        teeth_pinion: u32,
+        speed_rpm: f64,
+    ) -> PeriodGrid {
+        let omega = crate::units::rpm_to_rad_s(speed_rpm);
+        PeriodGrid::new(lookup, omega, self.steps_at(modes, teeth_pinion, speed_rpm))
+    }
+
+    /// The modal cut-off of the reduced model at `speed_rpm`, Hz: every mode up to
+    /// max(`cutoff_mode_factor` × the highest mesh-coupled mode, `cutoff_mesh_factor` × the
+    /// mesh frequency). A function of the design and the speed only, so that every command
+    /// gives the same answer at the same speed whatever range it was asked for.
+    pub fn cutoff_hz(&self, modes: &Modes, teeth_pinion: u32, speed_rpm: f64) -> f64 {
+        let f_mesh = f64::from(teeth_pinion) * crate::units::rpm_to_hz(speed_rpm);
+        let f_top = modes
+            .highest_mesh_frequency(self.mode_mesh_share)
+            .unwrap_or(0.0);
+        (self.cutoff_mode_factor * f_top).max(self.cutoff_mesh_factor * f_mesh)
     }
 
     /// The time the slowest mesh-coupled mode needs to decay by `tolerance`, s.
@@ -165,53 +214,105 @@ pub struct Amplitude {
     pub pp: f64,
 }
 
-/// Running statistics of one signal over a block.
+/// Time statistics of one signal over a window: the trapezoidal rule of x and x² over every
+/// step (the steps may differ in size), and its extremes over every node. At a jump node the
+/// step that ends there and the step that starts there each see their own side.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Acc {
-    n: usize,
+    /// Values are accumulated about the first one (no cancellation in x² for a small DMF on a
+    /// large static force).
+    shift: f64,
+    last: f64,
+    time: f64,
     sum: f64,
     sum2: f64,
     min: f64,
     max: f64,
+    started: bool,
 }
 
 impl Acc {
     pub(crate) fn new() -> Self {
         Self {
-            n: 0,
+            shift: 0.0,
+            last: 0.0,
+            time: 0.0,
             sum: 0.0,
             sum2: 0.0,
             min: f64::INFINITY,
             max: f64::NEG_INFINITY,
+            started: false,
         }
     }
+
+    /// The value at a node where the next step starts (after a jump: the side after it).
     #[inline]
-    pub(crate) fn push(&mut self, x: f64) {
-        self.n += 1;
-        self.sum += x;
-        self.sum2 += x * x;
+    pub(crate) fn start(&mut self, x: f64) {
+        if !self.started {
+            self.shift = x;
+            self.started = true;
+        }
+        self.last = x - self.shift;
         self.min = self.min.min(x);
         self.max = self.max.max(x);
     }
-    pub(crate) fn mean(&self) -> f64 {
-        self.sum / self.n.max(1) as f64
+
+    /// A step of `dt` ending with value `x`.
+    #[inline]
+    pub(crate) fn step(&mut self, dt: f64, x: f64) {
+        let y = x - self.shift;
+        self.time += dt;
+        self.sum += 0.5 * dt * (self.last + y);
+        self.sum2 += 0.5 * dt * (self.last * self.last + y * y);
+        self.last = y;
+        self.min = self.min.min(x);
+        self.max = self.max.max(x);
     }
+
+    /// Time mean.
+    pub(crate) fn mean(&self) -> f64 {
+        if self.time > 0.0 {
+            self.shift + self.sum / self.time
+        } else {
+            self.shift + self.last
+        }
+    }
+
+    /// RMS about the time mean, and max − min.
     pub(crate) fn amplitude(&self) -> Amplitude {
-        let m = self.mean();
+        let (m, m2) = if self.time > 0.0 {
+            (self.sum / self.time, self.sum2 / self.time)
+        } else {
+            (0.0, 0.0)
+        };
         Amplitude {
-            rms: (self.sum2 / self.n.max(1) as f64 - m * m).max(0.0).sqrt(),
-            pp: self.max - self.min,
+            rms: (m2 - m * m).max(0.0).sqrt(),
+            pp: if self.started {
+                self.max - self.min
+            } else {
+                0.0
+            },
         }
     }
 }
 
+/// One sample of the measured signals: mesh force, teeth apart or not, accelerations at
+/// M1…M4 (x, y).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sample {
+    pub(crate) force: f64,
+    pub(crate) separated: bool,
+    pub(crate) accel: [[f64; 2]; 4],
+}
+
 /// Running statistics of a measured window: mesh force, the eight housing accelerations, and
-/// the samples at which the teeth had separated.
+/// the nodes at which the teeth had separated.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Window {
     pub(crate) force: Acc,
     pub(crate) accel: [[Acc; 2]; 4],
     pub(crate) separated: usize,
+    pub(crate) steps: usize,
 }
 
 impl Window {
@@ -220,18 +321,40 @@ impl Window {
             force: Acc::new(),
             accel: [[Acc::new(); 2]; 4],
             separated: 0,
+            steps: 0,
         }
     }
 
-    /// Adds one sample: mesh force `f`, teeth apart or not, accelerations at M1…M4 (x, y).
+    /// The sample at a node where the next step starts (the window's start, or a jump).
     #[inline]
-    pub(crate) fn push(&mut self, f: f64, separated: bool, accel: [[f64; 2]; 4]) {
-        self.force.push(f);
-        self.separated += usize::from(separated);
-        for (w, a) in self.accel.iter_mut().zip(accel) {
-            w[0].push(a[0]);
-            w[1].push(a[1]);
+    pub(crate) fn start(&mut self, s: &Sample) {
+        self.force.start(s.force);
+        for (w, a) in self.accel.iter_mut().zip(s.accel) {
+            w[0].start(a[0]);
+            w[1].start(a[1]);
         }
+    }
+
+    /// A step of `dt` ending with sample `s`.
+    #[inline]
+    pub(crate) fn step(&mut self, dt: f64, s: &Sample) {
+        self.force.step(dt, s.force);
+        self.separated += usize::from(s.separated);
+        self.steps += 1;
+        for (w, a) in self.accel.iter_mut().zip(s.accel) {
+            w[0].step(dt, a[0]);
+            w[1].step(dt, a[1]);
+        }
+    }
+}
+
+/// The sample of a full-model step output with its state's accelerations.
+#[inline]
+fn full_sample(mdofs: &[[usize; 2]; 4], out: &StepOutput, a: &[f64]) -> Sample {
+    Sample {
+        force: out.force,
+        separated: out.separated,
+        accel: measured(mdofs, a),
     }
 }
 
@@ -254,7 +377,8 @@ pub(crate) fn check_speed(speed_rpm: f64) -> Result<(), SimError> {
     Ok(())
 }
 
-/// The sampled signals of the recorded window.
+/// The sampled signals of the recorded window, one row per node of the time grid; at a
+/// stiffness jump two rows share a time: the value before the jump, then the value after it.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize)]
 pub struct History {
     /// Time, s.
@@ -270,6 +394,40 @@ pub struct History {
 }
 
 impl History {
+    /// Time mean of the mesh force over the recorded window (the trapezoidal rule over its
+    /// nodes, both sides of each jump), N.
+    pub fn mean_force(&self) -> f64 {
+        let mut sum = 0.0;
+        for (t, f) in self.t.windows(2).zip(self.force.windows(2)) {
+            sum += 0.5 * (t[1] - t[0]) * (f[0] + f[1]);
+        }
+        match (self.t.first(), self.t.last()) {
+            (Some(a), Some(b)) if b > a => sum / (b - a),
+            _ => self.force.first().copied().unwrap_or(0.0),
+        }
+    }
+
+    /// `values` (a column of this history, e.g. `force`) at time `t` of the periodic steady
+    /// state whose one period this history is: linear between rows, at a jump the side after
+    /// it. `None` for a history of less than two rows.
+    pub fn periodic_value(&self, values: &[f64], t: f64) -> Option<f64> {
+        let (&t0, &t1) = (self.t.first()?, self.t.last()?);
+        let period = t1 - t0;
+        if period.is_nan() || period <= 0.0 || values.len() != self.t.len() {
+            return None;
+        }
+        let tau = t0 + (t - t0).rem_euclid(period);
+        // The last row at or before τ (after a jump's second row: the side after it).
+        let i = self
+            .t
+            .partition_point(|&x| x <= tau)
+            .clamp(1, self.t.len() - 1)
+            - 1;
+        let (a, b) = (self.t[i], self.t[i + 1]);
+        let f = if b > a { (tau - a) / (b - a) } else { 0.0 };
+        Some(values[i] + (values[i + 1] - values[i]) * f)
+    }
+
     /// Appends one sample: time, deflection, stiffness, force, accelerations at M1…M4 (x, y).
     pub(crate) fn push(&mut self, t: f64, delta: f64, k: f64, force: f64, a: [[f64; 2]; 4]) {
         self.t.push(t);
@@ -281,6 +439,24 @@ impl History {
             h[1].push(a[1]);
         }
     }
+}
+
+/// The stability margin of a periodic steady state from its Floquet multipliers.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct FloquetMargin {
+    /// The largest |μ| once the drivetrain's rigid-body rotation is left out: above 1 the
+    /// periodic system is parametrically unstable.
+    pub max_multiplier: f64,
+    /// Its growth rate ln|μ| / T, 1/s (negative: the decay rate of the least damped motion).
+    pub growth_rate_per_s: f64,
+    /// The mode or mode combination that Floquet mode belongs to: "2 × mode 33" (a real
+    /// multiplier: inside the principal parametric tongue of mode 33), "mode 1 + mode 33" (a
+    /// combination resonance, f₁ + f₃₃ near a mesh harmonic), "mode 1" (the least damped mode,
+    /// no resonance), or "modes 9, 10" when it cannot be named one of these ways.
+    pub mode: String,
+    /// The multiplier of the drivetrain's rigid-body rotation that was left out (it is damped
+    /// only by the Rayleigh mass term and says nothing of the parametric stability), if kept.
+    pub rigid_multiplier: Option<f64>,
 }
 
 /// The measured steady state at one speed.
@@ -296,21 +472,42 @@ pub struct SteadyState {
     pub periods: usize,
     /// Window length, mesh periods.
     pub window_periods: usize,
-    /// Mean mesh force over the window, N.
+    /// Mean mesh force over the window (time mean), N.
     pub mean_force: f64,
-    /// Dynamic mesh force, N.
+    /// Dynamic mesh force, N (RMS as a time average over the window).
     pub dmf: Amplitude,
     /// Housing acceleration at M1…M4, [x, y], m/s².
     pub accel: [[Amplitude; 2]; 4],
-    /// Time steps in the window at which the teeth had separated.
+    /// Time steps in the window that ended with the teeth separated.
     pub separated_steps: usize,
     /// Time steps in the window.
     pub window_steps: usize,
-    /// Largest Floquet multiplier modulus (periodic solver only): above 1, unstable.
-    pub max_multiplier: Option<f64>,
+    /// The Floquet stability margin (periodic solver only).
+    pub floquet: Option<FloquetMargin>,
 }
 
-/// Runs `model` at `speed_rpm` from the static state to steady state.
+impl SteadyState {
+    /// The largest Floquet multiplier without the rigid-body rotation (periodic solver only).
+    pub fn max_multiplier(&self) -> Option<f64> {
+        self.floquet.as_ref().map(|f| f.max_multiplier)
+    }
+}
+
+/// Checks the smallest step count of the settings.
+fn check_steps(settings: &RunSettings) -> Result<(), SimError> {
+    if !(8..=100_000).contains(&settings.steps_per_period) {
+        return Err(SimError::OutOfRange {
+            field: "steps_per_period",
+            value: settings.steps_per_period as f64,
+            min: 8.0,
+            max: 100_000.0,
+        });
+    }
+    Ok(())
+}
+
+/// Runs `model` at `speed_rpm` from the static state to steady state, on the default grid
+/// refined `settings.refinement` times (the grid the periodic path measures its orbit on).
 ///
 /// `record` keeps the recorded window's time history.
 pub fn steady_state(
@@ -322,18 +519,12 @@ pub fn steady_state(
     record: bool,
 ) -> Result<(SteadyState, Option<History>), SimError> {
     check_speed(speed_rpm)?;
-    if !(8..=100_000).contains(&settings.steps_per_period) {
-        return Err(SimError::OutOfRange {
-            field: "steps_per_period",
-            value: settings.steps_per_period as f64,
-            min: 8.0,
-            max: 100_000.0,
-        });
-    }
-    let omega = crate::units::rpm_to_rad_s(speed_rpm);
-    let period = model.mesh_period(omega);
-    let steps = settings.steps_at(modes, model.teeth[0], speed_rpm);
-    let dt = period / steps as f64;
+    check_steps(settings)?;
+    let grid = settings
+        .grid(modes, &model.mesh.stiffness, model.teeth[0], speed_rpm)
+        .refined(settings.refinement);
+    let period = grid.period;
+    let steps = grid.steps();
     let f_low = modes.elastic.first().map_or(1.0, |m| m.frequency_hz);
     let ring = (2.0 / (f_low * period)).ceil() as usize;
     let block = settings.min_window_periods.max(ring).max(1);
@@ -342,7 +533,7 @@ pub fn steady_state(
     let max_blocks = settle_blocks + ((settings.extra_time / block_time).ceil() as usize).max(4);
     let static_force = model.static_mesh_force().abs().max(1e-9);
 
-    let mut nm = Newmark::new(model.system(), omega, dt, settings.newmark)?;
+    let mut nm = Newmark::new(model.system(), grid, settings.newmark)?;
     let mut state: State = nm.initial_state(stat.u.clone())?;
     let mdofs = model.measurement_dofs;
 
@@ -354,15 +545,7 @@ pub fn steady_state(
     let mut growing = 0;
     for b in 0..max_blocks {
         let mut h = record.then(History::default);
-        let mut w = Window::new();
-        for _ in 0..block * steps {
-            let out = nm.step(&mut state)?;
-            w.push(out.force, out.separated, measured(&mdofs, &state.a));
-            if let Some(h) = h.as_mut() {
-                let a = measured(&mdofs, &state.a);
-                h.push(state.t, out.delta, out.stiffness, out.force, a);
-            }
-        }
+        let w = measure_block(&mut nm, &mut state, &mdofs, block * steps, h.as_mut())?;
         blocks_run = b + 1;
         let dmf = w.force.amplitude();
         last = Some(SteadyState {
@@ -375,8 +558,8 @@ pub fn steady_state(
             dmf,
             accel: w.accel.map(|a| a.map(|x| x.amplitude())),
             separated_steps: w.separated,
-            window_steps: block * steps,
-            max_multiplier: None,
+            window_steps: w.steps,
+            floquet: None,
         });
         history = h;
         // Growth: the RMS rising block after block past many times the static load.
@@ -418,39 +601,63 @@ pub fn steady_state(
     Ok((ss, history))
 }
 
-/// A long Newmark run of the full model at `speed_rpm` for a fixed simulated time: `settle`
-/// seconds from the static state, then two windows of `window` mesh periods each. The second
-/// window is measured; the status is `Converged` when the two agree within `settings.tolerance`
-/// (RMS and P-P of DMF), `NotConverged` otherwise. The reference the fast paths are checked
-/// against.
+/// Integrates `steps` steps of the full model from `state` (a period boundary) and measures
+/// them: every node once, both sides of every stiffness jump (`history` records the same).
+fn measure_block(
+    nm: &mut Newmark<'_>,
+    state: &mut State,
+    mdofs: &[[usize; 2]; 4],
+    steps: usize,
+    mut history: Option<&mut History>,
+) -> Result<Window, SimError> {
+    let mut w = Window::new();
+    for i in 0..steps {
+        if i == 0 || nm.at_piece_start(state) {
+            let out = nm.node_output(state);
+            w.start(&full_sample(mdofs, &out, &state.a));
+            if let Some(h) = history.as_deref_mut() {
+                let a = measured(mdofs, &state.a);
+                h.push(state.t, out.delta, out.stiffness, out.force, a);
+            }
+        }
+        let dt = nm.next_dt(state);
+        let out = nm.step(state)?;
+        w.step(dt, &full_sample(mdofs, &out, &state.a));
+        if let Some(h) = history.as_deref_mut() {
+            let a = measured(mdofs, &state.a);
+            h.push(state.t, out.delta, out.stiffness, out.force, a);
+        }
+    }
+    Ok(w)
+}
+
+/// A long Newmark run of the full model at `speed_rpm` on `grid` for a fixed simulated time:
+/// `settle` seconds from the static state, then two windows of `window` mesh periods each. The
+/// second window is measured; the status is `Converged` when the two agree within
+/// `settings.tolerance` (RMS and P-P of DMF), `NotConverged` otherwise. The reference the fast
+/// paths are checked against (on refined grids, to a step-converged value).
+#[allow(clippy::too_many_arguments)] // each is one independent input of the reference run
 pub fn fixed_time_run(
     model: &GearboxModel,
-    modes: &Modes,
     stat: &StaticState,
     speed_rpm: f64,
+    grid: PeriodGrid,
     settings: &RunSettings,
     settle: f64,
     window: usize,
 ) -> Result<SteadyState, SimError> {
-    let omega = crate::units::rpm_to_rad_s(speed_rpm);
-    let period = model.mesh_period(omega);
-    let steps = settings.steps_at(modes, model.teeth[0], speed_rpm);
-    let dt = period / steps as f64;
-    let mut nm = Newmark::new(model.system(), omega, dt, settings.newmark)?;
+    let period = grid.period;
+    let steps = grid.steps();
+    let mut nm = Newmark::new(model.system(), grid, settings.newmark)?;
     let mut state: State = nm.initial_state(stat.u.clone())?;
     let settle_periods = (settle / period).ceil() as usize;
     for _ in 0..settle_periods * steps {
         nm.step(&mut state)?;
     }
     let mdofs = model.measurement_dofs;
-    let mut windows = [Window::new(); 2];
-    for w in &mut windows {
-        for _ in 0..window * steps {
-            let out = nm.step(&mut state)?;
-            w.push(out.force, out.separated, measured(&mdofs, &state.a));
-        }
-    }
-    let (a, b) = (windows[0].force.amplitude(), windows[1].force.amplitude());
+    let first = measure_block(&mut nm, &mut state, &mdofs, window * steps, None)?;
+    let second = measure_block(&mut nm, &mut state, &mdofs, window * steps, None)?;
+    let (a, b) = (first.force.amplitude(), second.force.amplitude());
     let rel = |x: f64, y: f64| (x - y).abs() <= settings.tolerance * y.abs().max(1e-9);
     let status = if rel(a.rms, b.rms) && rel(a.pp, b.pp) {
         RunStatus::Converged
@@ -459,22 +666,17 @@ pub fn fixed_time_run(
     } else {
         RunStatus::NotConverged
     };
-    let Window {
-        force,
-        accel: acc,
-        separated: sep,
-    } = windows[1];
     Ok(SteadyState {
         speed_rpm,
         status,
         steps_per_period: steps,
         periods: settle_periods + 2 * window,
         window_periods: window,
-        mean_force: force.mean(),
+        mean_force: second.force.mean(),
         dmf: b,
-        accel: acc.map(|a| a.map(|x| x.amplitude())),
-        separated_steps: sep,
-        window_steps: window * steps,
-        max_multiplier: None,
+        accel: second.accel.map(|a| a.map(|x| x.amplitude())),
+        separated_steps: second.separated,
+        window_steps: second.steps,
+        floquet: None,
     })
 }

@@ -8,7 +8,7 @@ use super::newmark::SimError;
 use super::periodic::floquet;
 use super::response::RunSettings;
 use super::spec::GearboxSpec;
-use super::sweep::PreparedDesign;
+use super::sweep::{PreparedDesign, ReducedModels};
 use crate::sim::geometry::GearPair;
 use crate::sim::tvms::MeshStiffnessLookup;
 
@@ -21,8 +21,10 @@ pub struct StabilityChart {
     pub speeds_rpm: Vec<f64>,
     /// Mesh damping ratios (rows).
     pub zetas: Vec<f64>,
-    /// Largest |μ| per (ζ row, speed column).
+    /// Largest |μ| without the rigid-body rotation per (ζ row, speed column).
     pub max_multiplier: Vec<Vec<f64>>,
+    /// The mode that Floquet multiplier belongs to, per (ζ row, speed column).
+    pub mode: Vec<Vec<String>>,
     /// Mesh period at each speed, s (for growth rates).
     pub mesh_period_s: Vec<f64>,
 }
@@ -56,8 +58,8 @@ pub fn stability_chart(
     settings: &RunSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<StabilityChart, SimError> {
-    let max_speed = speeds_rpm.iter().copied().fold(0.0, f64::max);
     let mut rows = Vec::with_capacity(zetas.len());
+    let mut names = Vec::with_capacity(zetas.len());
     let mut period = Vec::new();
     for (i, &zeta) in zetas.iter().enumerate() {
         let mut s = spec.clone();
@@ -77,13 +79,22 @@ pub fn stability_chart(
                 .map(|&r| model.mesh_period(crate::units::rpm_to_rad_s(r)))
                 .collect();
         }
-        let d = PreparedDesign::new(name, model)?;
-        let red = d.reduced(settings, max_speed)?;
-        let row: Vec<f64> = speeds_rpm
+        let d = [PreparedDesign::new(name, model)?];
+        let reduced = ReducedModels::build(&d, speeds_rpm, settings);
+        let row: Vec<(f64, String)> = speeds_rpm
             .par_iter()
-            .map(|&rpm| floquet(&red, &d.modes, rpm, settings).map(|f| f.max_modulus()))
+            .map(|&rpm| match reduced.get(&d, 0, rpm, settings) {
+                Some(Ok(red)) => floquet(red, &d[0].modes, rpm, settings)
+                    .map(|f| (f.margin.max_multiplier, f.margin.mode)),
+                Some(Err(e)) => Err(SimError::Periodic(e.clone())),
+                None => Err(SimError::Periodic(
+                    "the stability chart needs the periodic solver".into(),
+                )),
+            })
             .collect::<Result<_, _>>()?;
-        rows.push(row);
+        let (mu, mode): (Vec<f64>, Vec<String>) = row.into_iter().unzip();
+        rows.push(mu);
+        names.push(mode);
         progress(i + 1, zetas.len());
     }
     Ok(StabilityChart {
@@ -91,6 +102,7 @@ pub fn stability_chart(
         speeds_rpm: speeds_rpm.to_vec(),
         zetas: zetas.to_vec(),
         max_multiplier: rows,
+        mode: names,
         mesh_period_s: period,
     })
 }

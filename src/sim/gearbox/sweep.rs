@@ -16,7 +16,7 @@ use super::model::GearboxModel;
 use super::modes::Modes;
 use super::newmark::SimError;
 use super::periodic::periodic_steady_state;
-use super::reduced::{default_cutoff_hz, ReducedModel};
+use super::reduced::ReducedModel;
 use super::response::{
     static_state, steady_state, RunSettings, StaticState, SteadyMethod, SteadyState,
 };
@@ -60,13 +60,25 @@ impl PreparedDesign {
             && settings.newmark == super::newmark::NewmarkParams::AVERAGE_ACCELERATION
     }
 
-    /// The reduced model with the default cut-off for speeds up to `max_speed_rpm`.
+    /// The number of elastic modes the reduced model keeps at `speed_rpm`
+    /// ([`RunSettings::cutoff_hz`]): a function of the design and the speed only.
+    pub fn kept_modes(&self, settings: &RunSettings, speed_rpm: f64) -> usize {
+        let cutoff = settings.cutoff_hz(&self.modes, self.model.teeth[0], speed_rpm);
+        self.modes
+            .elastic
+            .iter()
+            .take_while(|m| m.frequency_hz <= cutoff)
+            .count()
+    }
+
+    /// The reduced model for `speed_rpm` by the cut-off rule of `settings`. Two speeds that
+    /// keep the same modes get the same model, bit for bit.
     pub fn reduced(
         &self,
         settings: &RunSettings,
-        max_speed_rpm: f64,
+        speed_rpm: f64,
     ) -> Result<ReducedModel, SimError> {
-        let cutoff = default_cutoff_hz(self.model.teeth[0], max_speed_rpm, settings.cutoff_factor);
+        let cutoff = settings.cutoff_hz(&self.modes, self.model.teeth[0], speed_rpm);
         ReducedModel::new(&self.model, &self.modes, cutoff)
     }
 
@@ -122,29 +134,11 @@ pub fn sweep(
         .collect();
     let total = jobs.len();
     let done = AtomicUsize::new(0);
-    let max_speed = speeds.iter().copied().fold(0.0, f64::max);
-    let reduced: Vec<Option<Result<ReducedModel, String>>> = designs
-        .par_iter()
-        .map(|d| {
-            d.uses_periodic(settings)
-                .then(|| d.reduced(settings, max_speed).map_err(|e| e.to_string()))
-        })
-        .collect();
+    let reduced = ReducedModels::build(designs, speeds, settings);
     let results: Vec<Result<SteadyState, String>> = jobs
         .par_iter()
         .map(|&(d, speed)| {
-            let p = &designs[d];
-            let r = match &reduced[d] {
-                Some(Err(e)) => Err(e.clone()),
-                Some(Ok(red)) => p
-                    .steady_state(Some(red), speed, settings, false)
-                    .map(|(s, _)| s)
-                    .map_err(|e| e.to_string()),
-                None => p
-                    .steady_state(None, speed, settings, false)
-                    .map(|(s, _)| s)
-                    .map_err(|e| e.to_string()),
-            };
+            let r = reduced.steady_state(designs, d, speed, settings);
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })
@@ -157,4 +151,75 @@ pub fn sweep(
             points: it.by_ref().take(speeds.len()).collect(),
         })
         .collect()
+}
+
+/// The reduced models a set of designs needs over a set of speeds: one per design and distinct
+/// number of kept modes (the cut-off rule depends on the speed only), built in parallel.
+#[derive(Debug, Default)]
+pub struct ReducedModels {
+    /// (design, kept modes) → the model, or why it could not be built.
+    models: Vec<((usize, usize), Result<ReducedModel, String>)>,
+}
+
+impl ReducedModels {
+    /// Builds the models `designs` need at `speeds` (none for designs that do not use the
+    /// periodic solver).
+    pub fn build(designs: &[PreparedDesign], speeds: &[f64], settings: &RunSettings) -> Self {
+        let mut keys: Vec<(usize, usize, f64)> = Vec::new();
+        for (i, d) in designs.iter().enumerate() {
+            if !d.uses_periodic(settings) {
+                continue;
+            }
+            for &s in speeds {
+                let kept = d.kept_modes(settings, s);
+                if !keys.iter().any(|k| k.0 == i && k.1 == kept) {
+                    keys.push((i, kept, s));
+                }
+            }
+        }
+        let models = keys
+            .par_iter()
+            .map(|&(i, kept, s)| {
+                (
+                    (i, kept),
+                    designs[i].reduced(settings, s).map_err(|e| e.to_string()),
+                )
+            })
+            .collect();
+        Self { models }
+    }
+
+    /// The reduced model of design `design` at `speed_rpm`, if it was built.
+    pub fn get(
+        &self,
+        designs: &[PreparedDesign],
+        design: usize,
+        speed_rpm: f64,
+        settings: &RunSettings,
+    ) -> Option<&Result<ReducedModel, String>> {
+        let kept = designs[design].kept_modes(settings, speed_rpm);
+        self.models
+            .iter()
+            .find(|(k, _)| *k == (design, kept))
+            .map(|(_, m)| m)
+    }
+
+    /// The steady state of design `design` at `speed_rpm` by the method `settings` choose.
+    pub fn steady_state(
+        &self,
+        designs: &[PreparedDesign],
+        design: usize,
+        speed_rpm: f64,
+        settings: &RunSettings,
+    ) -> Result<SteadyState, String> {
+        let d = &designs[design];
+        let red = match self.get(designs, design, speed_rpm, settings) {
+            Some(Ok(r)) => Some(r),
+            Some(Err(e)) => return Err(e.clone()),
+            None => None,
+        };
+        d.steady_state(red, speed_rpm, settings, false)
+            .map(|(s, _)| s)
+            .map_err(|e| e.to_string())
+    }
 }
