@@ -20,6 +20,8 @@ fn vm_hwm_kib() -> Option<u64> {
 }
 
 fn main() -> anyhow::Result<()> {
+    // As the program does (src/main.rs): freed large blocks go back to the system.
+    hcr_explorer::units::return_freed_memory();
     let study = Study::embedded_default()?;
     let t0 = Instant::now();
     let designs = prepare_designs(&study, &[])?;

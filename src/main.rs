@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    hcr_explorer::units::return_freed_memory();
     match hcr_explorer::io::cli::run() {
         Ok(code) => code,
         Err(e) => {

@@ -91,6 +91,19 @@ pub fn six_figures(x: f64) -> String {
     }
 }
 
+/// Keeps glibc's threshold for serving an allocation by its own mapping at 128 KiB. Left to
+/// itself glibc raises it each time such a block is freed, and the per-speed temporaries of a
+/// sweep (the 143 × 143 monodromy matrix and its factors, above 128 KiB) then stay in fragmented
+/// heap arenas: the 10 rpm sweep's peak memory grew to 54 MB; with the threshold fixed it is
+/// 12 MB and does not grow with the number of speeds. Elsewhere a no-op.
+pub fn return_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets an allocator parameter; called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 128 * 1024);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

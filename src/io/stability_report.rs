@@ -6,7 +6,8 @@ use plotters::prelude::*;
 use crate::io::plot::{encode_png, ensure_font};
 use crate::sim::gearbox::stability::StabilityChart;
 
-/// Every point of every chart: design, speed, ζ_m, largest |μ|, growth rate, verdict.
+/// Every point of every chart: design, speed, ζ_m, largest |μ| (the rigid rotation left out),
+/// growth rate, the mode it belongs to, verdict.
 pub fn stability_csv(charts: &[StabilityChart]) -> Result<String, csv::Error> {
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
@@ -15,6 +16,7 @@ pub fn stability_csv(charts: &[StabilityChart]) -> Result<String, csv::Error> {
         "mesh_damping_ratio",
         "max_floquet_multiplier",
         "growth_rate_1_s",
+        "floquet_mode",
         "stable",
     ])?;
     for c in charts {
@@ -27,6 +29,7 @@ pub fn stability_csv(charts: &[StabilityChart]) -> Result<String, csv::Error> {
                     format!("{z:.5}"),
                     format!("{mu:.8}"),
                     format!("{:.5}", c.growth_rate(i, j)),
+                    c.mode[i][j].clone(),
                     (mu <= 1.0).to_string(),
                 ])?;
             }
@@ -38,17 +41,81 @@ pub fn stability_csv(charts: &[StabilityChart]) -> Result<String, csv::Error> {
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
-/// Cell colour from the growth rate (1/s): red where unstable (darker = faster growth), pale
-/// where stable (paler = better damped).
+/// The growth rates (1/s) at the ends of the colour scale, both signs: a decay faster than
+/// `RATE_SCALE.1` is white, slower than `RATE_SCALE.0` the darkest blue; a growth from
+/// `RATE_SCALE.0` (pale red) to `RATE_SCALE.1` (dark red).
+const RATE_SCALE: (f64, f64) = (0.1, 100.0);
+
+/// Where `|rate|` lies on the log scale of [`RATE_SCALE`], 0 … 1.
+fn log_position(rate: f64) -> f64 {
+    let (lo, hi) = RATE_SCALE;
+    ((rate.abs().max(lo).ln() - lo.ln()) / (hi.ln() - lo.ln())).clamp(0.0, 1.0)
+}
+
+/// Cell colour from the growth rate ln|μ|/T (1/s) of the least stable Floquet mode: where it
+/// is stable, blue, darker the slower the decay (the margin: a tongue approaching shows as a
+/// dark band); where unstable, red, darker the faster the growth. Both on a log scale.
 fn color(rate: f64) -> RGBColor {
+    let t = log_position(rate);
     if rate > 0.0 {
-        let t = (rate / 20.0).min(1.0);
-        RGBColor(230 - (90.0 * t) as u8, 40, 30)
+        RGBColor(
+            (240.0 - 110.0 * t) as u8,
+            (120.0 - 100.0 * t) as u8,
+            (100.0 - 80.0 * t) as u8,
+        )
     } else {
-        let t = (-rate / 30.0).min(1.0);
-        let g = 200 + (50.0 * t) as u8;
-        RGBColor(g, g, 255)
+        // t = 0 (slowest decay) dark blue, t = 1 white.
+        RGBColor(
+            (40.0 + 215.0 * t) as u8,
+            (70.0 + 185.0 * t) as u8,
+            (170.0 + 85.0 * t) as u8,
+        )
     }
+}
+
+/// The colour bar beside the map: growth rates from −100 to +100 1/s on the log scale.
+fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let (w, h) = area.dim_in_pixel();
+    let (top, bottom) = (60i32, h as i32 - 60);
+    let x0 = 12i32;
+    let x1 = 32i32;
+    let half = (bottom - top) / 2;
+    let err = |e| anyhow::anyhow!("plot: {e:?}");
+    for y in top..bottom {
+        // Upper half: growth (red), lower half: decay (blue); the middle is the edge.
+        let (sign, t) = if y < top + half {
+            (1.0, f64::from(top + half - y) / f64::from(half))
+        } else {
+            (-1.0, f64::from(y - top - half) / f64::from(half))
+        };
+        let (lo, hi) = RATE_SCALE;
+        let rate = sign * (lo.ln() + t * (hi.ln() - lo.ln())).exp();
+        area.draw(&Rectangle::new([(x0, y), (x1, y + 1)], color(rate).filled()))
+            .map_err(err)?;
+    }
+    let style = ("sans-serif", 13).into_font();
+    let label = |y: i32, text: &str| -> anyhow::Result<()> {
+        area.draw(&Text::new(text.to_string(), (x1 + 4, y - 7), style.clone()))
+            .map_err(err)
+    };
+    label(top, "+100 1/s")?;
+    label(top + half / 2, "+3 1/s")?;
+    label(top + half, "0: edge")?;
+    label(top + half + half / 2, "−3 1/s")?;
+    label(bottom, "−100 1/s")?;
+    area.draw(&Text::new(
+        "growth rate ln|μ|/T".to_string(),
+        (2, top - 40),
+        style.clone(),
+    ))
+    .map_err(err)?;
+    area.draw(&Text::new("(log scale)".to_string(), (2, top - 24), style))
+        .map_err(err)?;
+    let _ = w;
+    Ok(())
 }
 
 /// The chart as a PNG map, `width` × `height` pixels.
@@ -67,11 +134,14 @@ pub fn stability_png(c: &StabilityChart, width: u32, height: u32) -> anyhow::Res
     };
     let mut rgb = vec![255u8; (width * height * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
-        root.fill(&WHITE)
+        let whole = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
+        whole
+            .fill(&WHITE)
             .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        let (root, bar) = whole.split_horizontally(width.saturating_sub(130));
+        colour_bar(&bar)?;
         let title = format!(
-            "{}: parametric stability (red: largest Floquet multiplier > 1, unstable; {} of {} points)",
+            "{}: parametric stability (red: unstable, {} of {} points; blue: stable, darker = closer to the edge)",
             c.name,
             c.unstable_points(),
             ns * nz
@@ -108,7 +178,9 @@ pub fn stability_png(c: &StabilityChart, width: u32, height: u32) -> anyhow::Res
                 })
             }))
             .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        whole
+            .present()
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
     encode_png(&rgb, width, height, 3).context("stability map")
 }
