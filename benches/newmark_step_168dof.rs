@@ -2,12 +2,12 @@
 //! rank-one mesh update), for the Standard and HCR pairs at 6,000 rpm.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::{
     GearboxModel, Newmark, NewmarkParams, PeriodGrid, PreparedDesign,
 };
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::Tvms;
+use hcr_explorer::study::Study;
 use hcr_explorer::units::rpm_to_rad_s;
 
 fn bench(c: &mut Criterion) {
@@ -15,7 +15,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("newmark_full_168dof");
     const STEPS: u64 = 1000;
     group.throughput(Throughput::Elements(STEPS));
-    for p in &study.pairs {
+    for p in &study.designs {
         let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).expect("tvms");
         let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup()).expect("model");
         let d = PreparedDesign::new(&p.name, model).expect("design");

@@ -12,7 +12,6 @@
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
 use faer::sparse::{SparseColMat, Triplet};
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::newmark::{sparse_sum, SparseCholesky};
 use hcr_explorer::sim::gearbox::periodic::periodic_steady_state;
 use hcr_explorer::sim::gearbox::{
@@ -21,11 +20,12 @@ use hcr_explorer::sim::gearbox::{
 };
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::Tvms;
+use hcr_explorer::study::Study;
 
 fn designs() -> Vec<PreparedDesign> {
     let study = Study::embedded_default().expect("embedded study");
     study
-        .pairs
+        .designs
         .iter()
         .map(|p| {
             let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).expect("tvms");
@@ -174,12 +174,14 @@ fn bench_step(c: &mut Criterion) {
             .expect("period")
         })
     });
+    let mut a = vec![0.0; red.channels()];
     group.bench_function("reduced_mesh_force_and_8_accelerations_one_period", |b| {
         b.iter(|| {
             map.run(&mut z, true, |p, i, z, fy| {
                 let k = grid.stiffness(red.lookup(), p, i);
                 std::hint::black_box(red.sample(z, fy, k).force);
-                std::hint::black_box(red.accelerations(z, fy, map.segments()[p].kappa(i)));
+                red.accelerations(z, fy, map.segments()[p].kappa(i), &mut a);
+                std::hint::black_box(&a);
             })
             .expect("period")
         })

@@ -2,14 +2,14 @@
 //! over one mesh cycle, for the paper's Standard and HCR pairs. Goal: ≤ 1 ms per pair.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::{Tvms, DEFAULT_SAMPLES_PER_CYCLE};
+use hcr_explorer::study::Study;
 
 fn bench(c: &mut Criterion) {
     let study = Study::embedded_default().expect("embedded study");
     let options = StiffnessOptions::default();
-    for p in &study.pairs {
+    for p in &study.designs {
         let t = Tvms::compute(&p.pair, &options, DEFAULT_SAMPLES_PER_CYCLE).expect("tvms");
         assert!(
             t.single.len() >= 200,
@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
             },
         );
     }
-    let lookup = Tvms::compute(&study.pairs[1].pair, &options, DEFAULT_SAMPLES_PER_CYCLE)
+    let lookup = Tvms::compute(&study.designs[1].pair, &options, DEFAULT_SAMPLES_PER_CYCLE)
         .expect("tvms")
         .lookup();
     c.bench_function("tvms_lookup/HCR_1000_angles", |b| {

@@ -25,19 +25,19 @@
 //! Unstable speeds have no steady state and are listed as such. The last lines summarise the
 //! worst errors over the speeds with a steady state.
 
-use hcr_explorer::io::cli::prepare_designs;
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::periodic::default_grid;
 use hcr_explorer::sim::gearbox::{
     periodic_steady_state, periodic_steady_state_on, speed_grid, PreparedDesign, ReducedModel,
     RunSettings, RunStatus, SteadyState,
 };
+use hcr_explorer::study::prepare_named;
+use hcr_explorer::study::Study;
 use rayon::prelude::*;
 
 /// The figures compared: DMF RMS, DMF P-P, then the sixteen acceleration figures.
 fn figures(s: &SteadyState) -> Vec<f64> {
     let mut v = vec![s.dmf.rms, s.dmf.pp];
-    for a in s.accel.iter().flatten() {
+    for a in s.accel.iter() {
         v.push(a.rms);
         v.push(a.pp);
     }
@@ -87,7 +87,10 @@ fn step_study(d: &PreparedDesign, settings: &RunSettings, rpm: f64) -> anyhow::R
 }
 
 fn basis_study(d: &PreparedDesign, settings: &RunSettings, rpm: f64) -> anyhow::Result<Row> {
-    let f_top = d.modes.highest_mesh_frequency(settings.mode_mesh_share).unwrap_or(0.0);
+    let f_top = d
+        .modes
+        .highest_mesh_frequency(settings.mode_mesh_share)
+        .unwrap_or(0.0);
     let mut levels = Vec::new();
     let mut status = RunStatus::Converged;
     let mut note = String::new();
@@ -124,7 +127,7 @@ fn main() -> anyhow::Result<()> {
     let max = nums.get(2).copied().unwrap_or(15000.0);
     let study = Study::embedded_default()?;
     let settings = study.run_settings;
-    let designs = prepare_designs(&study, &[])?;
+    let designs = prepare_named(&study, &[])?;
     let speeds = speed_grid(min, max, step);
     let jobs: Vec<(usize, f64)> = (0..designs.len())
         .flat_map(|d| speeds.iter().map(move |&s| (d, s)))
@@ -178,9 +181,15 @@ fn main() -> anyhow::Result<()> {
             (star, &x[..4])
         };
         let mut line = if basis {
-            format!("{rpm:>7.0} {name:<9} states{:<16} {:>12.2}", r.note, reference[0])
+            format!(
+                "{rpm:>7.0} {name:<9} states{:<16} {:>12.2}",
+                r.note, reference[0]
+            )
         } else {
-            format!("{rpm:>7.0} {name:<9} N = {:>4} {:>12.2}", r.steps, reference[0])
+            format!(
+                "{rpm:>7.0} {name:<9} N = {:>4} {:>12.2}",
+                r.steps, reference[0]
+            )
         };
         let mut last = [0.0; 3];
         for level in compared {

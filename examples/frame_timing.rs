@@ -11,7 +11,7 @@ use std::time::{Duration, Instant};
 use hcr_explorer::app::gfx::interactive_feathering;
 use hcr_explorer::app::headless::Headless;
 use hcr_explorer::app::{App, Intent};
-use hcr_explorer::io::config::Study;
+use hcr_explorer::study::Study;
 
 /// Draws one frame and waits for the GPU, so that the time is the frame's, not the submission's.
 fn timed_frame(h: &mut Headless) -> f64 {
@@ -71,7 +71,7 @@ fn main() -> anyhow::Result<()> {
     );
 
     // A sweep in the background (workers on both cores) while frames are drawn.
-    h.app.apply(Intent::StartSweep);
+    let _ = h.app.apply(Intent::StartSweep);
     let start = Instant::now();
     let mut during = Vec::new();
     while h.app.sweep.running && start.elapsed() < Duration::from_secs(120) {
@@ -88,15 +88,20 @@ fn main() -> anyhow::Result<()> {
     }
 
     // Slider release: a new pressure angle, then frames until the first frame of the new run.
-    h.app.params.pressure_angle_deg = 19.0;
-    h.app.revalidate();
+    h.app.editor.params.pressure_angle_deg = 19.0;
+    let old = h.app.live.run.as_ref().map(|r| r.0);
     let t0 = Instant::now();
-    h.app.apply(Intent::Reconfigure);
-    let old = h.app.run.as_ref().map(|r| r.0);
+    let _ = h.app.apply(Intent::DesignEdited { restart: true });
     loop {
         h.frame();
-        let new_run = h.app.run.as_ref().map(|r| r.0) != old;
-        if new_run && h.app.frame.as_ref().is_some_and(|f| Some(f.run_id) != old) {
+        let new_run = h.app.live.run.as_ref().map(|r| r.0) != old;
+        if new_run
+            && h.app
+                .live
+                .frame
+                .as_ref()
+                .is_some_and(|f| Some(f.run_id) != old)
+        {
             break;
         }
         if t0.elapsed() > Duration::from_secs(60) {
@@ -107,7 +112,9 @@ fn main() -> anyhow::Result<()> {
         "slider release to the first frame of the new run: {:.0} ms",
         t0.elapsed().as_secs_f64() * 1e3
     );
-    while h.app.stats.iter().any(Option::is_none) && t0.elapsed() < Duration::from_secs(120) {
+    while h.app.compare.designs.iter().any(|d| d.stats.is_none())
+        && t0.elapsed() < Duration::from_secs(120)
+    {
         h.frame();
         std::thread::sleep(Duration::from_millis(5));
     }

@@ -11,13 +11,13 @@
 
 use std::time::{Duration, Instant};
 
-use hcr_explorer::io::config::Study;
 use hcr_explorer::runner::{Event, RunConfig, RunnerHandle};
+use hcr_explorer::study::Study;
 
 fn main() -> anyhow::Result<()> {
     let study = Study::embedded_default()?;
     let p = study
-        .pair("HCR")
+        .design("HCR")
         .ok_or_else(|| anyhow::anyhow!("no HCR pair"))?;
     let base = RunConfig {
         name: p.name.clone(),

@@ -18,12 +18,12 @@
 
 use std::time::Instant;
 
-use hcr_explorer::io::cli::prepare_designs;
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::response::fixed_time_run;
 use hcr_explorer::sim::gearbox::{
     periodic_steady_state, speed_grid, ReducedModels, RunStatus, SteadyState,
 };
+use hcr_explorer::study::prepare_named;
+use hcr_explorer::study::Study;
 use rayon::prelude::*;
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -33,7 +33,7 @@ fn rel(a: f64, b: f64) -> f64 {
 /// DMF RMS, DMF P-P, then the sixteen acceleration figures.
 fn figures(s: &SteadyState) -> Vec<f64> {
     let mut v = vec![s.dmf.rms, s.dmf.pp];
-    for a in s.accel.iter().flatten() {
+    for a in s.accel.iter() {
         v.push(a.rms);
         v.push(a.pp);
     }
@@ -50,7 +50,7 @@ fn main() -> anyhow::Result<()> {
     let max = args.get(2).copied().unwrap_or(15000.0);
     let study = Study::embedded_default()?;
     let settings = study.run_settings;
-    let designs = prepare_designs(&study, &[])?;
+    let designs = prepare_named(&study, &[])?;
     let speeds = speed_grid(min, max, step);
     let settle: f64 = std::env::var("SETTLE_S")
         .ok()

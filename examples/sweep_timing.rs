@@ -9,9 +9,9 @@
 
 use std::time::Instant;
 
-use hcr_explorer::io::cli::prepare_designs;
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::{speed_grid, sweep, RunSettings, SteadyState};
+use hcr_explorer::study::prepare_named;
+use hcr_explorer::study::Study;
 
 fn vm_hwm_kib() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
@@ -24,7 +24,7 @@ fn main() -> anyhow::Result<()> {
     hcr_explorer::units::return_freed_memory();
     let study = Study::embedded_default()?;
     let t0 = Instant::now();
-    let designs = prepare_designs(&study, &[])?;
+    let designs = prepare_named(&study, &[])?;
     println!(
         "{} designs prepared (TVMS, FE model, modes, static state) in {:.0} ms; {} threads",
         designs.len(),

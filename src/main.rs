@@ -1,14 +1,69 @@
 //! `hcr-explorer`: see `hcr-explorer --help` and the README.
+//!
+//! The binary is the one place where the command line and the explorer meet: it parses the
+//! arguments and hands a command to [`hcr_explorer::cli`], the window and the screenshot to
+//! [`hcr_explorer::app`].
 
 use std::process::ExitCode;
 
+use clap::Parser;
+use hcr_explorer::cli::{self, Cli, Command};
+
 fn main() -> ExitCode {
     hcr_explorer::units::return_freed_memory();
-    match hcr_explorer::io::cli::run() {
+    let args = Cli::parse();
+    let result = match &args.command {
+        None => window(&args),
+        Some(Command::Screenshot(s)) => screenshot(s),
+        Some(c) => cli::run(c),
+    };
+    match result {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }
     }
+}
+
+#[cfg(feature = "gui")]
+fn window(args: &Cli) -> anyhow::Result<ExitCode> {
+    let study = cli::load_study(args.window.config.as_deref())?;
+    hcr_explorer::app::window::run_explorer(study, args.window.bench_frames)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(feature = "gui")]
+fn screenshot(args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
+    use hcr_explorer::study::fields;
+    let speed = cli::check_option("--speed", fields::SPEED, args.speed)?;
+    for (option, v) in [("--width", args.width), ("--height", args.height)] {
+        cli::check_option(option, fields::PIXELS, f64::from(v))?;
+    }
+    let study = args.study.load()?;
+    study.select(std::slice::from_ref(&args.design))?;
+    hcr_explorer::app::headless::screenshot_of(
+        study,
+        &args.design,
+        speed,
+        [args.width, args.height],
+        &args.out,
+        !args.no_sweep,
+    )?;
+    eprintln!("wrote {}", args.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "gui"))]
+fn window(_args: &Cli) -> anyhow::Result<ExitCode> {
+    use clap::CommandFactory;
+    eprintln!("this build has no explorer window (built without the `gui` feature); the commands:");
+    Cli::command().print_help()?;
+    println!();
+    Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(not(feature = "gui"))]
+fn screenshot(_args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
+    anyhow::bail!("this build has no explorer (built without the `gui` feature): no screenshot")
 }

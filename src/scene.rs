@@ -6,7 +6,7 @@
 
 use glam::{Vec3, Vec4};
 
-use crate::runner::Frame;
+use crate::runner::{Frame, ModelLayout};
 use crate::sim::geometry::GearPair;
 use crate::sim::profile::ToothProfile;
 
@@ -167,8 +167,8 @@ pub fn gear_outline(
 pub fn build(
     pair: &GearPair,
     frame: &Frame,
+    layout: &ModelLayout,
     amplification: f64,
-    bearings: [&[f64]; 2],
 ) -> SceneData {
     let mut s = SceneData::default();
     let aw = pair.center_distance as f32;
@@ -221,11 +221,9 @@ pub fn build(
                 }
             }
         }
-        // Gear at the middle node along z (the gearbox's reference position).
-        let mid = nodes.len() / 2;
-        gear_z[sh] = nodes[mid] as f32;
-        // Bearings and pedestals.
-        for &zb in bearings[sh] {
+        // The gear at its node, the bearings at theirs, pedestals where the housing has them.
+        gear_z[sh] = nodes.get(layout.gear_node[sh]).copied().unwrap_or(0.0) as f32;
+        for &zb in &layout.bearings[sh] {
             let i = nodes
                 .iter()
                 .position(|z| (z - zb).abs() < 1e-6)
@@ -235,8 +233,10 @@ pub fn build(
             // Slim bearings and pedestals, so that the mesh stays visible from the front.
             let r = radii[sh] * 1.3;
             s.cuboid(c, Vec3::new(r, r, 0.006), colors::BEARING);
-            let ped = centres[sh] + Vec3::new(0.0, -r - 0.025, zb as f32);
-            s.cuboid(ped, Vec3::new(r * 0.8, 0.025, 0.012), colors::PEDESTAL);
+            if layout.pedestals {
+                let ped = centres[sh] + Vec3::new(0.0, -r - 0.025, zb as f32);
+                s.cuboid(ped, Vec3::new(r * 0.8, 0.025, 0.012), colors::PEDESTAL);
+            }
         }
     }
     // Gears. At θ = 0 a pair touches at s_A on the line of action, on the pinion's leading
@@ -264,7 +264,7 @@ pub fn build(
     for member in 0..2 {
         let outline = gear_outline(pair, member, theta[member], GEAR_DETAIL);
         let xy = frame.shaft_xy[member]
-            .get(frame.node_z[member].len() / 2)
+            .get(layout.gear_node[member])
             .copied()
             .unwrap_or([0.0, 0.0]);
         let c = centres[member] + Vec3::new(xy[0] as f32 * amp, xy[1] as f32 * amp, 0.0);

@@ -5,10 +5,10 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use hcr_explorer::io::config::Study;
 use hcr_explorer::sim::gearbox::{GearboxModel, Newmark, PreparedDesign, RunSettings};
 use hcr_explorer::sim::stiffness::StiffnessOptions;
 use hcr_explorer::sim::tvms::Tvms;
+use hcr_explorer::study::Study;
 
 struct Counting;
 
@@ -44,7 +44,7 @@ fn allocations() -> usize {
 #[test]
 fn newmark_and_reduced_steps_allocate_nothing() {
     let study = Study::embedded_default().unwrap();
-    let p = &study.pairs[1];
+    let p = &study.designs[1];
     let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).unwrap();
     let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup()).unwrap();
     let d = PreparedDesign::new(&p.name, model).unwrap();
@@ -69,13 +69,15 @@ fn newmark_and_reduced_steps_allocate_nothing() {
     let red = d.reduced(&s, rpm).unwrap();
     let map = red.period_map(&grid).unwrap();
     let mut z = red.static_z().to_vec();
+    let mut a = vec![0.0; red.channels()];
     let before = allocations();
     let mut g = 0.0;
     for _ in 0..10 {
         map.run(&mut z, true, |p, i, z, fy| {
             let k = grid.stiffness(red.lookup(), p, i);
             g += red.sample(z, fy, k).force;
-            g += red.accelerations(z, fy, map.segments()[p].kappa(i))[3][1] * 0.0;
+            red.accelerations(z, fy, map.segments()[p].kappa(i), &mut a);
+            g += a[7] * 0.0;
         })
         .unwrap();
     }

@@ -115,7 +115,7 @@ fn tvms_csv_to_a_file_with_units_in_the_header() {
 #[test]
 fn a_bad_value_names_file_field_value_and_range() {
     let path = tmp("bad.toml");
-    let study = hcr_explorer::io::config::DEFAULT_STUDY_TOML
+    let study = hcr_explorer::study::DEFAULT_STUDY_TOML
         .replace("pressure_angle_deg = 18.0", "pressure_angle_deg = 50.0");
     std::fs::write(&path, study).unwrap();
     let out = bin()
@@ -140,10 +140,14 @@ fn a_bad_value_names_file_field_value_and_range() {
 #[test]
 fn a_failed_geometry_check_and_a_typo_are_clear_errors() {
     let path = tmp("pointed.toml");
-    let study = hcr_explorer::io::config::DEFAULT_STUDY_TOML
-        .replace("addendum_coefficient = 1.3283", "addendum_coefficient = 1.3283\nhelix_angle_deg = 0.0")
-        .replace("profile_shift = [0.25, -0.383]\nface_width_mm = 33.0\nbore_diameter_mm = [40.0, 50.0]\nyoungs_modulus_gpa = 206.0\npoisson_ratio = 0.3\n\n[pair.paper]\ncontact_ratio = 2.3719",
-                 "profile_shift = [1.2, -0.383]\nface_width_mm = 33.0\nbore_diameter_mm = [40.0, 50.0]\nyoungs_modulus_gpa = 206.0\npoisson_ratio = 0.3\n\n[pair.paper]\ncontact_ratio = 2.3719");
+    // The HCR pair (the second) with a profile shift that makes the pinion's tip pointed.
+    let text = hcr_explorer::study::DEFAULT_STUDY_TOML;
+    let at = text.rfind("profile_shift = [0.25, -0.383]").unwrap();
+    let study = format!(
+        "{}profile_shift = [1.2, -0.383]{}",
+        &text[..at],
+        &text[at + "profile_shift = [0.25, -0.383]".len()..]
+    );
     std::fs::write(&path, study).unwrap();
     let out = bin()
         .args(["tvms", "--config"])
@@ -270,10 +274,18 @@ fn run_writes_a_time_history_with_units() {
 
 #[test]
 fn run_by_newmark_records_a_window_of_twenty_periods() {
+    // On the coarse grid (refinement 1): the default refinement makes the full-model run 16
+    // times longer, which this test of the path does not need.
+    let study = tmp("coarse.toml");
+    let text =
+        hcr_explorer::study::DEFAULT_STUDY_TOML.to_string() + "\n[simulation]\nrefinement = 1\n";
+    std::fs::write(&study, text).unwrap();
     let out = bin()
         .args([
             "run", "--pair", "HCR", "--speed", "12000", "--method", "newmark", "--format", "csv",
+            "--config",
         ])
+        .arg(&study)
         .output()
         .unwrap();
     assert!(
@@ -328,12 +340,12 @@ fn stability_marks_the_unstable_range_a_long_full_model_run_shows() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "design,speed_rpm,mesh_damping_ratio,max_floquet_multiplier,growth_rate_1_s,stable"
+        "design,speed_rpm,mesh_damping_ratio,max_floquet_multiplier,growth_rate_1_s,floquet_mode,stable"
     );
     let verdict: Vec<(f64, bool)> = lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            (f[1].parse().unwrap(), f[5] == "true")
+            (f[1].parse().unwrap(), f[f.len() - 1] == "true")
         })
         .collect();
     assert_eq!(
@@ -518,7 +530,7 @@ fn screenshot_renders_the_explorer_with_its_sweep_and_refuses_a_bad_size() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
-        err.contains("--width 20") && err.contains("[64, 8192]"),
+        err.contains("--width = 20") && err.contains("[64, 8192]"),
         "{err}"
     );
     assert!(!dir.join("tiny.png").exists());

@@ -5,8 +5,8 @@
 
 use hcr_explorer::app::headless::Headless;
 use hcr_explorer::app::{App, DesignChoice, Intent};
-use hcr_explorer::io::config::Study;
 use hcr_explorer::render::{shader_source, LINE_WGSL, MESH_WGSL};
+use hcr_explorer::study::Study;
 use std::time::Duration;
 
 #[test]
@@ -49,59 +49,71 @@ fn app(design: &str) -> App {
     .unwrap()
 }
 
-#[test]
-fn editing_the_design_revalidates_it_and_keeps_the_last_valid_one() {
-    let mut a = app("HCR");
-    let ctx = egui::Context::default();
-    let input = || egui::RawInput {
+/// The design editor's panel, drawn once: its intents applied to the app as the frame loop
+/// does.
+fn editor_pass(ctx: &egui::Context, a: &mut App) -> Vec<Intent> {
+    let input = egui::RawInput {
         screen_rect: Some(egui::Rect::from_min_size(
             egui::Pos2::ZERO,
             egui::vec2(400.0, 900.0),
         )),
         ..Default::default()
     };
-    // A first pass lays out; then a change of the pressure angle as the slider would make it,
-    // committed by the slider's release, must yield Reconfigure and a new contact ratio.
-    let mut out = ctx.run_ui(input(), |ui| {
-        let _ = hcr_explorer::app::panels::params_ui(&mut a, ui);
-    });
-    out.textures_delta.clear();
-    let eps_before = a.geometry.as_ref().unwrap().contact_ratio;
-    a.params.pressure_angle_deg = 20.0;
-    a.revalidate();
-    assert_ne!(a.geometry.as_ref().unwrap().contact_ratio, eps_before);
+    let names: Vec<String> = a.study.designs.iter().map(|d| d.name.clone()).collect();
     let mut intents = vec![];
-    let mut out = ctx.run_ui(input(), |ui| {
-        intents = hcr_explorer::app::panels::params_ui(&mut a, ui);
+    let mut out = ctx.run_ui(input, |ui| {
+        intents =
+            hcr_explorer::app::panels::editor_ui(&mut a.editor, &mut a.study.gearbox, &names, ui);
     });
     out.textures_delta.clear();
-    assert!(intents.is_empty(), "no click, no intent: {intents:?}");
+    for i in intents.iter().cloned() {
+        let _ = a.apply(i);
+    }
+    intents
+}
+
+#[test]
+fn editing_the_design_revalidates_it_and_keeps_the_last_valid_one() {
+    let mut a = app("HCR");
+    let ctx = egui::Context::default();
+    // A first pass lays out and asks for nothing.
+    assert!(editor_pass(&ctx, &mut a).is_empty());
+    let eps_before = a.editor.geometry.as_ref().unwrap().contact_ratio;
+    // A change of the pressure angle as a slider makes it: the geometry follows at once.
+    a.editor.params.pressure_angle_deg = 20.0;
+    let _ = a.apply(Intent::DesignEdited { restart: false });
+    assert_ne!(
+        a.editor.geometry.as_ref().unwrap().contact_ratio,
+        eps_before
+    );
+    assert_eq!(a.editor.choice, DesignChoice::Custom);
+    assert!(editor_pass(&ctx, &mut a).is_empty(), "no click, no intent");
     // A pointed tip shows an error and keeps the last valid design.
-    let valid = a.last_valid.clone();
-    a.params.addendum_coefficient = 2.0;
-    a.params.profile_shift = [1.4, -0.383];
-    a.revalidate();
+    let valid = a.editor.last_valid.clone();
+    a.editor.params.addendum_coefficient = 2.0;
+    a.editor.params.profile_shift = [1.4, -0.383];
+    let _ = a.apply(Intent::DesignEdited { restart: true });
     assert!(
-        a.geometry
+        a.editor
+            .geometry
             .as_ref()
             .is_err_and(|e| e.contains("pointed") || e.contains("outside")),
         "{:?}",
-        a.geometry
+        a.editor.geometry
     );
     assert_eq!(
-        a.last_valid.as_ref().map(|p| p.contact_ratio),
+        a.editor.last_valid.as_ref().map(|p| p.contact_ratio),
         valid.map(|p| p.contact_ratio)
     );
-    a.apply(Intent::Reconfigure);
-    assert_eq!(a.choice, DesignChoice::Hcr);
 }
 
-/// The parameter panel driven as a user drives it, through egui_kittest and the accessibility
-/// tree: the pressure-angle slider set to a new value gives `Intent::Reconfigure`, switches the
-/// design to a custom one, and changes the contact ratio the panel shows; the speed slider
-/// gives `Reconfigure` and the new speed; a click on "Standard" selects that design.
+/// The design editor and the export panel driven as a user drives them, through egui_kittest
+/// and the accessibility tree: the pressure-angle slider set to a new value asks for a restart,
+/// makes the design a custom one, and changes the contact ratio the panel shows; the speed
+/// slider asks for a restart at the new speed; a click on "Standard" selects that design by
+/// its name; the export folder is picked by browsing.
 #[test]
-fn kittest_slider_changes_produce_the_reconfigure_intent() {
+fn kittest_slider_changes_produce_the_restart_intents() {
     use egui_kittest::kittest::Queryable;
     struct S {
         app: App,
@@ -111,8 +123,19 @@ fn kittest_slider_changes_produce_the_reconfigure_intent() {
         .with_size(egui::vec2(420.0, 1000.0))
         .build_ui_state(
             |ui, s: &mut S| {
-                let i = hcr_explorer::app::panels::params_ui(&mut s.app, ui);
-                s.intents.extend(i);
+                let names: Vec<String> =
+                    s.app.study.designs.iter().map(|d| d.name.clone()).collect();
+                let mut i = hcr_explorer::app::panels::editor_ui(
+                    &mut s.app.editor,
+                    &mut s.app.study.gearbox,
+                    &names,
+                    ui,
+                );
+                i.extend(hcr_explorer::app::panels::export_ui(&mut s.app.export, ui));
+                for intent in i {
+                    s.intents.push(intent.clone());
+                    let _ = s.app.apply(intent);
+                }
             },
             S {
                 app: app("HCR"),
@@ -121,19 +144,26 @@ fn kittest_slider_changes_produce_the_reconfigure_intent() {
         );
     h.run();
     h.state_mut().intents.clear();
-    let eps_before = h.state().app.geometry.as_ref().unwrap().contact_ratio;
+    let eps_before = h
+        .state()
+        .app
+        .editor
+        .geometry
+        .as_ref()
+        .unwrap()
+        .contact_ratio;
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "pressure angle α")
         .set_value_accesskit(21.5);
     h.run();
     let s = h.state();
     assert!(
-        s.intents.contains(&Intent::Reconfigure),
+        s.intents.contains(&Intent::DesignEdited { restart: true }),
         "intents after the slider change: {:?}",
         s.intents
     );
-    assert!((s.app.params.pressure_angle_deg - 21.5).abs() < 1e-9);
-    assert_eq!(s.app.choice, DesignChoice::Custom);
-    let eps_after = s.app.geometry.as_ref().unwrap().contact_ratio;
+    assert!((s.app.editor.params.pressure_angle_deg - 21.5).abs() < 1e-9);
+    assert_eq!(s.app.editor.choice, DesignChoice::Custom);
+    let eps_after = s.app.editor.geometry.as_ref().unwrap().contact_ratio;
     assert!(
         eps_after < eps_before - 0.05,
         "a larger pressure angle lowers the contact ratio: {eps_before} → {eps_after}"
@@ -144,26 +174,40 @@ fn kittest_slider_changes_produce_the_reconfigure_intent() {
     h.get_by_role_and_label(egui::accesskit::Role::Slider, "pinion speed")
         .set_value_accesskit(7000.0);
     h.run();
-    assert!(h.state().intents.contains(&Intent::Reconfigure));
-    assert!((h.state().app.speed_rpm - 7000.0).abs() < 1e-9);
+    assert!(h
+        .state()
+        .intents
+        .contains(&Intent::RunEdited { restart: true }));
+    assert!((h.state().app.editor.speed_rpm - 7000.0).abs() < 1e-9);
     h.state_mut().intents.clear();
     h.get_by_label("Standard").click();
     h.run();
-    assert_eq!(h.state().app.choice, DesignChoice::Standard);
-    assert!(h.state().intents.contains(&Intent::Reconfigure));
+    let standard = h
+        .state()
+        .app
+        .study
+        .designs
+        .iter()
+        .position(|d| d.name == "Standard")
+        .unwrap();
+    assert_eq!(h.state().app.editor.choice, DesignChoice::Study(standard));
+    assert!(h.state().intents.contains(&Intent::SelectDesign(standard)));
     // The export folder is picked by browsing: open the picker, enter a subfolder, use it.
     let root = std::env::temp_dir().join(format!("hcr-picker-{}", std::process::id()));
     std::fs::create_dir_all(root.join("reports")).unwrap();
     let root = std::fs::canonicalize(&root).unwrap();
-    h.state_mut().app.export_dir = root.clone();
+    h.state_mut().app.export.dir = root.clone();
     h.get_by_label("Choose…").click();
     h.run();
     h.get_by_label("reports/").click();
     h.run();
     h.get_by_label("Use this folder").click();
     h.run();
-    assert_eq!(h.state().app.export_dir, root.join("reports"));
-    assert!(h.state().app.folder_picker.is_none(), "the picker closes");
+    assert_eq!(h.state().app.export.dir, root.join("reports"));
+    assert!(
+        h.state().app.export.folder_picker.is_none(),
+        "the picker closes"
+    );
 }
 
 /// Fraction of pixels in the rectangle [x0, x1) × [y0, y1) that satisfy `pred`.
@@ -263,7 +307,7 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
 /// the same scene. Fails (does not skip) without an adapter.
 fn paused_hcr_640x480() -> Headless {
     let mut h = settled("HCR", 640, 480, 300);
-    h.app.apply(Intent::SetRunning(false));
+    let _ = h.app.apply(Intent::SetRunning(false));
     for _ in 0..5 {
         h.frame();
         std::thread::sleep(Duration::from_millis(20));
@@ -277,7 +321,11 @@ fn culling_back_faces_hides_nothing_that_is_seen_from_any_side() {
     // That is right only if every solid is closed and wound outwards: then a picture drawn
     // with both faces is the same picture. Compared from the front, from behind and from below.
     let mut h = paused_hcr_640x480();
-    let framing = h.app.camera.expect("the first frame places the camera");
+    let framing = h
+        .app
+        .view
+        .camera
+        .expect("the first frame places the camera");
     let views = [
         ("front", framing),
         (
@@ -300,7 +348,7 @@ fn culling_back_faces_hides_nothing_that_is_seen_from_any_side() {
     for (name, cam) in views {
         let mut picture = |faces| {
             h.set_faces(faces);
-            h.app.camera = Some(cam);
+            h.app.view.camera = Some(cam);
             h.pixels().unwrap()
         };
         let front = picture(hcr_explorer::render::Faces::Front);
@@ -339,7 +387,7 @@ fn each_gear_face_covers_its_outline_exactly_once() {
     // must face +z (front) and their areas must add up to the outline's shoelace area, with no
     // triangle folded over another (a fold would add area).
     let a = app("HCR");
-    let pair = a.last_valid.clone().unwrap();
+    let pair = a.editor.last_valid.clone().unwrap();
     let nodes: Vec<f64> = (0..=12).map(|i| f64::from(i) * 0.025).collect();
     let frame = hcr_explorer::runner::Frame {
         run_id: 1,
@@ -351,7 +399,12 @@ fn each_gear_face_covers_its_outline_exactly_once() {
         mesh_force: 0.0,
         contacts: vec![],
     };
-    let scene = hcr_explorer::scene::build(&pair, &frame, 1.0, [&[0.05, 0.25], &[0.05, 0.25]]);
+    let layout = hcr_explorer::runner::ModelLayout {
+        gear_node: [6, 6],
+        bearings: [vec![0.05, 0.25], vec![0.05, 0.25]],
+        pedestals: true,
+    };
+    let scene = hcr_explorer::scene::build(&pair, &frame, &layout, 1.0);
     let front_z = nodes[nodes.len() / 2] as f32 + pair.spec.face_width as f32 / 2.0;
     for (member, base) in [
         (0, hcr_explorer::scene::colors::PINION),
@@ -436,16 +489,17 @@ fn the_3d_view_draws_the_running_pair_until_the_edit_is_released() {
     // run does not: the frames, their contacts and angles, belong to the running pair, and the
     // 3D view must draw that pair's gears. After the release the new run's pair is drawn.
     let mut h = paused_hcr_640x480();
-    h.app.apply(Intent::SetRunning(true));
+    let _ = h.app.apply(Intent::SetRunning(true));
     // The contact ratio of the pair the 3D view draws.
     let eps = |p: &Option<std::sync::Arc<hcr_explorer::sim::geometry::GearPair>>| {
         p.as_ref().map(|p| p.contact_ratio)
     };
-    let running = eps(&h.app.frame_pair).expect("a frame is drawn with its pair");
+    let running = eps(&h.app.live.frame_pair).expect("a frame is drawn with its pair");
     assert!((running - 2.3747).abs() < 5e-4, "{running}");
-    h.app.params.pressure_angle_deg = 20.0;
-    h.app.revalidate();
-    let edited = h.app.last_valid.as_ref().unwrap().contact_ratio;
+    // A slider being dragged: the design changes, the run does not.
+    h.app.editor.params.pressure_angle_deg = 20.0;
+    let _ = h.app.apply(Intent::DesignEdited { restart: false });
+    let edited = h.app.editor.last_valid.as_ref().unwrap().contact_ratio;
     assert!(
         (edited - running).abs() > 0.05,
         "the edit changes ε: {edited}"
@@ -455,23 +509,24 @@ fn the_3d_view_draws_the_running_pair_until_the_edit_is_released() {
         std::thread::sleep(Duration::from_millis(10));
     }
     assert_eq!(
-        eps(&h.app.frame_pair),
+        eps(&h.app.live.frame_pair),
         Some(running),
         "still the running pair"
     );
-    h.app.apply(Intent::Reconfigure);
+    // The release.
+    let _ = h.app.apply(Intent::DesignEdited { restart: true });
     let start = std::time::Instant::now();
-    while eps(&h.app.frame_pair) != Some(edited) && start.elapsed() < Duration::from_secs(60) {
+    while eps(&h.app.live.frame_pair) != Some(edited) && start.elapsed() < Duration::from_secs(60) {
         h.frame();
         std::thread::sleep(Duration::from_millis(10));
     }
     assert_eq!(
-        eps(&h.app.frame_pair),
+        eps(&h.app.live.frame_pair),
         Some(edited),
         "the released edit runs and is drawn"
     );
-    let frame = h.app.frame.as_ref().unwrap();
-    assert_eq!(Some(frame.run_id), h.app.run.as_ref().map(|r| r.0));
+    let frame = h.app.live.frame.as_ref().unwrap();
+    assert_eq!(Some(frame.run_id), h.app.live.run.as_ref().map(|r| r.0));
 }
 
 #[test]

@@ -6,8 +6,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use hcr_explorer::io::config::Study;
 use hcr_explorer::runner::{Event, RunConfig, RunnerHandle, EVENT_CAPACITY};
+use hcr_explorer::study::Study;
 
 fn config(speed_rpm: f64) -> RunConfig {
     thread_local! {
@@ -17,7 +17,7 @@ fn config(speed_rpm: f64) -> RunConfig {
 }
 
 fn config_from(study: &Study, speed_rpm: f64) -> RunConfig {
-    let p = study.pair("HCR").unwrap();
+    let p = study.design("HCR").unwrap();
     RunConfig {
         name: p.name.clone(),
         pair: p.pair.clone(),
@@ -239,12 +239,12 @@ fn the_explorers_steady_state_and_sweep_give_the_numbers_of_the_command_line() {
     // One answer per design and speed: the run's steady state (the explorer's table and trace)
     // and a speed sweep through the runner give the core's numbers, bit for bit, whatever the
     // sweep's range.
-    use hcr_explorer::io::cli::prepare_designs;
     use hcr_explorer::runner::{Command, SweepLane, SweepRequest};
     use hcr_explorer::sim::gearbox::periodic_steady_state;
+    use hcr_explorer::study::prepare_named;
     let study = Study::embedded_default().unwrap();
     let rpm = 1000.0;
-    let d = &prepare_designs(&study, &["HCR".to_string()]).unwrap()[0];
+    let d = &prepare_named(&study, &["HCR".to_string()]).unwrap()[0];
     let red = d.reduced(&study.run_settings, rpm).unwrap();
     let (want, _) = periodic_steady_state(&red, &d.modes, rpm, &study.run_settings, false).unwrap();
 

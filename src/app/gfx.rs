@@ -9,7 +9,9 @@
 
 use egui::{Color32, RichText, Sense};
 
-use super::panels::{live_ui, params_ui, stats_ui, sweep_ui, tvms_ui};
+use super::panels::{
+    editor_ui, error_ui, export_ui, live_ui, stats_ui, sweep_ui, tvms_ui, view_ui,
+};
 use super::{App, Intent};
 use crate::render::{Gpu, OrbitCamera, SceneRenderer};
 
@@ -159,49 +161,59 @@ impl FrameRenderer {
                     ui.label(RichText::new("hcr-explorer").size(20.0).strong());
                     ui.label("How much smoother is a high contact ratio spur pair?");
                     ui.separator();
-                    intents.extend(params_ui(app, ui));
+                    let names: Vec<String> =
+                        app.study.designs.iter().map(|d| d.name.clone()).collect();
+                    intents.extend(editor_ui(&mut app.editor, &mut app.study.gearbox, &names, ui));
+                    ui.separator();
+                    intents.extend(view_ui(&mut app.view, ui));
+                    ui.separator();
+                    intents.extend(export_ui(&mut app.export, ui));
+                    let alive = app.runner.as_ref().is_some_and(|r| r.is_alive());
+                    intents.extend(error_ui(&app.live, alive, ui));
                 });
             });
             egui::Panel::bottom("plots").resizable(false).exact_size(330.0).frame(bare(8.0)).show(ui, |ui| {
                 ui.columns(3, |cols| {
-                    tvms_ui(app, &mut cols[0], 250.0);
-                    live_ui(app, &mut cols[1], 130.0);
-                    stats_ui(app, &mut cols[2]);
+                    tvms_ui(&app.compare, &app.editor, &mut cols[0], 250.0);
+                    live_ui(&app.live, &mut app.view, &mut cols[1], 130.0);
+                    let channels: &[crate::sim::gearbox::Channel] =
+                        app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
+                    stats_ui(&app.compare, channels, app.view.channel, &mut cols[2]);
                     cols[2].separator();
-                    intents.extend(sweep_ui(app, &mut cols[2], 132.0));
+                    let s = &app.study.sweep;
+                    let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
+                    intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], 132.0));
                 });
             });
             egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
                 let avail = ui.available_size();
                 let (rect, response) = ui.allocate_exact_size(avail, Sense::drag());
                 view_rect = rect;
-                if let Some(cam) = app.camera.as_mut() {
-                    if response.dragged() {
-                        let d = response.drag_delta();
-                        cam.drag(d.x, d.y);
-                    }
-                    if response.hovered() {
-                        let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-                        if scroll != 0.0 {
-                            cam.zoom(scroll);
-                        }
+                if response.dragged() {
+                    let d = response.drag_delta();
+                    intents.push(Intent::Orbit(d.x, d.y));
+                }
+                if response.hovered() {
+                    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+                    if scroll != 0.0 {
+                        intents.push(Intent::Zoom(scroll));
                     }
                 }
                 let painter = ui.painter_at(rect);
                 // The running design, also while an edit is dragged or fails a check.
-                let info = match &app.run {
+                let info = match &app.live.run {
                     Some((_, r)) => format!(
                         "{} · ε = {:.3} · {:.0} rpm · deflection ×{:.0} · slow motion {:.2} ms/s",
                         r.name,
                         r.pair.contact_ratio,
                         r.speed_rpm,
-                        app.amplification,
-                        app.time_scale * 1e3
+                        app.view.amplification,
+                        app.view.time_scale * 1e3
                     ),
                     _ => "starting...".into(),
                 };
                 painter.text(rect.left_top() + egui::vec2(10.0, 8.0), egui::Align2::LEFT_TOP, info, egui::FontId::proportional(16.0), Color32::from_gray(20));
-                let pairs = app.frame.as_ref().map_or(0, |f| f.contacts.len());
+                let pairs = app.live.frame.as_ref().map_or(0, |f| f.contacts.len());
                 painter.text(
                     rect.left_top() + egui::vec2(10.0, 30.0),
                     egui::Align2::LEFT_TOP,
@@ -218,15 +230,10 @@ impl FrameRenderer {
                 }
                 painter.text(base + egui::vec2(160.0, 6.0), egui::Align2::LEFT_CENTER, "share of the mesh force: 0 to 100 %", egui::FontId::proportional(13.0), Color32::from_gray(40));
                 if response.double_clicked() {
-                    app.camera = None;
+                    intents.push(Intent::ResetCamera);
                 }
             });
         });
-        for intent in &intents {
-            if *intent == Intent::ResetCamera {
-                app.camera = None;
-            }
-        }
 
         // The 3D view's viewport in pixels, inside the target.
         let px = |v: f32, max: u32| ((v * ppp).round().max(0.0) as u32).min(max);
@@ -239,18 +246,15 @@ impl FrameRenderer {
                 label: Some("frame"),
             });
         let mut draw_scene = false;
-        if let (Some(pair), Some(frame), true) = (
-            &app.frame_pair,
-            &app.frame,
+        if let (Some(pair), Some(frame), Some((_, info)), true) = (
+            &app.live.frame_pair,
+            &app.live.frame,
+            &app.live.run,
             viewport[2] > 0 && viewport[3] > 0,
         ) {
-            let scene = crate::scene::build(
-                pair,
-                frame,
-                app.amplification,
-                [&app.bearing_positions[0], &app.bearing_positions[1]],
-            );
+            let scene = crate::scene::build(pair, frame, &info.layout, app.view.amplification);
             let cam = *app
+                .view
                 .camera
                 .get_or_insert_with(|| OrbitCamera::framing(scene.bounds.0, scene.bounds.1));
             self.scene

@@ -101,20 +101,22 @@ impl Headless {
             1.0,
         );
         for i in out.intents.iter().cloned() {
-            self.app.apply(i);
+            // A PNG export asked for from the panels is what `pixels` gives: nothing to do.
+            let _ = self.app.apply(i);
         }
         out
     }
 
-    /// Draws frames until the steady state of Standard and HCR at the current speed is known
-    /// and the live run has streamed for `live` of wall time, or `limit` passes.
+    /// Draws frames until the steady state of every compared design at the current speed is
+    /// known and the live run has streamed for `live` of wall time, or `limit` passes.
     pub fn settle(&mut self, live: Duration, limit: Duration) -> bool {
         let start = Instant::now();
         let mut live_since = None;
         loop {
             self.frame();
-            let ready = self.app.stats.iter().all(Option::is_some) && self.app.frame.is_some();
-            if self.app.frame.is_some() && live_since.is_none() {
+            let framed = self.app.live.frame.is_some();
+            let ready = self.app.compare.designs.iter().all(|d| d.stats.is_some()) && framed;
+            if framed && live_since.is_none() {
                 live_since = Some(Instant::now());
             }
             let live_ok = live_since.is_some_and(|t| t.elapsed() >= live);
@@ -143,7 +145,7 @@ impl Headless {
             1.0,
         )?;
         for i in out.intents {
-            self.app.apply(i);
+            let _ = self.app.apply(i);
         }
         Ok(px)
     }
@@ -159,7 +161,22 @@ impl Headless {
     }
 }
 
-/// Renders the explorer headless once the run has reached steady state and writes a PNG.
+/// Renders the explorer on `study` (design `design` at `speed_rpm`) headless, once the run has
+/// reached steady state (and, with `sweep`, once the speed sweep is done), and writes a PNG of
+/// `size` pixels.
+pub fn screenshot_of(
+    study: crate::study::Study,
+    design: &str,
+    speed_rpm: f64,
+    size: [u32; 2],
+    out: &Path,
+    sweep: bool,
+) -> anyhow::Result<()> {
+    let app = App::new(study, Some(design), speed_rpm, None)?;
+    screenshot(app, size[0], size[1], out, sweep)
+}
+
+/// Renders `app` headless once the run has reached steady state and writes a PNG.
 pub fn screenshot(
     app: App,
     width: u32,
@@ -170,7 +187,7 @@ pub fn screenshot(
     let mut h = Headless::new(app, width, height)?;
     eprintln!("adapter: {}", h.gpu.adapter_name());
     if sweep {
-        h.app.apply(super::Intent::StartSweep);
+        let _ = h.app.apply(super::Intent::StartSweep);
         let start = Instant::now();
         while h.app.sweep.running && start.elapsed() < Duration::from_secs(300) {
             h.frame();
@@ -183,8 +200,8 @@ pub fn screenshot(
         );
     }
     let px = h.pixels()?;
-    let png = crate::io::plot::encode_png(&px, width, height, 4)?;
-    crate::io::write::write_atomic(out, &png)
+    let png = crate::output::plot::encode_png(&px, width, height, 4)?;
+    crate::output::write::write_atomic(out, &png)
         .with_context(|| format!("screenshot {}", out.display()))?;
     Ok(())
 }

@@ -1,8 +1,11 @@
-//! The explorer: application state, the egui panels and the frame (3D view + panels), shared
-//! by the window ([`window`]) and the headless screenshot ([`headless`]).
+//! The explorer: its state, the egui panels and the frame (3D view + panels), shared by the
+//! window ([`window`]) and the headless screenshot ([`headless`]).
 //!
-//! Panels return intents ([`Intent`]); [`App::apply`] turns them into runner commands. Panels
-//! never touch channels.
+//! The state is in parts that each own theirs: the design editor ([`DesignEditor`]), the
+//! designs compared ([`Comparison`]), the speed sweep ([`SweepView`]), the live run
+//! ([`LiveRun`]), the view ([`ViewState`]) and the exports ([`ExportState`]). Panels
+//! ([`panels`]) draw a part and return intents; [`App::apply`] is the one place that acts on
+//! them, exhaustively. Nothing in a panel computes physics.
 
 pub mod gfx;
 pub mod headless;
@@ -11,47 +14,146 @@ pub mod window;
 
 use std::collections::VecDeque;
 use std::path::PathBuf;
+use std::sync::Arc;
 
-use crate::io::config::{PairConfig, Study};
 use crate::runner::{
     Command, Event, Frame, RunConfig, RunId, RunInfo, RunnerHandle, SweepLane, SweepRequest,
 };
-use crate::sim::gearbox::{speed_grid, SteadyState};
+use crate::sim::gearbox::{speed_grid, History, RunStatus, SteadyState};
 use crate::sim::geometry::GearPair;
 use crate::sim::tvms::Tvms;
+use crate::study::{PairConfig, PaperRole, Study};
 
 /// What a panel asks for.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Intent {
-    /// The design or the speed changed: restart the run.
-    Reconfigure,
+    /// Load the study's design `index` into the editor.
+    SelectDesign(usize),
+    /// Edit a copy of the design in the editor.
+    SelectCustom,
+    /// The editor's geometry changed; `restart`: and the slider was released (rebuild the run).
+    DesignEdited {
+        /// Restart the run with it.
+        restart: bool,
+    },
+    /// The speed or a gearbox value changed; `restart`: and the slider was released.
+    RunEdited {
+        /// Restart the run with it.
+        restart: bool,
+    },
     /// Run or pause.
     SetRunning(bool),
     /// Slow motion factor.
     SetTimeScale(f64),
-    /// Start the speed sweep of both paper designs.
+    /// Start the speed sweep of the compared designs.
     StartSweep,
     /// Cancel it.
     CancelSweep,
-    /// Write a PNG of the window.
+    /// Write a PNG of the window (the renderer does it: [`Followup::ExportPng`]).
     ExportPng,
     /// Write the plotted data as CSV.
     ExportCsv,
-    /// Reset the orbit camera.
+    /// Orbit the 3D view's camera by a mouse drag (points).
+    Orbit(f32, f32),
+    /// Zoom the 3D view (scroll points).
+    Zoom(f32),
+    /// Frame the gearbox again.
     ResetCamera,
     /// Restart the simulation thread after a panic.
     RestartRunner,
 }
 
-/// Which design the sliders edit.
+/// What the frame's owner must do after [`App::apply`] (what needs the renderer).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Followup {
+    /// Nothing.
+    None,
+    /// Render the window offscreen and write it as PNG.
+    ExportPng,
+}
+
+/// Which design the editor holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DesignChoice {
-    /// The paper's standard pair.
-    Standard,
-    /// The paper's HCR pair.
-    Hcr,
+    /// The study's design of this index, as written.
+    Study(usize),
     /// A user's variation.
     Custom,
+}
+
+/// The design being edited, its validation and its mesh stiffness, and the run's speed.
+#[derive(Debug, Clone)]
+pub struct DesignEditor {
+    /// Which design.
+    pub choice: DesignChoice,
+    /// The design as edited (file units).
+    pub params: PairConfig,
+    /// Pinion speed, rpm.
+    pub speed_rpm: f64,
+    /// Validated geometry of the edited design, or the message why not.
+    pub geometry: Result<GearPair, String>,
+    /// The last valid geometry (what runs).
+    pub last_valid: Option<GearPair>,
+    /// Mesh stiffness of the edited design (while valid).
+    pub tvms: Option<Tvms>,
+}
+
+impl DesignEditor {
+    /// Name of the design shown.
+    pub fn name(&self, study: &Study) -> String {
+        match self.choice {
+            DesignChoice::Study(i) => study
+                .designs
+                .get(i)
+                .map_or_else(|| self.params.name.clone(), |d| d.name.clone()),
+            DesignChoice::Custom => format!("Custom ({})", self.params.name),
+        }
+    }
+
+    /// Validates the edited design and computes its mesh stiffness (under a millisecond).
+    fn revalidate(&mut self, study: &Study) {
+        self.geometry = self
+            .params
+            .to_gear_pair(std::path::Path::new("explorer"))
+            .map_err(|e| e.to_string().replace("explorer: ", ""));
+        if let Ok(pair) = &self.geometry {
+            let options = study.mesh_stiffness.options();
+            match Tvms::compute(pair, &options, study.mesh_stiffness.samples_per_cycle) {
+                Ok(t) => {
+                    self.tvms = Some(t);
+                    self.last_valid = Some(pair.clone());
+                }
+                Err(e) => self.geometry = Err(e.to_string()),
+            }
+        }
+    }
+}
+
+/// A design of the study compared at the current speed and over the sweep.
+#[derive(Debug, Clone)]
+pub struct ComparedDesign {
+    /// Its name.
+    pub name: String,
+    /// Which of the paper's designs it is, if any.
+    pub role: Option<PaperRole>,
+    /// Its mesh stiffness.
+    pub tvms: Option<Tvms>,
+    /// Its steady state at the current speed (None while computing).
+    pub stats: Option<SteadyState>,
+}
+
+/// The study's designs side by side: the steady-state table and the stiffness plot.
+#[derive(Debug, Clone, Default)]
+pub struct Comparison {
+    /// The designs, in the study's order.
+    pub designs: Vec<ComparedDesign>,
+    /// The one the others' reductions are against (the paper's standard design, else the
+    /// first).
+    pub baseline: usize,
+    /// The speed of the table's steady states, rpm.
+    pub speed_rpm: f64,
+    /// The runner's sweep that fills the table.
+    sweep_id: Option<u64>,
 }
 
 /// Live traces of the current run (bounded ring buffers).
@@ -61,14 +163,14 @@ pub struct Traces {
     pub t: VecDeque<f64>,
     /// Mesh force, N.
     pub force: VecDeque<f64>,
-    /// Housing accelerations, `[point * 2 + axis]`.
-    pub accel: [VecDeque<f64>; 8],
+    /// The output channels ([`RunInfo::channels`]), m/s².
+    pub channels: Vec<VecDeque<f64>>,
 }
 
 /// Samples kept in the live traces.
 pub const TRACE_LEN: usize = 1200;
 
-/// The sweep shown in the sweep panel.
+/// The speed sweep shown in the sweep panel, per compared design.
 #[derive(Debug, Clone, Default)]
 pub struct SweepView {
     /// Sweep number of the runner.
@@ -77,85 +179,90 @@ pub struct SweepView {
     pub running: bool,
     /// Points done and total.
     pub progress: (usize, usize),
-    /// (speed, DMF RMS) per design (Standard, HCR); None where not converged.
-    pub points: [Vec<(f64, Option<f64>)>; 2],
+    /// (speed, DMF RMS) per design; None where there is no physical steady state.
+    pub points: Vec<Vec<(f64, Option<f64>)>>,
     /// Predicted critical speeds (speed, label).
     pub critical: Vec<(f64, String)>,
     /// Speeds where the design is parametrically unstable (Floquet multiplier > 1), per design.
-    pub unstable: [Vec<f64>; 2],
+    pub unstable: Vec<Vec<f64>>,
     /// The first error of a failed point, shown in the panel.
     pub error: Option<String>,
     /// Speeds where the linear steady state separates the teeth (F_m < 0: not physical), per
     /// design; left out of the curve.
-    pub separated: [Vec<f64>; 2],
+    pub separated: Vec<Vec<f64>>,
 }
 
-/// The whole state of the explorer.
-pub struct App {
-    /// The study (gearbox, settings, the paper's pairs).
-    pub study: Study,
-    /// Which design.
-    pub choice: DesignChoice,
-    /// The design being edited (file units).
-    pub params: PairConfig,
-    /// Pinion speed, rpm.
-    pub speed_rpm: f64,
+/// The run of the design in the editor: what the runner streams.
+#[derive(Debug, Clone, Default)]
+pub struct LiveRun {
+    /// Current run id and what it is.
+    pub run: Option<(RunId, RunInfo)>,
+    /// Live traces.
+    pub traces: Traces,
+    /// Its steady state.
+    pub stats: Option<SteadyState>,
+    /// Its steady-state time history (one mesh period).
+    pub history: Option<Box<History>>,
+    /// The last scene frame.
+    pub frame: Option<Frame>,
+    /// The pair of the run that [`Self::frame`] belongs to: the one the 3D view draws.
+    pub frame_pair: Option<Arc<GearPair>>,
+    /// The last error (shown; the previous good state stays).
+    pub error: Option<String>,
+}
+
+/// How the 3D view and the live plots show the run.
+#[derive(Debug, Clone)]
+pub struct ViewState {
     /// Displacement amplification of the 3D view.
     pub amplification: f64,
     /// Slow motion (simulated s per wall s).
     pub time_scale: f64,
     /// Running or paused.
     pub running: bool,
-    /// Validated geometry of the edited design, or the message why not.
-    pub geometry: Result<GearPair, String>,
-    /// The last valid geometry (what runs).
-    pub last_valid: Option<GearPair>,
-    /// The pair of the run that [`Self::frame`] belongs to: the one the 3D view draws.
-    pub frame_pair: Option<std::sync::Arc<GearPair>>,
-    /// TVMS of Standard, HCR and the edited design.
-    pub tvms: [Option<Tvms>; 3],
-    /// The runner.
-    pub runner: Option<RunnerHandle>,
-    /// Current run id and what it is.
-    pub run: Option<(RunId, RunInfo)>,
-    /// Live traces.
-    pub traces: Traces,
-    /// Steady states at the current speed of Standard and HCR (from a two-point sweep).
-    pub stats: [Option<SteadyState>; 2],
-    /// Steady state of the edited design's run.
-    pub own_stats: Option<SteadyState>,
-    /// The steady-state time history of the current run (one mesh period).
-    pub own_history: Option<Box<crate::sim::gearbox::History>>,
-    /// The last scene frame.
-    pub frame: Option<Frame>,
-    /// The last error (shown in the UI; the previous good state stays).
-    pub error: Option<String>,
-    /// The speed sweep.
-    pub sweep: SweepView,
-    /// The two-point sweep that fills [`App::stats`].
-    pub stats_sweep_id: Option<u64>,
-    /// Sweep ids handed out so far (the runner numbers them in order).
-    pub sweeps_started: u64,
-    /// Housing point (0…3) and axis (0 x, 1 y) of the acceleration plot.
-    pub accel_choice: (usize, usize),
+    /// The orbit camera (None: frame the gearbox at the next frame).
+    pub camera: Option<crate::render::OrbitCamera>,
+    /// The output channel of the acceleration plot and the table's rows.
+    pub channel: usize,
+}
+
+/// Where exports go and what the last one did.
+#[derive(Debug, Clone)]
+pub struct ExportState {
     /// Where exports go.
-    pub export_dir: PathBuf,
+    pub dir: PathBuf,
     /// The folder being browsed in the export-folder picker, while it is open.
     pub folder_picker: Option<PathBuf>,
     /// Status line (last export, etc.).
     pub status: String,
-    /// The orbit camera.
-    pub camera: Option<crate::render::OrbitCamera>,
-    /// Bearing positions of each shaft, m (for the scene).
-    pub bearing_positions: [Vec<f64>; 2],
-    /// A configuration change waits to be sent (debounced by the frame loop).
-    pub dirty: bool,
+}
+
+/// The whole state of the explorer.
+pub struct App {
+    /// The study (gearbox, settings, designs); the editor's gearbox values edit it.
+    pub study: Study,
+    /// The design editor.
+    pub editor: DesignEditor,
+    /// The designs compared.
+    pub compare: Comparison,
+    /// The speed sweep.
+    pub sweep: SweepView,
+    /// The live run.
+    pub live: LiveRun,
+    /// The view.
+    pub view: ViewState,
+    /// Exports.
+    pub export: ExportState,
+    /// The runner.
+    pub runner: Option<RunnerHandle>,
+    /// Sweep ids handed out so far (the runner numbers them in order).
+    sweeps_started: u64,
 }
 
 impl std::fmt::Debug for App {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("App")
-            .field("choice", &self.choice)
+            .field("choice", &self.editor.choice)
             .finish_non_exhaustive()
     }
 }
@@ -165,142 +272,96 @@ fn waker_none() -> Box<dyn Fn() + Send + Sync> {
 }
 
 impl App {
-    /// The explorer on `study`, showing its pair `design` (default: the HCR pair, else the
-    /// first), with a runner whose waker is `waker`.
+    /// The explorer on `study`, showing its design `design` (default: the one that stands for
+    /// the paper's HCR design, else the first), with a runner whose waker is `waker`.
     pub fn new(
         study: Study,
         design: Option<&str>,
         speed_rpm: f64,
         waker: Option<Box<dyn Fn() + Send + Sync>>,
     ) -> anyhow::Result<Self> {
-        let pick = design.unwrap_or("HCR");
-        let named = study
-            .pair(pick)
-            .or_else(|| study.pairs.first())
+        let index = design
+            .and_then(|n| {
+                study
+                    .designs
+                    .iter()
+                    .position(|d| d.name.eq_ignore_ascii_case(n))
+            })
+            .or_else(|| {
+                study
+                    .designs
+                    .iter()
+                    .position(|d| d.role == Some(PaperRole::Hcr))
+            })
+            .unwrap_or(0);
+        let first = study
+            .designs
+            .get(index)
             .ok_or_else(|| anyhow::anyhow!("the study has no pairs"))?;
-        let choice = if named.name.eq_ignore_ascii_case("standard") {
-            DesignChoice::Standard
-        } else if named.name.eq_ignore_ascii_case("hcr") {
-            DesignChoice::Hcr
-        } else {
-            DesignChoice::Custom
-        };
-        let params = named.config.clone();
         let runner = RunnerHandle::spawn(waker.unwrap_or_else(waker_none))?;
-        let bearing_positions = [0, 1].map(|s| {
-            study.gearbox.shafts[s]
-                .bearings
+        let compare = Comparison {
+            baseline: crate::study::baseline(&study.designs, |d| d.role)
+                .and_then(|b| study.designs.iter().position(|d| d.name == b.name))
+                .unwrap_or(0),
+            designs: study
+                .designs
                 .iter()
-                .map(|b| b.position)
-                .collect()
-        });
-        let mut app = Self {
-            choice,
-            params,
+                .map(|d| ComparedDesign {
+                    name: d.name.clone(),
+                    role: d.role,
+                    tvms: crate::study::designs::tvms(&study, d).ok(),
+                    stats: None,
+                })
+                .collect(),
             speed_rpm,
-            amplification: 300.0,
-            time_scale: 2e-4,
-            running: true,
-            geometry: Err(String::new()),
-            last_valid: None,
-            frame_pair: None,
-            tvms: [None, None, None],
+            sweep_id: None,
+        };
+        let n = study.designs.len();
+        let mut app = Self {
+            editor: DesignEditor {
+                choice: DesignChoice::Study(index),
+                params: first.config.clone(),
+                speed_rpm,
+                geometry: Err(String::new()),
+                last_valid: None,
+                tvms: None,
+            },
+            compare,
+            sweep: SweepView {
+                points: vec![Vec::new(); n],
+                unstable: vec![Vec::new(); n],
+                separated: vec![Vec::new(); n],
+                ..SweepView::default()
+            },
+            live: LiveRun::default(),
+            view: ViewState {
+                amplification: 300.0,
+                time_scale: 2e-4,
+                running: true,
+                camera: None,
+                channel: 0,
+            },
+            export: ExportState {
+                dir: PathBuf::from("."),
+                folder_picker: None,
+                status: String::new(),
+            },
             runner: Some(runner),
-            run: None,
-            traces: Traces::default(),
-            stats: [None, None],
-            own_stats: None,
-            own_history: None,
-            frame: None,
-            error: None,
-            sweep: SweepView::default(),
-            stats_sweep_id: None,
             sweeps_started: 0,
-            accel_choice: (0, 0),
-            export_dir: PathBuf::from("."),
-            folder_picker: None,
-            status: String::new(),
-            camera: None,
-            bearing_positions,
-            dirty: false,
             study,
         };
-        // Predicted critical speeds of the paper's designs for the sweep plot (modes: ~0.1 s).
-        let names: Vec<String> = ["Standard", "HCR"]
-            .iter()
-            .filter(|n| app.study.pair(n).is_some())
-            .map(|n| n.to_string())
-            .collect();
-        if let Ok(designs) = crate::io::cli::prepare_designs(&app.study, &names) {
-            for d in &designs {
-                for c in crate::io::dynamics_report::critical_speeds(d) {
-                    if c.mesh_strain >= 0.2 {
-                        app.sweep.critical.push((
-                            c.speed_rpm,
-                            format!("{} h{} × {:.0} Hz", d.name, c.harmonic, c.frequency_hz),
-                        ));
-                    }
-                }
-            }
-        }
-        let options = app.study.mesh_stiffness.options();
-        for (i, name) in ["Standard", "HCR"].iter().enumerate() {
-            if let Some(p) = app.study.pair(name) {
-                app.tvms[i] = Tvms::compute(
-                    &p.pair,
-                    &options,
-                    app.study.mesh_stiffness.samples_per_cycle,
-                )
-                .ok();
-            }
-        }
-        app.revalidate();
+        app.sweep.critical = critical_speed_marks(&app.study);
+        app.editor.revalidate(&app.study);
         if let Some(r) = &app.runner {
-            r.send(Command::SetTimeScale(app.time_scale));
+            r.send(Command::SetTimeScale(app.view.time_scale));
         }
-        app.apply(Intent::Reconfigure);
+        app.reconfigure();
         Ok(app)
     }
 
-    /// Name of the design shown.
+    /// Name of the design in the editor.
     pub fn design_name(&self) -> String {
-        match self.choice {
-            DesignChoice::Standard => "Standard".into(),
-            DesignChoice::Hcr => "HCR".into(),
-            DesignChoice::Custom => format!("Custom ({})", self.params.name),
-        }
-    }
-
-    /// Validates the edited design and recomputes its TVMS (cheap: under a millisecond).
-    pub fn revalidate(&mut self) {
-        self.geometry = self
-            .params
-            .to_gear_pair(std::path::Path::new("explorer"))
-            .map_err(|e| e.to_string().replace("explorer: ", ""));
-        if let Ok(pair) = &self.geometry {
-            let options = self.study.mesh_stiffness.options();
-            match Tvms::compute(pair, &options, self.study.mesh_stiffness.samples_per_cycle) {
-                Ok(t) => {
-                    self.tvms[2] = Some(t);
-                    self.last_valid = Some(pair.clone());
-                }
-                Err(e) => self.geometry = Err(e.to_string()),
-            }
-        }
-    }
-
-    /// Loads the paper's pair `name` into the editor.
-    pub fn select(&mut self, choice: DesignChoice) {
-        self.choice = choice;
-        let name = match choice {
-            DesignChoice::Standard => "Standard",
-            DesignChoice::Hcr => "HCR",
-            DesignChoice::Custom => return,
-        };
-        if let Some(p) = self.study.pair(name) {
-            self.params = p.config.clone();
-        }
-        self.revalidate();
+        self.editor.name(&self.study)
     }
 
     fn run_config(&self, name: &str, pair: &GearPair, speed_rpm: f64) -> RunConfig {
@@ -315,77 +376,127 @@ impl App {
         }
     }
 
-    fn paper_configs(&self, speed: f64) -> Vec<RunConfig> {
-        ["Standard", "HCR"]
+    /// One configuration per compared design, in their order.
+    fn compared_configs(&self, speed: f64) -> Vec<RunConfig> {
+        self.study
+            .designs
             .iter()
-            .filter_map(|n| {
-                self.study
-                    .pair(n)
-                    .map(|p| self.run_config(n, &p.pair, speed))
-            })
+            .map(|d| self.run_config(&d.name, &d.pair, speed))
             .collect()
     }
 
-    /// Turns an intent into commands.
-    pub fn apply(&mut self, intent: Intent) {
-        let Some(runner) = &self.runner else {
-            if intent == Intent::RestartRunner {
-                self.restart_runner();
-            }
+    /// Restarts the run with the editor's last valid design, and the table at its speed.
+    fn reconfigure(&mut self) {
+        let Some(runner) = &self.runner else { return };
+        let Some(pair) = self.editor.last_valid.clone() else {
             return;
         };
+        if self.editor.geometry.is_err() {
+            return;
+        }
+        let speed = self.editor.speed_rpm;
+        runner.configure(self.run_config(&self.design_name(), &pair, speed));
+        self.live.stats = None;
+        self.live.history = None;
+        for d in &mut self.compare.designs {
+            d.stats = None;
+        }
+        self.compare.speed_rpm = speed;
+        runner.send(Command::StartSweep(SweepRequest {
+            designs: self.compared_configs(speed),
+            speeds: vec![speed],
+            lane: SweepLane::Table,
+        }));
+        self.sweeps_started += 1;
+        self.compare.sweep_id = Some(self.sweeps_started);
+    }
+
+    /// Acts on an intent: the one place that does. Returns what needs the renderer.
+    pub fn apply(&mut self, intent: Intent) -> Followup {
         match intent {
-            Intent::Reconfigure => {
-                if let Some(pair) = self.last_valid.clone() {
-                    if self.geometry.is_ok() {
-                        runner.configure(self.run_config(
-                            &self.design_name(),
-                            &pair,
-                            self.speed_rpm,
-                        ));
-                        self.own_stats = None;
-                        self.own_history = None;
-                        self.stats = [None, None];
-                        // The RMS/P-P table compares Standard and HCR at this speed.
-                        runner.send(Command::StartSweep(SweepRequest {
-                            designs: self.paper_configs(self.speed_rpm),
-                            speeds: vec![self.speed_rpm],
-                            lane: SweepLane::Table,
-                        }));
-                        self.sweeps_started += 1;
-                        self.stats_sweep_id = Some(self.sweeps_started);
-                    }
+            Intent::SelectDesign(i) => {
+                if let Some(d) = self.study.designs.get(i) {
+                    self.editor.choice = DesignChoice::Study(i);
+                    self.editor.params = d.config.clone();
+                    self.editor.revalidate(&self.study);
+                    self.reconfigure();
+                }
+            }
+            Intent::SelectCustom => {
+                if self.editor.choice != DesignChoice::Custom {
+                    self.editor.choice = DesignChoice::Custom;
+                    self.editor.params.name = format!("custom from {}", self.editor.params.name);
+                }
+            }
+            Intent::DesignEdited { restart } => {
+                if let DesignChoice::Study(_) = self.editor.choice {
+                    self.apply(Intent::SelectCustom);
+                }
+                // The stiffness plot follows a slider at once; the dynamics on release.
+                self.editor.revalidate(&self.study);
+                if restart {
+                    self.reconfigure();
+                }
+            }
+            Intent::RunEdited { restart } => {
+                if restart {
+                    self.reconfigure();
                 }
             }
             Intent::SetRunning(r) => {
-                self.running = r;
-                runner.send(Command::SetRunning(r));
+                self.view.running = r;
+                self.send(Command::SetRunning(r));
             }
             Intent::SetTimeScale(s) => {
-                self.time_scale = s;
-                runner.send(Command::SetTimeScale(s));
+                self.view.time_scale = s;
+                self.send(Command::SetTimeScale(s));
             }
-            Intent::StartSweep => {
-                let s = &self.study.sweep;
-                // The periodic solver makes the study's full grid quick (about a second).
-                let speeds = speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
-                runner.send(Command::StartSweep(SweepRequest {
-                    designs: self.paper_configs(s.speed_min_rpm).into_iter().collect(),
-                    speeds,
-                    lane: SweepLane::Speed,
-                }));
-                self.sweeps_started += 1;
-                self.sweep = SweepView {
-                    id: self.sweeps_started,
-                    running: true,
-                    critical: self.sweep.critical.clone(),
-                    ..SweepView::default()
-                };
+            Intent::StartSweep => self.start_sweep(),
+            Intent::CancelSweep => self.send(Command::CancelSweep),
+            Intent::ExportPng => return Followup::ExportPng,
+            Intent::ExportCsv => self.export_csv(),
+            Intent::Orbit(dx, dy) => {
+                if let Some(c) = self.view.camera.as_mut() {
+                    c.drag(dx, dy);
+                }
             }
-            Intent::CancelSweep => runner.send(Command::CancelSweep),
+            Intent::Zoom(s) => {
+                if let Some(c) = self.view.camera.as_mut() {
+                    c.zoom(s);
+                }
+            }
+            Intent::ResetCamera => self.view.camera = None,
             Intent::RestartRunner => self.restart_runner(),
-            Intent::ExportPng | Intent::ExportCsv | Intent::ResetCamera => {}
         }
+        Followup::None
+    }
+
+    fn send(&self, c: Command) {
+        if let Some(r) = &self.runner {
+            r.send(c);
+        }
+    }
+
+    fn start_sweep(&mut self) {
+        let Some(runner) = &self.runner else { return };
+        let s = &self.study.sweep;
+        let speeds = speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
+        runner.send(Command::StartSweep(SweepRequest {
+            designs: self.compared_configs(s.speed_min_rpm),
+            speeds,
+            lane: SweepLane::Speed,
+        }));
+        self.sweeps_started += 1;
+        let n = self.compare.designs.len();
+        self.sweep = SweepView {
+            id: self.sweeps_started,
+            running: true,
+            critical: std::mem::take(&mut self.sweep.critical),
+            points: vec![Vec::new(); n],
+            unstable: vec![Vec::new(); n],
+            separated: vec![Vec::new(); n],
+            ..SweepView::default()
+        };
     }
 
     fn restart_runner(&mut self) {
@@ -393,10 +504,10 @@ impl App {
         match RunnerHandle::spawn(waker_none()) {
             Ok(r) => {
                 self.runner = Some(r);
-                self.error = None;
-                self.apply(Intent::Reconfigure);
+                self.live.error = None;
+                self.reconfigure();
             }
-            Err(e) => self.error = Some(format!("cannot start the simulation thread: {e}")),
+            Err(e) => self.live.error = Some(format!("cannot start the simulation thread: {e}")),
         }
     }
 
@@ -406,24 +517,31 @@ impl App {
         let current = runner.current_run();
         let events = runner.drain_events();
         let frame = runner.take_frame();
+        let alive = runner.is_alive();
         for e in events {
             match e {
                 Event::Started { run_id, info } if run_id == current => {
-                    self.run = Some((run_id, info));
-                    self.traces = Traces::default();
-                    self.error = None;
+                    self.live.traces = Traces {
+                        channels: vec![VecDeque::new(); info.channels.len()],
+                        ..Traces::default()
+                    };
+                    if self.view.channel >= info.channels.len() {
+                        self.view.channel = 0;
+                    }
+                    self.live.run = Some((run_id, info));
+                    self.live.error = None;
                 }
                 Event::Samples { run_id, batch } if run_id == current => {
-                    let tr = &mut self.traces;
+                    let tr = &mut self.live.traces;
                     tr.t.extend(batch.t.iter());
                     tr.force.extend(batch.force.iter());
-                    for (q, b) in tr.accel.iter_mut().zip(batch.accel.iter()) {
+                    for (q, b) in tr.channels.iter_mut().zip(batch.channels.iter()) {
                         q.extend(b.iter());
                     }
                     while tr.t.len() > TRACE_LEN {
                         tr.t.pop_front();
                         tr.force.pop_front();
-                        for q in tr.accel.iter_mut() {
+                        for q in tr.channels.iter_mut() {
                             q.pop_front();
                         }
                     }
@@ -433,55 +551,33 @@ impl App {
                     steady,
                     history,
                 } if run_id == current => {
-                    self.own_stats = Some(steady);
-                    self.own_history = history;
+                    self.live.stats = Some(steady);
+                    self.live.history = history;
                 }
-                Event::Failed { run_id, error } if run_id == current => self.error = Some(error),
+                Event::Failed { run_id, error } if run_id == current => {
+                    self.live.error = Some(error.to_string())
+                }
                 Event::SweepPoint {
                     sweep_id,
                     point,
                     done,
                     total,
                 } => {
-                    if Some(sweep_id) == self.stats_sweep_id {
-                        if let Ok(s) = point.result {
-                            if point.design < 2 {
-                                self.stats[point.design] = Some(s);
-                            }
+                    if Some(sweep_id) == self.compare.sweep_id {
+                        if let (Ok(s), Some(d)) =
+                            (point.result, self.compare.designs.get_mut(point.design))
+                        {
+                            d.stats = Some(s);
                         }
                     } else if sweep_id == self.sweep.id {
-                        self.sweep.progress = (done, total);
-                        if let (Err(e), None) = (&point.result, &self.sweep.error) {
-                            self.sweep.error = Some(format!("{} rpm: {e}", point.speed_rpm));
-                        }
-                        if point.design < 2 {
-                            let unstable = point.result.as_ref().is_ok_and(|s| {
-                                s.status == crate::sim::gearbox::RunStatus::Unstable
-                            });
-                            if unstable {
-                                self.sweep.unstable[point.design].push(point.speed_rpm);
-                            }
-                            let converged =
-                                point.result.as_ref().ok().filter(|s| {
-                                    s.status == crate::sim::gearbox::RunStatus::Converged
-                                });
-                            if converged.is_some_and(|s| s.separated_steps > 0) {
-                                self.sweep.separated[point.design].push(point.speed_rpm);
-                            }
-                            let v = converged
-                                .filter(|s| s.separated_steps == 0)
-                                .map(|s| s.dmf.rms);
-                            let pts = &mut self.sweep.points[point.design];
-                            pts.push((point.speed_rpm, v));
-                            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-                        }
+                        self.sweep.add(point, done, total);
                     }
                 }
                 Event::SweepFinished { sweep_id, .. } if sweep_id == self.sweep.id => {
                     self.sweep.running = false
                 }
                 Event::Panicked { message } => {
-                    self.error = Some(format!(
+                    self.live.error = Some(format!(
                         "the simulation thread stopped: {message}. Press \"Restart simulation\"."
                     ));
                 }
@@ -489,52 +585,146 @@ impl App {
             }
         }
         // A frame is drawn with the pair of its own run (known once its Started event is in).
-        if let (Some(f), Some((id, info))) = (frame, &self.run) {
+        if let (Some(f), Some((id, info))) = (frame, &self.live.run) {
             if f.run_id == current && f.run_id == *id {
-                self.frame_pair = Some(info.pair.clone());
-                self.frame = Some(f);
+                self.live.frame_pair = Some(info.pair.clone());
+                self.live.frame = Some(f);
             }
         }
-        if self.runner.as_ref().is_some_and(|r| !r.is_alive()) && self.error.is_none() {
-            self.error =
+        if !alive && self.live.error.is_none() {
+            self.live.error =
                 Some("the simulation thread stopped. Press \"Restart simulation\".".into());
         }
     }
 
-    /// The plotted data (TVMS curves, live traces, sweep) as CSV with units in the headers.
+    fn export_csv(&mut self) {
+        let path = self
+            .export
+            .dir
+            .join(export_name(&self.design_name(), "csv"));
+        self.export.status =
+            match crate::output::write::write_atomic(&path, self.plotted_csv().as_bytes()) {
+                Ok(()) => format!("wrote {}", path.display()),
+                Err(e) => format!("export failed: {e:#}"),
+            };
+    }
+
+    /// The plotted data (mesh stiffness curves, live traces, sweep) as CSV with units in the
+    /// headers.
     pub fn plotted_csv(&self) -> String {
-        let mut out = String::from("# TVMS over one mesh cycle\ndesign,pinion_angle_deg,k_total_n_per_mm,pairs_in_contact\n");
-        for (name, t) in ["Standard", "HCR", "edited"].iter().zip(&self.tvms) {
-            if let Some(t) = t {
-                for r in &t.regions {
-                    for i in 0..r.len() {
-                        out += &format!(
-                            "{name},{:.5},{:.1},{}\n",
-                            crate::units::rad_to_deg(r.sigma(i) / t.pinion_base_radius),
-                            r.total[i] * 1e-3,
-                            r.pairs
-                        );
-                    }
+        let mut out = String::from(
+            "# mesh stiffness over one mesh cycle\ndesign,pinion_angle_deg,k_total_n_per_mm,pairs_in_contact\n",
+        );
+        let edited = self.editor.tvms.as_ref().map(|t| ("edited".to_string(), t));
+        let designs = self
+            .compare
+            .designs
+            .iter()
+            .filter_map(|d| d.tvms.as_ref().map(|t| (d.name.clone(), t)))
+            .chain(edited);
+        for (name, t) in designs {
+            for r in &t.regions {
+                for i in 0..r.len() {
+                    out += &format!(
+                        "{name},{:.5},{:.1},{}\n",
+                        crate::units::rad_to_deg(r.sigma(i) / t.pinion_base_radius),
+                        crate::units::n_per_m_to_n_per_mm(r.total[i]),
+                        r.pairs
+                    );
                 }
             }
         }
-        out += "\n# live trace of the current run\nt_s,mesh_force_n,m1_x_m_s2,m1_y_m_s2,m2_x_m_s2,m2_y_m_s2,m3_x_m_s2,m3_y_m_s2,m4_x_m_s2,m4_y_m_s2\n";
-        for i in 0..self.traces.t.len() {
-            out += &format!("{:.9e},{:.3}", self.traces.t[i], self.traces.force[i]);
-            for q in &self.traces.accel {
+        out += "\n# live trace of the current run\nt_s,mesh_force_n";
+        if let Some((_, info)) = &self.live.run {
+            for c in &info.channels {
+                out += &format!(",{}_m_s2", c.key());
+            }
+        }
+        out += "\n";
+        let tr = &self.live.traces;
+        for i in 0..tr.t.len() {
+            out += &format!("{:.9e},{:.3}", tr.t[i], tr.force[i]);
+            for q in &tr.channels {
                 out += &format!(",{:.5}", q.get(i).copied().unwrap_or(f64::NAN));
             }
             out += "\n";
         }
         out += "\n# speed sweep\ndesign,speed_rpm,dmf_rms_n\n";
-        for (name, pts) in ["Standard", "HCR"].iter().zip(&self.sweep.points) {
+        for (d, pts) in self.compare.designs.iter().zip(&self.sweep.points) {
             for (s, v) in pts {
                 out += &format!(
-                    "{name},{s:.0},{}\n",
-                    v.map_or(String::from("not converged"), |v| format!("{v:.3}"))
+                    "{},{s:.0},{}\n",
+                    d.name,
+                    v.map_or(String::from("no physical steady state"), |v| format!(
+                        "{v:.3}"
+                    ))
                 );
             }
         }
         out
     }
+}
+
+impl SweepView {
+    /// One point of the running sweep.
+    fn add(&mut self, point: crate::runner::SweepPoint, done: usize, total: usize) {
+        self.progress = (done, total);
+        if let (Err(e), None) = (&point.result, &self.error) {
+            self.error = Some(format!("{} rpm: {e}", point.speed_rpm));
+        }
+        let d = point.design;
+        if d >= self.points.len() {
+            return;
+        }
+        let s = point.result.as_ref().ok();
+        if s.is_some_and(|s| s.status == RunStatus::Unstable) {
+            self.unstable[d].push(point.speed_rpm);
+        }
+        let converged = s.filter(|s| s.status == RunStatus::Converged);
+        if converged.is_some_and(|s| s.separated_steps > 0) {
+            self.separated[d].push(point.speed_rpm);
+        }
+        let v = converged
+            .filter(|s| s.separated_steps == 0)
+            .map(|s| s.dmf.rms);
+        let pts = &mut self.points[d];
+        pts.push((point.speed_rpm, v));
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+}
+
+/// The predicted critical speeds of the study's designs (modes take ~0.1 s per design), for
+/// the sweep plot.
+fn critical_speed_marks(study: &Study) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    for d in &study.designs {
+        if let Ok(p) = crate::study::prepare(study, d) {
+            for c in crate::study::designs::critical_speeds(&p) {
+                if c.mesh_strain >= 0.2 {
+                    out.push((
+                        c.speed_rpm,
+                        format!("{} h{} × {:.0} Hz", d.name, c.harmonic, c.frequency_hz),
+                    ));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The file name of an export: the design and the local time, readable.
+pub fn export_name(design: &str, extension: &str) -> String {
+    let stem: String = design
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    format!("hcr-explorer-{stem}-{}.{extension}", stamp())
+}
+
+/// Seconds since the epoch (a file name part that sorts in time).
+fn stamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    format!("{secs}")
 }

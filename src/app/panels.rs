@@ -1,22 +1,35 @@
-//! The egui panels. Each `*_ui` function draws into a `Ui` and returns intents; none touches a
-//! channel.
+//! The egui panels. Each `*_ui` function draws one part of the explorer's state into a `Ui`
+//! and returns intents; none touches a channel or computes physics.
 
 use egui::{Color32, RichText};
 use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
 
-use super::{App, DesignChoice, Intent};
+use super::{
+    Comparison, DesignChoice, DesignEditor, ExportState, Intent, LiveRun, SweepView, ViewState,
+};
+use crate::sim::gearbox::{Channel, GearboxSpec, RunStatus, SteadyState};
 use crate::sim::geometry::GeometryWarning;
+use crate::study::fields::{self, Field};
 use crate::units::{m_to_mm, n_per_m_to_n_per_mm, rad_to_deg};
 
 /// The periodic steady state under the live trace.
 const STEADY_COLOR: Color32 = Color32::from_gray(150);
 
-/// Colours of the designs in every plot: Standard, HCR, the edited design.
-pub const DESIGN_COLORS: [Color32; 3] = [
+/// Colours of the compared designs in every plot, in the study's order (repeating).
+pub const DESIGN_COLORS: [Color32; 4] = [
     Color32::from_rgb(200, 60, 40),
     Color32::from_rgb(30, 100, 200),
-    Color32::from_rgb(40, 150, 60),
+    Color32::from_rgb(150, 60, 160),
+    Color32::from_rgb(200, 140, 20),
 ];
+
+/// Colour of the design being edited, and of the live run.
+pub const EDITED_COLOR: Color32 = Color32::from_rgb(40, 150, 60);
+
+/// The colour of compared design `i`.
+pub fn design_color(i: usize) -> Color32 {
+    DESIGN_COLORS[i % DESIGN_COLORS.len()]
+}
 
 fn slider(
     ui: &mut egui::Ui,
@@ -33,10 +46,39 @@ fn slider(
     )
 }
 
+/// A slider over a field's whole range (logarithmic where it spans decades); `label` names the
+/// quantity as the panel shows it.
+fn field_slider(ui: &mut egui::Ui, value: &mut f64, field: Field, label: &str) -> egui::Response {
+    let unit = if field.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", field.unit)
+    };
+    let wide = field.min > 0.0 && field.max / field.min > 100.0;
+    ui.add(
+        egui::Slider::new(value, field.range())
+            .text(label)
+            .suffix(unit)
+            .logarithmic(wide || field.max > 1000.0)
+            .clamping(egui::SliderClamping::Always),
+    )
+    .on_hover_text(format!(
+        "{}: {} to {}{}",
+        field.what,
+        field.min,
+        field.max,
+        if field.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", field.unit)
+        }
+    ))
+}
+
 /// The export-folder picker: a window that browses folders (subfolders listed, ".." goes up) and
 /// sets the export folder; folders that cannot be read or written say so.
-fn folder_picker_ui(app: &mut App, ctx: &egui::Context) {
-    let Some(current) = app.folder_picker.clone() else {
+fn folder_picker_ui(export: &mut ExportState, ctx: &egui::Context) {
+    let Some(current) = export.folder_picker.clone() else {
         return;
     };
     let mut open = true;
@@ -99,133 +141,122 @@ fn folder_picker_ui(app: &mut App, ctx: &egui::Context) {
             });
         });
     if let Some(c) = chosen {
-        app.export_dir = c;
-        app.folder_picker = None;
+        export.dir = c;
+        export.folder_picker = None;
     } else if !open {
-        app.folder_picker = None;
+        export.folder_picker = None;
     } else if let Some(n) = next {
-        app.folder_picker = Some(n);
+        export.folder_picker = Some(n);
     }
 }
 
-/// The parameter panel: design, sliders, read-outs and checks.
-pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
+/// The design editor: which design, its sliders, its geometry read-outs and checks.
+pub fn editor_ui(
+    editor: &mut DesignEditor,
+    gearbox: &mut GearboxSpec,
+    names: &[String],
+    ui: &mut egui::Ui,
+) -> Vec<Intent> {
     let mut out = Vec::new();
     ui.heading("Design");
-    let mut changed = false;
-    ui.horizontal(|ui| {
-        for (c, label) in [
-            (DesignChoice::Standard, "Standard"),
-            (DesignChoice::Hcr, "HCR"),
-            (DesignChoice::Custom, "Custom"),
-        ] {
-            if ui.selectable_label(app.choice == c, label).clicked() && app.choice != c {
-                if c == DesignChoice::Custom {
-                    app.choice = c;
-                    app.params.name = format!("custom from {}", app.params.name);
-                } else {
-                    app.select(c);
-                }
-                changed = true;
+    ui.horizontal_wrapped(|ui| {
+        for (i, name) in names.iter().enumerate() {
+            let on = editor.choice == DesignChoice::Study(i);
+            if ui.selectable_label(on, name).clicked() && !on {
+                out.push(Intent::SelectDesign(i));
             }
+        }
+        let custom = editor.choice == DesignChoice::Custom;
+        if ui.selectable_label(custom, "Custom").clicked() && !custom {
+            out.push(Intent::SelectCustom);
         }
     });
     ui.add_space(4.0);
-    let p = &mut app.params;
-    let before = (p.pressure_angle_deg, p.addendum_coefficient);
-    let r1 = slider(
-        ui,
-        &mut p.pressure_angle_deg,
-        14.0..=30.0,
-        "pressure angle α",
-        "°",
-    );
-    let r2 = slider(
-        ui,
-        &mut p.addendum_coefficient,
-        0.8..=1.6,
-        "addendum coefficient ha*",
-        "",
-    );
-    let r3 = slider(
-        ui,
-        &mut app.speed_rpm,
-        1000.0..=15000.0,
-        "pinion speed",
-        " rpm",
-    );
-    if (p.pressure_angle_deg, p.addendum_coefficient) != before {
-        if app.choice != DesignChoice::Custom {
-            app.choice = DesignChoice::Custom;
-            p.name = format!("custom from {}", p.name);
+    // A slider's change shows at once (geometry, stiffness); the run restarts on release.
+    let released = |r: &egui::Response| r.drag_stopped() || (r.changed() && !r.dragged());
+    let p = &mut editor.params;
+    for (value, field, label) in [
+        (
+            &mut p.pressure_angle_deg,
+            fields::PRESSURE_ANGLE,
+            "pressure angle α",
+        ),
+        (
+            &mut p.addendum_coefficient,
+            fields::ADDENDUM,
+            "addendum coefficient ha*",
+        ),
+    ] {
+        let r = field_slider(ui, value, field, label);
+        if r.changed() || released(&r) {
+            out.push(Intent::DesignEdited {
+                restart: released(&r),
+            });
         }
-        // The TVMS plot follows the slider at once; the dynamics restart on release.
-        app.revalidate();
     }
-    for r in [&r1, &r2, &r3] {
-        if r.drag_stopped() || (r.changed() && !r.dragged()) {
-            changed = true;
-        }
+    let r = field_slider(ui, &mut editor.speed_rpm, fields::SPEED, "pinion speed");
+    if released(&r) {
+        out.push(Intent::RunEdited { restart: true });
     }
     egui::CollapsingHeader::new("More geometry and gearbox").show(ui, |ui| {
-        let p = &mut app.params;
-        let mut c = false;
-        c |= slider(ui, &mut p.module_mm, 1.0..=8.0, "module", " mm").changed();
-        let mut z1 = f64::from(p.teeth[0]);
-        let mut z2 = f64::from(p.teeth[1]);
-        c |= slider(ui, &mut z1, 12.0..=120.0, "pinion teeth z₁", "").changed();
-        c |= slider(ui, &mut z2, 12.0..=200.0, "gear teeth z₂", "").changed();
-        p.teeth = [z1.round() as u32, z2.round() as u32];
-        c |= slider(
-            ui,
-            &mut p.profile_shift[0],
-            -0.5..=1.0,
-            "profile shift x₁",
-            "",
-        )
-        .changed();
-        c |= slider(
-            ui,
-            &mut p.profile_shift[1],
-            -1.0..=1.0,
-            "profile shift x₂",
-            "",
-        )
-        .changed();
-        c |= slider(ui, &mut p.face_width_mm, 5.0..=100.0, "face width b", " mm").changed();
-        c |= slider(
-            ui,
-            &mut p.tip_clearance_coefficient,
-            0.1..=0.4,
-            "tip clearance c*",
-            "",
-        )
-        .changed();
-        let mut torque = app.study.gearbox.input_torque;
-        if slider(ui, &mut torque, 10.0..=1000.0, "input torque", " N·m").changed() {
-            app.study.gearbox.input_torque = torque;
-            c = true;
-        }
-        let mut zeta = app.study.gearbox.mesh_damping_ratio;
-        if slider(ui, &mut zeta, 0.0..=0.1, "mesh damping ζ", "").changed() {
-            app.study.gearbox.mesh_damping_ratio = zeta;
-            c = true;
-        }
-        if c {
-            if app.choice != DesignChoice::Custom {
-                app.choice = DesignChoice::Custom;
-                p.name = format!("custom from {}", p.name);
+        let p = &mut editor.params;
+        let mut z = p.teeth.map(f64::from);
+        let mut edits = vec![
+            field_slider(ui, &mut p.module_mm, fields::MODULE, "module"),
+            field_slider(ui, &mut z[0], fields::TEETH, "pinion teeth z₁"),
+            field_slider(ui, &mut z[1], fields::TEETH, "gear teeth z₂"),
+            field_slider(
+                ui,
+                &mut p.profile_shift[0],
+                fields::PROFILE_SHIFT,
+                "profile shift x₁",
+            ),
+            field_slider(
+                ui,
+                &mut p.profile_shift[1],
+                fields::PROFILE_SHIFT,
+                "profile shift x₂",
+            ),
+            field_slider(ui, &mut p.face_width_mm, fields::FACE_WIDTH, "face width b"),
+            field_slider(
+                ui,
+                &mut p.tip_clearance_coefficient,
+                fields::CLEARANCE,
+                "tip clearance c*",
+            ),
+        ];
+        p.teeth = z.map(|v| v.round() as u32);
+        for r in edits.drain(..) {
+            if r.changed() || released(&r) {
+                out.push(Intent::DesignEdited {
+                    restart: released(&r),
+                });
             }
-            app.revalidate();
-            changed = true;
+        }
+        for (value, field, label) in [
+            (&mut gearbox.input_torque, fields::TORQUE, "input torque"),
+            (
+                &mut gearbox.mesh_damping_ratio,
+                fields::MESH_DAMPING,
+                "mesh damping ζ",
+            ),
+        ] {
+            let r = field_slider(ui, value, field, label);
+            if released(&r) {
+                out.push(Intent::RunEdited { restart: true });
+            }
         }
     });
-    if changed {
-        out.push(Intent::Reconfigure);
-    }
     ui.separator();
+    geometry_ui(editor, ui);
+    out
+}
+
+/// The edited design's geometry: contact ratio, working pressure angle, centre distance, tip
+/// thicknesses, and the checks.
+fn geometry_ui(editor: &DesignEditor, ui: &mut egui::Ui) {
     ui.heading("Geometry");
-    match &app.geometry {
+    match &editor.geometry {
         Ok(pair) => {
             let eps = pair.contact_ratio;
             let kind = if eps >= 2.0 {
@@ -254,13 +285,14 @@ pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
                 ));
                 ui.end_row();
             });
-            if pair.warnings.is_empty() {
+            let warnings = editor.tvms.as_ref().map_or(&pair.warnings, |t| &t.warnings);
+            if warnings.is_empty() {
                 ui.colored_label(
                     Color32::from_rgb(30, 130, 50),
                     "OK: all geometry checks pass",
                 );
             }
-            for w in &pair.warnings {
+            for w in warnings {
                 let text = match w {
                     GeometryWarning::ThinTip { .. } | GeometryWarning::SainsotRange { .. } => {
                         w.to_string()
@@ -274,13 +306,20 @@ pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
             ui.label("The last valid design keeps running.");
         }
     }
-    ui.separator();
+}
+
+/// The view: deflection amplification, slow motion, run or pause, the camera.
+pub fn view_ui(view: &mut ViewState, ui: &mut egui::Ui) -> Vec<Intent> {
+    let mut out = Vec::new();
     ui.heading("View");
-    let mut amp = app.amplification;
-    if slider(ui, &mut amp, 1.0..=3000.0, "deflection ×", "").changed() {
-        app.amplification = amp;
-    }
-    let mut ts = app.time_scale * 1e3;
+    slider(
+        ui,
+        &mut view.amplification,
+        1.0..=3000.0,
+        "deflection ×",
+        "",
+    );
+    let mut ts = view.time_scale * 1e3;
     if ui
         .add(
             egui::Slider::new(&mut ts, 0.01..=10.0)
@@ -294,15 +333,20 @@ pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
         out.push(Intent::SetTimeScale(ts * 1e-3));
     }
     ui.horizontal(|ui| {
-        let label = if app.running { "Pause" } else { "Run" };
+        let label = if view.running { "Pause" } else { "Run" };
         if ui.button(label).clicked() {
-            out.push(Intent::SetRunning(!app.running));
+            out.push(Intent::SetRunning(!view.running));
         }
         if ui.button("Reset camera").clicked() {
             out.push(Intent::ResetCamera);
         }
     });
-    ui.separator();
+    out
+}
+
+/// Exports: PNG and CSV buttons, the folder and its picker, the last export's status.
+pub fn export_ui(export: &mut ExportState, ui: &mut egui::Ui) -> Vec<Intent> {
+    let mut out = Vec::new();
     ui.heading("Export");
     ui.horizontal(|ui| {
         if ui
@@ -318,28 +362,32 @@ pub fn params_ui(app: &mut App, ui: &mut egui::Ui) -> Vec<Intent> {
     });
     ui.horizontal(|ui| {
         let label = ui.label("folder:");
-        let mut dir = app.export_dir.display().to_string();
+        let mut dir = export.dir.display().to_string();
         let edit = egui::TextEdit::singleline(&mut dir).desired_width(170.0);
         if ui.add(edit).labelled_by(label.id).changed() {
-            app.export_dir = dir.into();
+            export.dir = dir.into();
         }
         if ui.button("Choose…").clicked() {
-            let start = std::fs::canonicalize(&app.export_dir)
+            let start = std::fs::canonicalize(&export.dir)
                 .or_else(|_| std::env::current_dir())
                 .unwrap_or_else(|_| std::path::PathBuf::from("."));
-            app.folder_picker = Some(start);
+            export.folder_picker = Some(start);
         }
     });
-    folder_picker_ui(app, ui.ctx());
-    if !app.status.is_empty() {
-        ui.small(&app.status);
+    folder_picker_ui(export, ui.ctx());
+    if !export.status.is_empty() {
+        ui.small(&export.status);
     }
-    if let Some(e) = &app.error {
+    out
+}
+
+/// The run's error, if any, and the button that restarts a stopped simulation thread.
+pub fn error_ui(live: &LiveRun, runner_alive: bool, ui: &mut egui::Ui) -> Vec<Intent> {
+    let mut out = Vec::new();
+    if let Some(e) = &live.error {
         ui.separator();
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Error: {e}"));
-        if app.runner.as_ref().is_none_or(|r| !r.is_alive())
-            && ui.button("Restart simulation").clicked()
-        {
+        if !runner_alive && ui.button("Restart simulation").clicked() {
             out.push(Intent::RestartRunner);
         }
     }
@@ -363,24 +411,33 @@ fn outline(ui: &egui::Ui, plot: &egui::Response) {
     );
 }
 
-/// The TVMS plot: total and single pair over one mesh cycle for Standard, HCR and the edited
-/// design.
-pub fn tvms_ui(app: &App, ui: &mut egui::Ui, height: f32) {
+/// The stiffness plot: total and one pair over a mesh cycle for every compared design and the
+/// edited one.
+pub fn tvms_ui(compare: &Comparison, editor: &DesignEditor, ui: &mut egui::Ui, height: f32) {
     ui.label(
         RichText::new("Mesh stiffness over one mesh cycle (total: thick; one pair: thin)").strong(),
     );
+    let edited = (editor.choice == DesignChoice::Custom)
+        .then_some(editor.tvms.as_ref())
+        .flatten()
+        .map(|t| ("edited".to_string(), t, EDITED_COLOR));
+    let curves = compare
+        .designs
+        .iter()
+        .enumerate()
+        .filter_map(|(i, d)| {
+            d.tvms
+                .as_ref()
+                .map(|t| (d.name.clone(), t, design_color(i)))
+        })
+        .chain(edited);
     let shown = plot("tvms")
         .height(height)
         .legend(Legend::default().position(egui_plot::Corner::RightBottom))
         .x_axis_label("pinion angle in the mesh cycle (°)")
         .y_axis_label("mesh stiffness (N/mm)")
         .show(ui, |plot| {
-            let names = ["Standard", "HCR", "edited"];
-            for (i, t) in app.tvms.iter().enumerate() {
-                let Some(t) = t else { continue };
-                if i == 2 && app.choice != DesignChoice::Custom {
-                    continue;
-                }
+            for (name, t, color) in curves {
                 let mut total = Vec::new();
                 let mut single = Vec::new();
                 for r in &t.regions {
@@ -395,15 +452,15 @@ pub fn tvms_ui(app: &App, ui: &mut egui::Ui, height: f32) {
                 let eps = t.contact_ratio;
                 plot.line(
                     Line::new(
-                        format!("{} total (ε = {eps:.2})", names[i]),
+                        format!("{name} total (ε = {eps:.2})"),
                         PlotPoints::from(total),
                     )
-                    .color(DESIGN_COLORS[i])
+                    .color(color)
                     .width(2.5),
                 );
                 plot.line(
-                    Line::new(format!("{} one pair", names[i]), PlotPoints::from(single))
-                        .color(DESIGN_COLORS[i].gamma_multiply(0.6))
+                    Line::new(format!("{name} one pair"), PlotPoints::from(single))
+                        .color(color.gamma_multiply(0.6))
                         .width(1.0),
                 );
             }
@@ -411,9 +468,9 @@ pub fn tvms_ui(app: &App, ui: &mut egui::Ui, height: f32) {
     outline(ui, &shown.response);
 }
 
-/// The live DMF trace and housing acceleration of the current run.
-pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
-    let name = app.run.as_ref().map_or(String::from("—"), |(_, i)| {
+/// The live DMF trace and a channel's acceleration of the current run, and the channel picker.
+pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: f32) {
+    let name = live.run.as_ref().map_or(String::from("—"), |(_, i)| {
         format!("{} at {:.0} rpm", i.name, i.speed_rpm)
     });
     ui.label(RichText::new(format!("Live: {name}, in slow motion")).strong())
@@ -423,30 +480,27 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
         );
     ui.horizontal(|ui| {
         ui.spacing_mut().item_spacing.x = 4.0;
-        ui.colored_label(DESIGN_COLORS[2], "live DMF");
+        ui.colored_label(EDITED_COLOR, "live DMF");
         ui.label("over");
         ui.colored_label(STEADY_COLOR, "the periodic steady state");
     });
-    let mean = if app.traces.force.is_empty() {
+    let tr = &live.traces;
+    let mean = if tr.force.is_empty() {
         0.0
     } else {
-        app.traces.force.iter().sum::<f64>() / app.traces.force.len() as f64
+        tr.force.iter().sum::<f64>() / tr.force.len() as f64
     };
-    let t0 = app.traces.t.front().copied().unwrap_or(0.0);
-    let dmf: Vec<[f64; 2]> = app
-        .traces
-        .t
-        .iter()
-        .zip(&app.traces.force)
-        .map(|(t, f)| [(t - t0) * 1e3, f - mean])
-        .collect();
-    // The periodic steady state (one mesh period from the shooting solver) laid under the live
-    // trace at the same times: the transient settles onto it.
-    let steady: Option<Vec<[f64; 2]>> = app.own_history.as_ref().and_then(|h| {
+    let t0 = tr.t.front().copied().unwrap_or(0.0);
+    let dmf: Vec<[f64; 2]> =
+        tr.t.iter()
+            .zip(&tr.force)
+            .map(|(t, f)| [(t - t0) * 1e3, f - mean])
+            .collect();
+    // The periodic steady state (one mesh period) laid under the live trace at the same times:
+    // the transient settles onto it.
+    let steady: Option<Vec<[f64; 2]>> = live.history.as_ref().and_then(|h| {
         let mean = h.mean_force();
-        app.traces
-            .t
-            .iter()
+        tr.t.iter()
             .map(|&t| Some([(t - t0) * 1e3, h.periodic_value(&h.force, t)? - mean]))
             .collect()
     });
@@ -461,33 +515,28 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
                         .color(STEADY_COLOR),
                 );
             }
-            plot.line(Line::new("live DMF", PlotPoints::from(dmf)).color(DESIGN_COLORS[2]));
+            plot.line(Line::new("live DMF", PlotPoints::from(dmf)).color(EDITED_COLOR));
         });
     outline(ui, &shown.response);
-    ui.horizontal(|ui| {
-        ui.label("housing");
-        for p in 0..4 {
-            ui.selectable_value(&mut app.accel_choice.0, p, format!("M{}", p + 1))
-                .on_hover_text("housing points: M1, M2 the pinion shaft's bearing pedestals (z = 50, 250 mm); M3, M4 the gear shaft's");
-        }
-        ui.separator();
-        for (d, name) in ["x", "y"].iter().enumerate() {
-            ui.selectable_value(&mut app.accel_choice.1, d, *name)
-                .on_hover_text("direction: x along the line of centres, y up");
-        }
-    });
-    let (p, a) = app.accel_choice;
-    let acc: Vec<[f64; 2]> = app
-        .traces
-        .t
-        .iter()
-        .zip(&app.traces.accel[2 * p + a])
-        .map(|(t, v)| [(t - t0) * 1e3, *v])
-        .collect();
+    let channels: &[Channel] = live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
+    channel_picker_ui(channels, &mut view.channel, ui);
+    let label = channels
+        .get(view.channel)
+        .map_or_else(|| "acceleration".to_string(), Channel::label);
+    let acc: Vec<[f64; 2]> = tr
+        .channels
+        .get(view.channel)
+        .map(|q| {
+            tr.t.iter()
+                .zip(q)
+                .map(|(t, v)| [(t - t0) * 1e3, *v])
+                .collect()
+        })
+        .unwrap_or_default();
     let shown = plot("accel")
         .height(height * 0.8)
         .x_axis_label("time in the trace (ms)")
-        .y_axis_label(format!("M{} {} (m/s²)", p + 1, ["x", "y"][a]))
+        .y_axis_label(format!("{label} ({})", Channel::UNIT))
         .show(ui, |plot| {
             plot.line(
                 Line::new("acceleration", PlotPoints::from(acc))
@@ -497,77 +546,141 @@ pub fn live_ui(app: &mut App, ui: &mut egui::Ui, height: f32) {
     outline(ui, &shown.response);
 }
 
-/// Reads one number off a steady state.
-type Measure = dyn Fn(&crate::sim::gearbox::SteadyState) -> f64;
+/// Point and direction buttons over the model's channels (each point has an x and a y).
+fn channel_picker_ui(channels: &[Channel], choice: &mut usize, ui: &mut egui::Ui) {
+    let Some(current) = channels.get(*choice) else {
+        return;
+    };
+    let (point, axis) = (current.point.clone(), current.axis);
+    ui.horizontal(|ui| {
+        ui.label("housing");
+        let mut points: Vec<&str> = Vec::new();
+        for c in channels {
+            if !points.contains(&c.point.as_str()) {
+                points.push(&c.point);
+            }
+        }
+        for p in points {
+            let on = p == point;
+            if ui
+                .selectable_label(on, p)
+                .on_hover_text("a measurement point of the study's gearbox")
+                .clicked()
+            {
+                if let Some(i) = channels.iter().position(|c| c.point == p && c.axis == axis) {
+                    *choice = i;
+                }
+            }
+        }
+        ui.separator();
+        for c in channels.iter().filter(|c| c.point == point) {
+            let on = c.axis == axis;
+            if ui
+                .selectable_label(on, c.axis.name())
+                .on_hover_text("direction: x along the line of centres, y up")
+                .clicked()
+            {
+                if let Some(i) = channels.iter().position(|d| d == c) {
+                    *choice = i;
+                }
+            }
+        }
+    });
+}
 
-/// The steady-state table: RMS and P-P of Standard and HCR at the current speed.
-pub fn stats_ui(app: &App, ui: &mut egui::Ui) {
+/// Reads one number off a steady state.
+type Measure = dyn Fn(&SteadyState) -> f64;
+
+/// The steady-state table: RMS and P-P of every compared design at the current speed, with the
+/// reduction of the others against the baseline.
+pub fn stats_ui(compare: &Comparison, channels: &[Channel], channel: usize, ui: &mut egui::Ui) {
+    let base = compare.baseline;
+    let base_name = compare
+        .designs
+        .get(base)
+        .map_or_else(String::new, |d| d.name.clone());
     ui.label(
         RichText::new(format!(
-            "Steady state at {:.0} rpm, HCR vs Standard",
-            app.speed_rpm
+            "Steady state at {:.0} rpm (reduction against {base_name})",
+            compare.speed_rpm
         ))
         .strong(),
     );
-    let (p, a) = app.accel_choice;
+    let label = channels.get(channel).map(Channel::label);
     egui::Grid::new("stats")
         .striped(true)
-        .num_columns(4)
+        .num_columns(2 * compare.designs.len())
         .show(ui, |ui| {
             ui.label("");
-            ui.label("Standard");
-            ui.label("HCR");
-            ui.label("reduction");
+            for (i, d) in compare.designs.iter().enumerate() {
+                ui.colored_label(design_color(i), &d.name);
+                if i != base {
+                    ui.label("reduction");
+                }
+            }
             ui.end_row();
-            let rows: [(&str, &Measure); 4] = [
-                ("DMF RMS (N)", &|s| s.dmf.rms),
-                ("DMF P-P (N)", &|s| s.dmf.pp),
-                ("RMS (m/s²)", &move |s| s.accel[p][a].rms),
-                ("P-P (m/s²)", &move |s| s.accel[p][a].pp),
+            let mut rows: Vec<(String, Box<Measure>)> = vec![
+                ("DMF RMS (N)".into(), Box::new(|s: &SteadyState| s.dmf.rms)),
+                ("DMF P-P (N)".into(), Box::new(|s: &SteadyState| s.dmf.pp)),
             ];
+            if let Some(l) = &label {
+                rows.push((
+                    format!("{l} RMS (m/s²)"),
+                    Box::new(move |s: &SteadyState| {
+                        s.accel.get(channel).map_or(f64::NAN, |a| a.rms)
+                    }),
+                ));
+                rows.push((
+                    format!("{l} P-P (m/s²)"),
+                    Box::new(move |s: &SteadyState| {
+                        s.accel.get(channel).map_or(f64::NAN, |a| a.pp)
+                    }),
+                ));
+            }
             for (label, f) in rows {
-                ui.label(if label.starts_with("DMF") {
-                    label.to_string()
-                } else {
-                    format!("M{}-{} {label}", p + 1, ["x", "y"][a])
-                });
-                let vals: Vec<Option<f64>> = app
-                    .stats
-                    .iter()
-                    .map(|s| {
-                        s.as_ref().and_then(|s| {
-                            (s.status == crate::sim::gearbox::RunStatus::Converged).then(|| f(s))
-                        })
-                    })
-                    .collect();
-                for (i, v) in vals.iter().enumerate() {
-                    match (v, &app.stats[i]) {
+                ui.label(label);
+                let value = |d: &super::ComparedDesign| {
+                    d.stats
+                        .as_ref()
+                        .and_then(|s| (s.status == RunStatus::Converged).then(|| f(s)))
+                };
+                let base_value = compare.designs.get(base).and_then(value);
+                for (i, d) in compare.designs.iter().enumerate() {
+                    match (value(d), &d.stats) {
                         (Some(v), _) => ui.label(format!("{v:.2}")),
-                        (None, Some(s)) => {
-                            ui.label(crate::io::dynamics_report::status_text(s.status))
-                        }
+                        (None, Some(s)) => ui.label(s.status.text()),
                         (None, None) => ui.spinner(),
                     };
+                    if i != base {
+                        match (base_value, value(d)) {
+                            (Some(b), Some(v)) => {
+                                ui.label(format!("{:+.1} %", 100.0 * (b - v) / b))
+                            }
+                            _ => ui.label("—"),
+                        };
+                    }
                 }
-                match (vals[0], vals[1]) {
-                    (Some(s), Some(h)) => ui.label(format!("{:+.1} %", 100.0 * (s - h) / s)),
-                    _ => ui.label("—"),
-                };
                 ui.end_row();
             }
         });
 }
 
 /// The sweep panel: start/cancel, progress, DMF RMS against speed with critical speeds.
-pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
+pub fn sweep_ui(
+    sweep: &SweepView,
+    compare: &Comparison,
+    speed_range: (f64, f64, f64),
+    ui: &mut egui::Ui,
+    height: f32,
+) -> Vec<Intent> {
     let mut out = Vec::new();
     ui.horizontal(|ui| {
-        ui.label(RichText::new("Speed sweep, Standard vs HCR").strong());
-        if app.sweep.running {
+        ui.label(RichText::new("Speed sweep").strong());
+        if sweep.running {
             if ui.button("Cancel").clicked() {
                 out.push(Intent::CancelSweep);
             }
-            let (d, t) = app.sweep.progress;
+            let (d, t) = sweep.progress;
             ui.add(
                 egui::ProgressBar::new(if t > 0 { d as f32 / t as f32 } else { 0.0 })
                     .desired_width(200.0)
@@ -575,13 +688,17 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
             );
         } else if ui
             .button("Run sweep")
-            .on_hover_text("the study's speed range and step (1,000–15,000 rpm every 100 rpm), periodic solver, in the background")
+            .on_hover_text(format!(
+                "the study's speed range, {:.0}–{:.0} rpm every {:.0} rpm, periodic solver, in \
+                 the background",
+                speed_range.0, speed_range.1, speed_range.2
+            ))
             .clicked()
         {
             out.push(Intent::StartSweep);
         }
     });
-    if let Some(e) = &app.sweep.error {
+    if let Some(e) = &sweep.error {
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
     }
     ui.small("grey: critical speeds · ×: unstable (Floquet) · ○: teeth separate");
@@ -591,27 +708,21 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
         .x_axis_label("pinion speed (rpm)")
         .y_axis_label("DMF RMS (N)")
         .show(ui, |plot| {
-            for (i, name) in ["Standard", "HCR"].iter().enumerate() {
-                let pts: Vec<[f64; 2]> = app.sweep.points[i]
-                    .iter()
-                    .filter_map(|(s, v)| v.map(|v| [*s, v]))
-                    .collect();
+            for (i, (d, pts)) in compare.designs.iter().zip(&sweep.points).enumerate() {
+                let pts: Vec<[f64; 2]> =
+                    pts.iter().filter_map(|(s, v)| v.map(|v| [*s, v])).collect();
                 plot.line(
-                    Line::new(*name, PlotPoints::from(pts))
-                        .color(DESIGN_COLORS[i])
+                    Line::new(d.name.clone(), PlotPoints::from(pts))
+                        .color(design_color(i))
                         .width(2.0),
                 );
             }
             // Unnamed items stay out of the legend; the caption above explains them.
-            for (s, _) in &app.sweep.critical {
+            for (s, _) in &sweep.critical {
                 plot.vline(VLine::new("", *s).color(Color32::GRAY));
             }
-            for ((unstable, separated), color) in app
-                .sweep
-                .unstable
-                .iter()
-                .zip(&app.sweep.separated)
-                .zip(DESIGN_COLORS)
+            for (i, (unstable, separated)) in
+                sweep.unstable.iter().zip(&sweep.separated).enumerate()
             {
                 for (list, shape) in [
                     (unstable, egui_plot::MarkerShape::Cross),
@@ -623,7 +734,7 @@ pub fn sweep_ui(app: &App, ui: &mut egui::Ui, height: f32) -> Vec<Intent> {
                             egui_plot::Points::new("", pts)
                                 .shape(shape)
                                 .radius(4.0)
-                                .color(color),
+                                .color(design_color(i)),
                         );
                     }
                 }

@@ -10,7 +10,7 @@ use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
 use super::gfx::FrameRenderer;
-use super::{App, Intent};
+use super::{App, Followup, Intent};
 use crate::render::Gpu;
 
 /// Wakes the event loop from the sim thread.
@@ -45,6 +45,21 @@ pub struct FrameBench {
     pub during_sweep: Vec<f64>,
     /// The first frame (the adapter compiles the pipelines, egui builds its font atlas), s.
     pub first: Option<f64>,
+}
+
+/// Opens the explorer's window on `study` (the design that stands for the paper's HCR design
+/// at 3,000 rpm, its speed sweep started at once) and runs until it is closed.
+pub fn run_explorer(study: crate::study::Study, bench_frames: Option<usize>) -> anyhow::Result<()> {
+    run(
+        |waker| {
+            let mut app = App::new(study, None, 3000.0, Some(waker))?;
+            // The speed sweep of the study's designs is quick (seconds): run it at once, so
+            // that the sweep plot is filled when the window opens.
+            app.apply(Intent::StartSweep);
+            Ok(app)
+        },
+        bench_frames,
+    )
 }
 
 /// Opens the window and runs until it is closed.
@@ -192,10 +207,8 @@ impl Handler {
         let mut export = self.export_next;
         self.export_next = false;
         for i in out.intents {
-            match i {
-                Intent::ExportPng => export = true,
-                Intent::ExportCsv => export_csv(&mut self.app),
-                other => self.app.apply(other),
+            if self.app.apply(i) == Followup::ExportPng {
+                export = true;
             }
         }
         if export {
@@ -219,41 +232,21 @@ impl Handler {
     }
 }
 
-fn stamp() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    format!("{secs}")
-}
-
-fn export_csv(app: &mut App) {
-    let path = app.export_dir.join(format!(
-        "hcr-explorer-{}-{}.csv",
-        app.design_name().replace([' ', '(', ')'], "_"),
-        stamp()
-    ));
-    app.status = match crate::io::write::write_atomic(&path, app.plotted_csv().as_bytes()) {
-        Ok(()) => format!("wrote {}", path.display()),
-        Err(e) => format!("export failed: {e:#}"),
-    };
-}
-
 fn export_png(r: &mut Running, app: &mut App, raw: egui::RawInput, ppp: f32) {
     let size = [r.config.width, r.config.height];
     let ctx = r.egui_state.egui_ctx().clone();
-    let path = app.export_dir.join(format!(
-        "hcr-explorer-{}-{}.png",
-        app.design_name().replace([' ', '(', ')'], "_"),
-        stamp()
-    ));
+    let path = app
+        .export
+        .dir
+        .join(super::export_name(&app.design_name(), "png"));
     // The window's own renderer, into an offscreen texture of the window's format.
     let result = r
         .renderer
         .snapshot(&r.gpu, &ctx, raw, app, size, ppp)
         .map_err(anyhow::Error::from)
-        .and_then(|(_, px)| crate::io::plot::encode_png(&px, size[0], size[1], 4))
-        .and_then(|png| crate::io::write::write_atomic(&path, &png));
-    app.status = match result {
+        .and_then(|(_, px)| crate::output::plot::encode_png(&px, size[0], size[1], 4))
+        .and_then(|png| crate::output::write::write_atomic(&path, &png));
+    app.export.status = match result {
         Ok(()) => format!("wrote {}", path.display()),
         Err(e) => format!("screenshot failed: {e:#}"),
     };

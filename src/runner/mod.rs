@@ -112,6 +112,41 @@ pub struct RunInfo {
     pub mean_stiffness: f64,
     /// Lowest elastic natural frequencies (Hz), ascending.
     pub frequencies_hz: Vec<f64>,
+    /// The output channels of the model, in the order of every sample and steady state.
+    pub channels: Vec<crate::sim::gearbox::Channel>,
+    /// Where the parts sit, for the 3D view.
+    pub layout: ModelLayout,
+}
+
+/// Where the gearbox's parts sit, for drawing it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ModelLayout {
+    /// The gear's node on each shaft (an index into [`Frame::node_z`]).
+    pub gear_node: [usize; 2],
+    /// Bearing positions along each shaft, m.
+    pub bearings: [Vec<f64>; 2],
+    /// Whether the bearings sit on pedestals (false: a rigid housing).
+    pub pedestals: bool,
+}
+
+impl ModelLayout {
+    /// The layout of `model`.
+    pub fn of(model: &crate::sim::gearbox::GearboxModel) -> Self {
+        Self {
+            gear_node: model.gear_nodes.map(|n| n.index),
+            bearings: [0, 1].map(|s| {
+                model.spec.shafts[s]
+                    .bearings
+                    .iter()
+                    .map(|b| b.position)
+                    .collect()
+            }),
+            pedestals: matches!(
+                model.spec.housing,
+                crate::sim::gearbox::Housing::Pedestals { .. }
+            ),
+        }
+    }
 }
 
 /// A batch of live samples.
@@ -123,8 +158,19 @@ pub struct SampleBatch {
     pub force: Vec<f64>,
     /// Mesh stiffness, N/m.
     pub stiffness: Vec<f64>,
-    /// Housing accelerations at M1…M4, x and y (`accel[point * 2 + axis]`), m/s².
-    pub accel: [Vec<f64>; 8],
+    /// The output channels (the model's `channels`, in order; [`RunInfo::channels`] names
+    /// them), m/s².
+    pub channels: Vec<Vec<f64>>,
+}
+
+impl SampleBatch {
+    /// An empty batch of `channels` output channels.
+    pub fn new(channels: usize) -> Self {
+        Self {
+            channels: vec![Vec::new(); channels],
+            ..Self::default()
+        }
+    }
 }
 
 /// One point of a sweep.

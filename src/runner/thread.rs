@@ -198,6 +198,8 @@ fn run_loop(
                         .take(60)
                         .map(|m| m.frequency_hz)
                         .collect(),
+                    channels: m.channels.clone(),
+                    layout: super::ModelLayout::of(m),
                 };
                 Built { design, tvms, info }
             }
@@ -309,7 +311,7 @@ fn live(
         sim_debt += (slice_start - last).as_secs_f64() * c.time_scale;
         last = slice_start;
         let wanted = (sim_debt / dt).floor().max(0.0) as usize;
-        let mut batch = SampleBatch::default();
+        let mut batch = SampleBatch::new(d.model.channels.len());
         let stride = wanted.div_ceil(MAX_BATCH).max(1);
         let mut done = 0;
         let t_start = state.t;
@@ -322,9 +324,8 @@ fn live(
                         batch.t.push(state.t);
                         batch.force.push(out.force);
                         batch.stiffness.push(out.stiffness);
-                        for (p, dofs) in d.model.measurement_dofs.iter().enumerate() {
-                            batch.accel[2 * p].push(state.a[dofs[0]]);
-                            batch.accel[2 * p + 1].push(state.a[dofs[1]]);
+                        for (q, c) in batch.channels.iter_mut().zip(&d.model.channels) {
+                            q.push(state.a[c.dof]);
                         }
                     }
                 }

@@ -1,6 +1,6 @@
 //! Spur (and, for the ISO cross-check only, helical) gear pair geometry.
 //!
-//! Conventions are those of `shared/model/tvms.md` (ISO 21771 names, SI units):
+//! Conventions are those of `docs/mesh-stiffness.md` (ISO 21771 names, SI units):
 //!
 //! - reference radius r = m z / 2, base radius r_b = r cos α, base pitch p_b = π m cos α
 //! - tip radius r_a = r + (ha* + x) m (no tip shortening), root radius r_f = r − (ha* + c* − x) m
@@ -372,25 +372,49 @@ fn mm(v: f64) -> f64 {
 impl GearPair {
     /// Validates `spec` and derives the geometry, or says which check fails and why.
     pub fn new(spec: GearPairSpec) -> Result<Self, GeometryError> {
-        check_range("module", spec.module, 1e-5, 1.0)?;
-        check_range("teeth[0]", f64::from(spec.teeth[0]), 5.0, 1000.0)?;
-        check_range("teeth[1]", f64::from(spec.teeth[1]), 5.0, 1000.0)?;
-        check_range("pressure_angle", spec.pressure_angle, 0.17, 0.62)?;
-        check_range("addendum_coefficient", spec.addendum_coefficient, 0.3, 2.5)?;
+        // The domain of the formulas (the study file's ranges, narrower, are checked where it
+        // is read): a pressure angle and helix angle below 90°, a positive module and width,
+        // teeth enough for an involute, finite shifts and bores.
+        let half_pi = PI / 2.0;
+        check_range("module", spec.module, f64::MIN_POSITIVE, f64::MAX)?;
+        for (i, field) in ["teeth[0]", "teeth[1]"].into_iter().enumerate() {
+            check_range(field, f64::from(spec.teeth[i]), 3.0, f64::MAX)?;
+        }
+        check_range("pressure_angle", spec.pressure_angle, 1e-3, half_pi - 1e-3)?;
+        check_range(
+            "addendum_coefficient",
+            spec.addendum_coefficient,
+            0.0,
+            f64::MAX,
+        )?;
         check_range(
             "tip_clearance_coefficient",
             spec.tip_clearance_coefficient,
             0.0,
-            1.0,
+            f64::MAX,
         )?;
-        check_range("profile_shift[0]", spec.profile_shift[0], -3.0, 3.0)?;
-        check_range("profile_shift[1]", spec.profile_shift[1], -3.0, 3.0)?;
-        check_range("face_width", spec.face_width, 1e-5, 10.0)?;
-        check_range("youngs_modulus", spec.youngs_modulus, 1e9, 1e13)?;
-        check_range("poisson_ratio", spec.poisson_ratio, 0.0, 0.49)?;
-        check_range("helix_angle", spec.helix_angle, -0.8, 0.8)?;
+        for (i, field) in ["profile_shift[0]", "profile_shift[1]"]
+            .into_iter()
+            .enumerate()
+        {
+            check_range(field, spec.profile_shift[i], -f64::MAX, f64::MAX)?;
+        }
+        check_range("face_width", spec.face_width, f64::MIN_POSITIVE, f64::MAX)?;
+        check_range(
+            "youngs_modulus",
+            spec.youngs_modulus,
+            f64::MIN_POSITIVE,
+            f64::MAX,
+        )?;
+        check_range("poisson_ratio", spec.poisson_ratio, 0.0, 0.4999)?;
+        check_range(
+            "helix_angle",
+            spec.helix_angle,
+            1e-3 - half_pi,
+            half_pi - 1e-3,
+        )?;
         for (i, field) in ["bore_radius[0]", "bore_radius[1]"].into_iter().enumerate() {
-            check_range(field, spec.bore_radius[i], 0.0, 10.0)?;
+            check_range(field, spec.bore_radius[i], 0.0, f64::MAX)?;
         }
 
         let alpha_n = spec.pressure_angle;

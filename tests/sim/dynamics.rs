@@ -502,7 +502,7 @@ fn sweeps_are_bit_identical_from_run_to_run() {
             let (p, q) = (p.as_ref().unwrap(), q.as_ref().unwrap());
             assert_eq!(p.dmf.rms.to_bits(), q.dmf.rms.to_bits());
             assert_eq!(p.dmf.pp.to_bits(), q.dmf.pp.to_bits());
-            assert_eq!(p.accel[3][1].rms.to_bits(), q.accel[3][1].rms.to_bits());
+            assert_eq!(p.accel[7].rms.to_bits(), q.accel[7].rms.to_bits());
             assert_eq!(p.periods, q.periods);
         }
     }

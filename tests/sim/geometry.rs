@@ -192,8 +192,11 @@ fn contact_ratio_below_one_is_refused() {
 
 #[test]
 fn out_of_range_inputs_name_the_field_and_range() {
+    // The geometry refuses what its formulas cannot take (a pressure angle of 90° or more; the
+    // study file's narrower ranges are the study layer's) and the bounds it computes (a bore
+    // that reaches the root circle).
     let mut spec = standard_spec();
-    spec.pressure_angle = deg_to_rad(60.0);
+    spec.pressure_angle = deg_to_rad(95.0);
     let e = GearPair::new(spec).unwrap_err();
     assert!(matches!(
         e,

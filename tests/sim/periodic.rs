@@ -18,7 +18,7 @@ fn rel(a: f64, b: f64) -> f64 {
 /// DMF RMS, DMF P-P and the sixteen acceleration figures.
 fn figures(s: &SteadyState) -> Vec<f64> {
     let mut v = vec![s.dmf.rms, s.dmf.pp];
-    for a in s.accel.iter().flatten() {
+    for a in s.accel.iter() {
         v.push(a.rms);
         v.push(a.pp);
     }

@@ -25,7 +25,9 @@ pub mod stability;
 pub mod sweep;
 
 pub use grid::PeriodGrid;
-pub use model::{Dof, DofMap, GearboxModel, ModelError, NodeId, ShaftId};
+pub use model::{
+    check_structure, Axis, Channel, Dof, DofMap, GearboxModel, ModelError, NodeId, ShaftId,
+};
 pub use modes::{CriticalSpeed, Mode, Modes};
 pub use newmark::{LinearSystem, Newmark, NewmarkParams, SimError, State};
 pub use periodic::{floquet, periodic_steady_state, periodic_steady_state_on, FloquetResult};
@@ -34,5 +36,8 @@ pub use response::{
     steady_state, Amplitude, FloquetMargin, History, RunSettings, RunStatus, StaticState,
     SteadyMethod, SteadyState,
 };
-pub use spec::{BearingSpec, ContactLaw, GearboxSpec, Housing, SegmentSpec, ShaftSpec};
+pub use spec::{
+    BearingSpec, ContactLaw, GearboxSpec, Housing, MeasurementPointSpec, PointOn, SegmentSpec,
+    ShaftSpec,
+};
 pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign, ReducedModels};

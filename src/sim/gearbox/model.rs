@@ -1,7 +1,7 @@
-//! Assembly of the gearbox: one DOF map, sparse global M, K and C (faer), the mesh element and
-//! the load vector.
+//! Assembly of the gearbox: one DOF map, sparse global M, K and C (faer), the mesh element, the
+//! load vector and the output channels.
 //!
-//! Global axes (`shared/model/gearbox.md`): z along both shafts from the motor end, x along the
+//! Global axes (`docs/gearbox.md`): z along both shafts from the motor end, x along the
 //! line of centres from the pinion to the gear, y up. The pinion drives counter-clockwise seen
 //! from +z; the line of action is the tangent to both base circles through
 //! T₁ = r_b1 (cos α_w, −sin α_w), direction n = (sin α_w, cos α_w). The mesh deflection is
@@ -15,7 +15,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::DMatrix;
 
 use super::beam::{self, BeamSection};
-use super::spec::{GearboxSpec, Housing};
+use super::spec::{GearboxSpec, Housing, PointOn};
 use crate::sim::geometry::GearPair;
 use crate::sim::tvms::MeshStiffnessLookup;
 
@@ -137,24 +137,76 @@ pub enum ModelError {
         /// The node positions, mm.
         nodes_mm: Vec<f64>,
     },
-    /// A value outside its allowed range.
-    #[error("{field} = {value} is outside the allowed range [{min}, {max}]")]
-    OutOfRange {
-        /// Field name.
-        field: String,
-        /// Value.
-        value: f64,
-        /// Smallest allowed.
-        min: f64,
-        /// Largest allowed.
-        max: f64,
+    /// A measurement point on a pedestal where the shaft has no bearing.
+    #[error(
+        "measurement point {point} is on the pedestal of a bearing of shaft {shaft} at \
+         {position_mm} mm, but that shaft's bearings are at {bearings_mm:?} mm"
+    )]
+    NoBearingAt {
+        /// The point's name.
+        point: String,
+        /// Which shaft (1 input, 2 output).
+        shaft: usize,
+        /// Its position, mm.
+        position_mm: f64,
+        /// The bearing positions, mm.
+        bearings_mm: Vec<f64>,
     },
+    /// Two measurement points with one name.
+    #[error("two measurement points are named {0}")]
+    DuplicatePoint(String),
     /// The load cannot be balanced.
     #[error("the model has no bearings on shaft {shaft}: it cannot carry the mesh force")]
     NoBearings {
         /// Which shaft (1 or 2).
         shaft: usize,
     },
+}
+
+/// A direction of a measurement point's acceleration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Axis {
+    /// Horizontal, along the line of centres.
+    X,
+    /// Vertical, up.
+    Y,
+}
+
+impl Axis {
+    /// "x" or "y".
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::X => "x",
+            Axis::Y => "y",
+        }
+    }
+}
+
+/// One output channel: the acceleration of a measurement point in one direction, m/s².
+#[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize)]
+pub struct Channel {
+    /// The measurement point's name, "M1".
+    pub point: String,
+    /// The direction.
+    pub axis: Axis,
+    /// The global DOF whose acceleration it is.
+    pub dof: usize,
+}
+
+impl Channel {
+    /// "M1 x".
+    pub fn label(&self) -> String {
+        format!("{} {}", self.point, self.axis.name())
+    }
+
+    /// "m1_x": the stem of its CSV column names and JSON keys.
+    pub fn key(&self) -> String {
+        format!("{}_{}", self.point.to_lowercase(), self.axis.name())
+    }
+
+    /// Unit of its values.
+    pub const UNIT: &'static str = "m/s²";
 }
 
 /// A rigid gear body on a shaft node.
@@ -223,8 +275,8 @@ pub struct GearboxModel {
     pub gear_nodes: [NodeId; 2],
     /// Gear bodies (pinion, gear).
     pub gear_bodies: [GearBody; 2],
-    /// Measurement points M1…M4: the global (x, y) DOFs.
-    pub measurement_dofs: [[usize; 2]; 4],
+    /// The output channels: the x and y accelerations of every measurement point, in order.
+    pub channels: Vec<Channel>,
     /// Base radii r_b1, r_b2, m.
     pub base_radii: [f64; 2],
     /// Working pressure angle α_w, rad.
@@ -274,87 +326,37 @@ impl Assembler {
     }
 }
 
-fn check(field: &str, value: f64, min: f64, max: f64) -> Result<(), ModelError> {
-    if value.is_finite() && value >= min && value <= max {
-        Ok(())
-    } else {
-        Err(ModelError::OutOfRange {
-            field: field.to_string(),
-            value,
-            min,
-            max,
-        })
-    }
-}
-
 /// The node of `shaft` at `position`, if any (within 1 µm).
 fn node_at(positions: &[f64], position: f64) -> Option<usize> {
     positions.iter().position(|p| (p - position).abs() < 1e-6)
 }
 
-impl GearboxModel {
-    /// Builds the model of `spec` carrying the pair `pair` with mesh stiffness `k`.
-    pub fn new(
-        spec: &GearboxSpec,
-        pair: &GearPair,
-        k: MeshStiffnessLookup,
-    ) -> Result<Self, ModelError> {
-        check("youngs_modulus", spec.youngs_modulus, 1e9, 1e13)?;
-        check("poisson_ratio", spec.poisson_ratio, 0.0, 0.49)?;
-        check("density", spec.density, 100.0, 1e5)?;
-        check("mesh_damping_ratio", spec.mesh_damping_ratio, 0.0, 1.0)?;
-        check(
-            "rayleigh_damping_ratio",
-            spec.rayleigh_damping_ratio,
-            0.0,
-            1.0,
-        )?;
-        check("input_torque", spec.input_torque, 0.0, 1e7)?;
-        let [f1, f2] = spec.rayleigh_frequencies_hz;
-        check("rayleigh_frequencies_hz[0]", f1, 1e-3, 1e6)?;
-        check("rayleigh_frequencies_hz[1]", f2, f1 * 1.0001, 1e6)?;
+/// Step 1 of the assembly: the nodes of each shaft, the DOF map, and the node of every part.
+#[derive(Debug, Clone)]
+struct Layout {
+    dofs: DofMap,
+    gear: [usize; 2],
+    /// The motor (input) and load (output) inertia nodes.
+    inertia: [usize; 2],
+    /// The bearings of each shaft in order of position: (node, the bearing's index in the spec).
+    bearings: [Vec<(usize, usize)>; 2],
+}
 
-        // Nodes.
+impl Layout {
+    fn new(spec: &GearboxSpec) -> Result<Self, ModelError> {
         let mut node_positions: [Vec<f64>; 2] = [vec![0.0], vec![0.0]];
         for (s, shaft) in spec.shafts.iter().enumerate() {
             if shaft.bearings.is_empty() {
                 return Err(ModelError::NoBearings { shaft: s + 1 });
             }
             let mut z = 0.0;
-            for (i, seg) in shaft.segments.iter().enumerate() {
-                let f = |n: &str| format!("shaft[{s}].segment[{i}].{n}");
-                check(&f("length"), seg.length, 1e-4, 100.0)?;
-                check(&f("outer_diameter"), seg.outer_diameter, 1e-4, 10.0)?;
-                check(
-                    &f("inner_diameter"),
-                    seg.inner_diameter,
-                    0.0,
-                    seg.outer_diameter * 0.99,
-                )?;
-                check(&f("elements"), seg.elements as f64, 1.0, 1000.0)?;
+            for seg in &shaft.segments {
                 for e in 1..=seg.elements {
                     node_positions[s].push(z + seg.length * e as f64 / seg.elements as f64);
                 }
                 z += seg.length;
             }
         }
-        let n_nodes = [node_positions[0].len(), node_positions[1].len()];
-        let first_node = [0, n_nodes[0]];
-        let pedestal_start = 6 * (n_nodes[0] + n_nodes[1]);
-        let n_bearings: usize = spec.shafts.iter().map(|s| s.bearings.len()).sum();
-        let pedestals = match spec.housing {
-            Housing::Pedestals { .. } => n_bearings,
-            Housing::Rigid => 0,
-        };
-        let dofs = DofMap {
-            node_positions: node_positions.clone(),
-            first_node,
-            pedestal_start,
-            pedestals,
-            len: pedestal_start + 3 * pedestals,
-        };
-        let n = dofs.len();
-
         let locate = |s: usize, what: &'static str, pos: f64| {
             node_at(&node_positions[s], pos).ok_or_else(|| ModelError::NotAtNode {
                 shaft: s + 1,
@@ -366,21 +368,158 @@ impl GearboxModel {
                     .collect(),
             })
         };
+        let mut gear = [0; 2];
+        let mut inertia = [0; 2];
+        let mut bearings: [Vec<(usize, usize)>; 2] = [Vec::new(), Vec::new()];
+        for (s, shaft) in spec.shafts.iter().enumerate() {
+            gear[s] = locate(s, "gear", shaft.gear_position)?;
+            inertia[s] = locate(s, ["motor", "load"][s], shaft.inertia_position)?;
+            let mut order: Vec<usize> = (0..shaft.bearings.len()).collect();
+            order.sort_by(|&a, &b| {
+                shaft.bearings[a]
+                    .position
+                    .total_cmp(&shaft.bearings[b].position)
+            });
+            for b in order {
+                bearings[s].push((locate(s, "bearing", shaft.bearings[b].position)?, b));
+            }
+        }
+        let n_nodes = [node_positions[0].len(), node_positions[1].len()];
+        let pedestal_start = 6 * (n_nodes[0] + n_nodes[1]);
+        let pedestals = match spec.housing {
+            Housing::Pedestals { .. } => bearings[0].len() + bearings[1].len(),
+            Housing::Rigid => 0,
+        };
+        let dofs = DofMap {
+            node_positions,
+            first_node: [0, n_nodes[0]],
+            pedestal_start,
+            pedestals,
+            len: pedestal_start + 3 * pedestals,
+        };
+        Ok(Self {
+            dofs,
+            gear,
+            inertia,
+            bearings,
+        })
+    }
 
-        // Rayleigh coefficients: ζ at ω₁ and ω₂.
-        let (w1, w2) = (
-            2.0 * std::f64::consts::PI * f1,
-            2.0 * std::f64::consts::PI * f2,
-        );
-        let zeta = spec.rayleigh_damping_ratio;
-        let alpha = 2.0 * zeta * w1 * w2 / (w1 + w2);
-        let beta = 2.0 * zeta / (w1 + w2);
+    fn node(&self, shaft: usize, index: usize) -> NodeId {
+        NodeId {
+            shaft: ShaftId(shaft),
+            index,
+        }
+    }
 
+    /// The pedestal number of bearing `k` (in order of position) of `shaft`.
+    fn pedestal_of(&self, shaft: usize, k: usize) -> usize {
+        if shaft == 0 {
+            k
+        } else {
+            self.bearings[0].len() + k
+        }
+    }
+
+    /// Step 4: the x and y channels of every measurement point.
+    fn channels(&self, spec: &GearboxSpec) -> Result<Vec<Channel>, ModelError> {
+        let mut out = Vec::with_capacity(2 * spec.measurement_points.len());
+        for (i, p) in spec.measurement_points.iter().enumerate() {
+            if spec.measurement_points[..i]
+                .iter()
+                .any(|q| q.name.eq_ignore_ascii_case(&p.name))
+            {
+                return Err(ModelError::DuplicatePoint(p.name.clone()));
+            }
+            let s = p.shaft.min(1);
+            let positions = &self.dofs.node_positions[s];
+            let [x, y] = match p.on {
+                PointOn::Shaft => {
+                    let j =
+                        node_at(positions, p.position).ok_or_else(|| ModelError::NotAtNode {
+                            shaft: s + 1,
+                            what: "measurement point",
+                            position_mm: crate::units::m_to_mm(p.position),
+                            nodes_mm: positions
+                                .iter()
+                                .map(|q| crate::units::m_to_mm(*q))
+                                .collect(),
+                        })?;
+                    let node = self.node(s, j);
+                    [self.dofs.shaft(node, Dof::X), self.dofs.shaft(node, Dof::Y)]
+                }
+                PointOn::Pedestal => {
+                    let k = self.bearings[s]
+                        .iter()
+                        .position(|&(j, _)| (positions[j] - p.position).abs() < 1e-6)
+                        .ok_or_else(|| ModelError::NoBearingAt {
+                            point: p.name.clone(),
+                            shaft: s + 1,
+                            position_mm: crate::units::m_to_mm(p.position),
+                            bearings_mm: self.bearings[s]
+                                .iter()
+                                .map(|&(j, _)| crate::units::m_to_mm(positions[j]))
+                                .collect(),
+                        })?;
+                    match spec.housing {
+                        Housing::Pedestals { .. } => {
+                            let ped = self.pedestal_of(s, k);
+                            [self.dofs.pedestal(ped, 0), self.dofs.pedestal(ped, 1)]
+                        }
+                        Housing::Rigid => {
+                            let node = self.node(s, self.bearings[s][k].0);
+                            [self.dofs.shaft(node, Dof::X), self.dofs.shaft(node, Dof::Y)]
+                        }
+                    }
+                }
+            };
+            for (axis, dof) in [(Axis::X, x), (Axis::Y, y)] {
+                out.push(Channel {
+                    point: p.name.clone(),
+                    axis,
+                    dof,
+                });
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// Checks that every part of `spec` sits on a node, that each shaft has a bearing and that the
+/// measurement points exist: the structural errors a model of `spec` can have (its ranges are
+/// checked where the spec is read).
+pub fn check_structure(spec: &GearboxSpec) -> Result<(), ModelError> {
+    Layout::new(spec)?.channels(spec).map(|_| ())
+}
+
+const ALL_DOFS: [Dof; 6] = [Dof::X, Dof::Y, Dof::Z, Dof::Rx, Dof::Ry, Dof::Rz];
+
+impl GearboxModel {
+    /// Builds the model of `spec` carrying the pair `pair` with mesh stiffness `k`, in five
+    /// steps: (1) the nodes and DOFs, (2) the shaft elements, gear bodies and the motor and load
+    /// inertias, (3) the bearings and pedestals, (4) the measurement channels, (5) the mesh
+    /// element and the loads. `spec` is taken as validated (its ranges are the study file's
+    /// business); only structural errors are returned.
+    pub fn new(
+        spec: &GearboxSpec,
+        pair: &GearPair,
+        k: MeshStiffnessLookup,
+    ) -> Result<Self, ModelError> {
+        // 1. Nodes and DOFs.
+        let layout = Layout::new(spec)?;
+        let dofs = layout.dofs.clone();
+        let n = dofs.len();
         let mut m_asm = Assembler::default();
         let mut k_asm = Assembler::default();
         let mut c_asm = Assembler::default();
 
-        // Shaft elements.
+        // 2. Shaft elements (Rayleigh damping ζ at ω₁ and ω₂), gear bodies, motor and load.
+        let two_pi = 2.0 * std::f64::consts::PI;
+        let [f1, f2] = spec.rayleigh_frequencies_hz;
+        let (w1, w2) = (two_pi * f1, two_pi * f2);
+        let zeta = spec.rayleigh_damping_ratio;
+        let alpha = 2.0 * zeta * w1 * w2 / (w1 + w2);
+        let beta = 2.0 * zeta / (w1 + w2);
         for (s, shaft) in spec.shafts.iter().enumerate() {
             let mut node = 0;
             for seg in &shaft.segments {
@@ -395,7 +534,7 @@ impl GearboxModel {
                 let ke = beam::stiffness(&sec, len);
                 let me = beam::mass(&sec, len);
                 for _ in 0..seg.elements {
-                    let base = 6 * (first_node[s] + node);
+                    let base = 6 * (layout.dofs.first_node[s] + node);
                     for i in 0..12 {
                         for j in 0..12 {
                             m_asm.add(base + i, base + j, me[(i, j)]);
@@ -407,80 +546,48 @@ impl GearboxModel {
                 }
             }
         }
-
         // Gear bodies: solid disks of the reference diameter, width b, bore = shaft diameter.
         let b = pair.spec.face_width;
-        let mut gear_nodes = [NodeId {
-            shaft: ShaftId(0),
-            index: 0,
-        }; 2];
-        let mut gear_bodies = [GearBody {
-            mass: 0.0,
-            polar_inertia: 0.0,
-            diametral_inertia: 0.0,
-        }; 2];
-        for s in 0..2 {
-            let shaft = &spec.shafts[s];
-            let idx = locate(s, "gear", shaft.gear_position)?;
-            gear_nodes[s] = NodeId {
-                shaft: ShaftId(s),
-                index: idx,
-            };
+        let gear_nodes = [0, 1].map(|s| layout.node(s, layout.gear[s]));
+        let gear_bodies = [0, 1].map(|s| {
             let d_o = 2.0 * pair.gears[s].reference_radius;
             let d_i = 2.0 * pair.gears[s].bore_radius;
             let mass = spec.density * std::f64::consts::PI * b * (d_o * d_o - d_i * d_i) / 4.0;
             let ip = mass * (d_o * d_o + d_i * d_i) / 8.0;
-            let id = ip / 2.0 + mass * b * b / 12.0;
-            gear_bodies[s] = GearBody {
+            GearBody {
                 mass,
                 polar_inertia: ip,
-                diametral_inertia: id,
-            };
-            let node = gear_nodes[s];
-            for (dof, v) in [
-                (Dof::X, mass),
-                (Dof::Y, mass),
-                (Dof::Z, mass),
-                (Dof::Rx, id),
-                (Dof::Ry, id),
-                (Dof::Rz, ip),
-            ] {
-                let i = dofs.shaft(node, dof);
+                diametral_inertia: ip / 2.0 + mass * b * b / 12.0,
+            }
+        });
+        for (s, body) in gear_bodies.iter().enumerate() {
+            let inertias = [
+                body.mass,
+                body.mass,
+                body.mass,
+                body.diametral_inertia,
+                body.diametral_inertia,
+                body.polar_inertia,
+            ];
+            for (dof, v) in ALL_DOFS.into_iter().zip(inertias) {
+                let i = dofs.shaft(gear_nodes[s], dof);
                 m_asm.add(i, i, v);
             }
             // Motor (input) or load (output) polar inertia.
-            if shaft.inertia > 0.0 {
-                let what = if s == 0 { "motor" } else { "load" };
-                let j = locate(s, what, shaft.inertia_position)?;
-                let i = dofs.shaft(
-                    NodeId {
-                        shaft: ShaftId(s),
-                        index: j,
-                    },
-                    Dof::Rz,
-                );
-                m_asm.add(i, i, shaft.inertia);
+            let extra = spec.shafts[s].inertia;
+            if extra > 0.0 {
+                let i = dofs.shaft(layout.node(s, layout.inertia[s]), Dof::Rz);
+                m_asm.add(i, i, extra);
             }
         }
 
-        // Bearings and pedestals; measurement points in bearing order.
-        let mut measurement = Vec::with_capacity(4);
-        let mut pedestal = 0;
+        // 3. Bearings, to their pedestals (on springs and dampers to ground) or to ground.
         for s in 0..2 {
-            let mut bearings: Vec<_> = spec.shafts[s].bearings.iter().collect();
-            bearings.sort_by(|a, b| a.position.total_cmp(&b.position));
-            for bearing in bearings {
-                for (d, (&kv, &cv)) in bearing.stiffness.iter().zip(&bearing.damping).enumerate() {
-                    check(&format!("bearing stiffness[{d}]"), kv, 0.0, 1e14)?;
-                    check(&format!("bearing damping[{d}]"), cv, 0.0, 1e10)?;
-                }
-                let j = locate(s, "bearing", bearing.position)?;
-                let node = NodeId {
-                    shaft: ShaftId(s),
-                    index: j,
-                };
-                let dof_list = [Dof::X, Dof::Y, Dof::Z, Dof::Rx, Dof::Ry, Dof::Rz];
-                for (d, dof) in dof_list.into_iter().enumerate() {
+            for (k, &(j, b)) in layout.bearings[s].iter().enumerate() {
+                let bearing = &spec.shafts[s].bearings[b];
+                let node = layout.node(s, j);
+                let pedestal = layout.pedestal_of(s, k);
+                for (d, dof) in ALL_DOFS.into_iter().enumerate() {
                     let i = dofs.shaft(node, dof);
                     let other = match (&spec.housing, d < 3) {
                         (Housing::Pedestals { .. }, true) => Some(dofs.pedestal(pedestal, d)),
@@ -489,83 +596,47 @@ impl GearboxModel {
                     k_asm.spring(i, other, bearing.stiffness[d]);
                     c_asm.spring(i, other, bearing.damping[d]);
                 }
-                match spec.housing {
-                    Housing::Pedestals {
-                        mass,
-                        stiffness,
-                        damping,
-                    } => {
-                        for axis in 0..3 {
-                            let i = dofs.pedestal(pedestal, axis);
-                            m_asm.add(i, i, mass);
-                            k_asm.spring(i, None, stiffness);
-                            c_asm.spring(i, None, damping);
-                        }
-                        measurement.push([dofs.pedestal(pedestal, 0), dofs.pedestal(pedestal, 1)]);
-                        pedestal += 1;
-                    }
-                    Housing::Rigid => {
-                        measurement.push([dofs.shaft(node, Dof::X), dofs.shaft(node, Dof::Y)]);
+                if let Housing::Pedestals {
+                    mass,
+                    stiffness,
+                    damping,
+                } = spec.housing
+                {
+                    for axis in 0..3 {
+                        let i = dofs.pedestal(pedestal, axis);
+                        m_asm.add(i, i, mass);
+                        k_asm.spring(i, None, stiffness);
+                        c_asm.spring(i, None, damping);
                     }
                 }
             }
         }
-        if let Housing::Pedestals {
-            mass,
-            stiffness,
-            damping,
-        } = spec.housing
-        {
-            check("pedestal mass", mass, 1e-3, 1e6)?;
-            check("pedestal stiffness", stiffness, 1.0, 1e14)?;
-            check("pedestal damping", damping, 0.0, 1e10)?;
-        }
-        // M1…M4: the first two bearings of each shaft (by position); fewer are repeated.
-        let pick = |s: usize, k: usize| {
-            let before: usize = spec.shafts[..s].iter().map(|x| x.bearings.len()).sum();
-            let count = spec.shafts[s].bearings.len();
-            measurement[before + k.min(count - 1)]
-        };
-        let measurement_dofs = [pick(0, 0), pick(0, 1), pick(1, 0), pick(1, 1)];
 
-        // Mesh element.
+        // 4. The measurement channels.
+        let channels = layout.channels(spec)?;
+
+        // 5. The mesh element: δ = vᵀu along the line of action; the loads.
         let aw = pair.working_pressure_angle;
         let rb = [pair.gears[0].base_radius, pair.gears[1].base_radius];
         let (sa, ca) = aw.sin_cos();
         let mut mesh_dofs = [0; 12];
-        let mut v = [0.0; 12];
-        let dof_list = [Dof::X, Dof::Y, Dof::Z, Dof::Rx, Dof::Ry, Dof::Rz];
-        for (k, dof) in dof_list.into_iter().enumerate() {
+        for (k, dof) in ALL_DOFS.into_iter().enumerate() {
             mesh_dofs[k] = dofs.shaft(gear_nodes[0], dof);
             mesh_dofs[6 + k] = dofs.shaft(gear_nodes[1], dof);
         }
-        v[0] = sa;
-        v[1] = ca;
-        v[5] = rb[0];
-        v[6] = -sa;
-        v[7] = -ca;
-        v[11] = rb[1];
+        let mut v = [0.0; 12];
+        (v[0], v[1], v[5]) = (sa, ca, rb[0]);
+        (v[6], v[7], v[11]) = (-sa, -ca, rb[1]);
         let [i1, i2] = [gear_bodies[0].polar_inertia, gear_bodies[1].polar_inertia];
         let m_eq = i1 * i2 / (i1 * rb[1] * rb[1] + i2 * rb[0] * rb[0]);
         let k_mean = k.mean();
         let c_m = 2.0 * spec.mesh_damping_ratio * (k_mean * m_eq).sqrt();
-
-        // Loads: input torque at the motor node, the balancing load torque at the load node.
+        // Input torque at the motor node, the balancing load torque at the load node.
         let mut force = vec![0.0; n];
         let z = [f64::from(pair.spec.teeth[0]), f64::from(pair.spec.teeth[1])];
-        let torque_node = |s: usize| -> Result<usize, ModelError> {
-            let what = if s == 0 { "motor" } else { "load" };
-            let j = locate(s, what, spec.shafts[s].inertia_position)?;
-            Ok(dofs.shaft(
-                NodeId {
-                    shaft: ShaftId(s),
-                    index: j,
-                },
-                Dof::Rz,
-            ))
-        };
-        force[torque_node(0)?] += spec.input_torque;
-        force[torque_node(1)?] += spec.input_torque * z[1] / z[0];
+        force[dofs.shaft(layout.node(0, layout.inertia[0]), Dof::Rz)] += spec.input_torque;
+        force[dofs.shaft(layout.node(1, layout.inertia[1]), Dof::Rz)] +=
+            spec.input_torque * z[1] / z[0];
 
         Ok(Self {
             spec: spec.clone(),
@@ -584,7 +655,7 @@ impl GearboxModel {
             force,
             gear_nodes,
             gear_bodies,
-            measurement_dofs,
+            channels,
             base_radii: rb,
             working_pressure_angle: aw,
             center_distance: pair.center_distance,

@@ -273,7 +273,7 @@ pub fn periodic_steady_state_on(
     let mu = multipliers(&phi)?;
     let margin = margin(red, modes, &phi, &mu, grid.period, 1.0 / grid.period)?;
     let map = red.period_map(&fine_grid)?;
-    let mut h = record.then(History::default);
+    let mut h = record.then(|| History::new(red.channels()));
     let w = measure_period(red, &fine_grid, &map, &mut z, 0, h.as_mut())?;
     let status = if margin.max_multiplier > 1.0 {
         RunStatus::Unstable
@@ -289,7 +289,7 @@ pub fn periodic_steady_state_on(
             window_periods: 1,
             mean_force: w.force.mean(),
             dmf: w.force.amplitude(),
-            accel: w.accel.map(|a| a.map(|x| x.amplitude())),
+            accel: w.channel_amplitudes(),
             separated_steps: w.separated,
             window_steps: w.steps,
             floquet: Some(margin),
@@ -314,20 +314,21 @@ fn measure_period(
     period_index: u64,
     mut history: Option<&mut History>,
 ) -> Result<Window, SimError> {
-    let mut w = Window::new();
+    let mut w = Window::new(red.channels());
+    let mut a = vec![0.0; red.channels()];
     let mut bad = None;
     map.run(z, true, |p, i, z, fy| {
         let seg = &map.segments()[p];
         let k = grid.stiffness(red.lookup(), p, i);
         let s = red.sample(z, fy, k);
-        let a = red.accelerations(z, fy, seg.kappa(i));
-        if !(s.force.is_finite() && a.iter().flatten().all(|x| x.is_finite())) {
+        red.accelerations(z, fy, seg.kappa(i), &mut a);
+        if !(s.force.is_finite() && a.iter().all(|x| x.is_finite())) {
             bad.get_or_insert(grid.time(period_index, p, i));
         }
         let sample = Sample {
             force: s.force,
             separated: s.force < 0.0,
-            accel: a,
+            channels: &a,
         };
         if i == 0 {
             w.start(&sample);
@@ -335,7 +336,7 @@ fn measure_period(
             w.step(seg.dt(), &sample);
         }
         if let Some(h) = history.as_deref_mut() {
-            h.push(grid.time(period_index, p, i), s.delta, k, s.force, a);
+            h.push(grid.time(period_index, p, i), s.delta, k, s.force, &a);
         }
     })?;
     if let Some(t) = bad {
@@ -353,7 +354,7 @@ pub fn reduced_transient(
 ) -> Result<History, SimError> {
     let map = red.period_map(grid)?;
     let mut z = red.static_z().to_vec();
-    let mut h = History::default();
+    let mut h = History::new(red.channels());
     for p in 0..periods {
         measure_period(red, grid, &map, &mut z, p as u64, Some(&mut h))?;
     }

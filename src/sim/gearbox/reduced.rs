@@ -19,8 +19,8 @@
 //! the block basis needs (with q itself the rows mix 1 and ω² ≈ 10¹¹ and its QR iteration can
 //! stall).
 //!
-//! Outputs: the mesh force F = k δ + c_m w̃ᵀq̇, and the housing accelerations Φ_p q̈ at M1–M4
-//! (the quasi-static part adds none). Newmark's average acceleration in these coordinates is
+//! Outputs: the mesh force F = k δ + c_m w̃ᵀq̇, and the accelerations Φ_p q̈ of the model's
+//! output channels (the quasi-static part adds none). Newmark's average acceleration in these coordinates is
 //! the trapezoidal rule of [`crate::sim::floquet`]; with every mode kept the model is the full
 //! one in other coordinates.
 
@@ -75,12 +75,12 @@ pub struct ReducedModel {
     basis: BlockBasis,
     /// Row reading the modal mesh velocity w̃ᵀq̇ from block coordinates.
     vel_row: Vec<f64>,
-    /// The accelerations at M1…M4 (x, y), a = o·ż with ż = B z + κ(fᵀy + d) ê + b̂, as
-    /// a = (Bᵀo)·z + κ(fᵀy + d)(o·ê) + o·b̂: the rows Bᵀo interleaved (8 per coordinate, one
-    /// pass over z), and the two constants of each output.
-    acc_rows: Vec<[f64; 8]>,
-    acc_e: [f64; 8],
-    acc_b: [f64; 8],
+    /// The output channels' accelerations, a = o·ż with ż = B z + κ(fᵀy + d) ê + b̂, as
+    /// a = (Bᵀo)·z + κ(fᵀy + d)(o·ê) + o·b̂: the rows Bᵀo interleaved (one value per channel
+    /// for each coordinate, one pass over z), and the two constants of each channel.
+    acc_rows: Vec<f64>,
+    acc_e: Vec<f64>,
+    acc_b: Vec<f64>,
     /// The static state (mean stiffness, at rest) in block coordinates.
     static_z: Vec<f64>,
     /// The number (1-based, in the list of elastic modes) of each kept modal coordinate.
@@ -134,7 +134,7 @@ impl ReducedModel {
             .enumerate()
             .filter(|(_, m)| m.frequency_hz <= cutoff_hz)
             .collect();
-        let outputs: Vec<usize> = model.measurement_dofs.iter().flatten().copied().collect();
+        let outputs: Vec<usize> = model.channels.iter().map(|c| c.dof).collect();
         let c_phi: Vec<DVector<f64>> = below
             .iter()
             .map(|(_, m)| &c_full * DVector::from_column_slice(&m.shape))
@@ -274,18 +274,19 @@ impl ReducedModel {
         };
         let basis = BlockBasis::new(&sys)?;
         let vel_row = basis.row(&vel);
-        let mut acc_rows = vec![[0.0; 8]; n];
-        let (mut acc_e, mut acc_b) = ([0.0; 8], [0.0; 8]);
-        for (k, dof) in model.measurement_dofs.iter().flatten().enumerate() {
+        let channels = model.channels.len();
+        let mut acc_rows = vec![0.0; n * channels];
+        let (mut acc_e, mut acc_b) = (vec![0.0; channels], vec![0.0; channels]);
+        for (k, channel) in model.channels.iter().enumerate() {
             let mut row = vec![0.0; n];
             for j in 0..mr {
-                row[m + j] = basis_cols[(*dof, j)];
+                row[m + j] = basis_cols[(channel.dof, j)];
             }
             let o = basis.row(&row);
             acc_e[k] = o.iter().zip(basis.e()).map(|(a, b)| a * b).sum();
             acc_b[k] = o.iter().zip(basis.b()).map(|(a, b)| a * b).sum();
-            for (r, v) in acc_rows.iter_mut().zip(basis.apply_bt(&o)) {
-                r[k] = v;
+            for (i, v) in basis.apply_bt(&o).into_iter().enumerate() {
+                acc_rows[i * channels + k] = v;
             }
         }
         let mut y_s = vec![0.0; n];
@@ -404,24 +405,25 @@ impl ReducedModel {
         }
     }
 
-    /// Housing accelerations at M1…M4 (x, y) of block state `z` (modal deflection `fy`, κ).
-    pub fn accelerations(&self, z: &[f64], fy: f64, kappa: f64) -> [[f64; 2]; 4] {
-        let mut acc = [0.0; 8];
-        for (r, &x) in self.acc_rows.iter().zip(z) {
-            for (a, rk) in acc.iter_mut().zip(r) {
+    /// Number of output channels.
+    pub fn channels(&self) -> usize {
+        self.acc_e.len()
+    }
+
+    /// The output channels (the accelerations of the measurement points, in the model's order)
+    /// of block state `z` (modal deflection `fy`, κ), written into `out`.
+    pub fn accelerations(&self, z: &[f64], fy: f64, kappa: f64, out: &mut [f64]) {
+        let c = self.acc_e.len();
+        out.fill(0.0);
+        for (r, &x) in self.acc_rows.chunks_exact(c).zip(z) {
+            for (a, rk) in out.iter_mut().zip(r) {
                 *a += rk * x;
             }
         }
         let s = kappa * (fy + self.basis.d());
-        for ((a, e), b) in acc.iter_mut().zip(&self.acc_e).zip(&self.acc_b) {
+        for ((a, e), b) in out.iter_mut().zip(&self.acc_e).zip(&self.acc_b) {
             *a += s * e + b;
         }
-        [
-            [acc[0], acc[1]],
-            [acc[2], acc[3]],
-            [acc[4], acc[5]],
-            [acc[6], acc[7]],
-        ]
     }
 
     /// Modal mesh deflection fᵀy of block state `z`.

@@ -22,9 +22,10 @@
 use nalgebra::DVector;
 
 use super::grid::PeriodGrid;
+use super::model::Channel;
 use super::model::GearboxModel;
 use super::modes::Modes;
-use super::newmark::{Newmark, NewmarkParams, SimError, State, StepOutput};
+use super::newmark::{Newmark, NewmarkParams, SimError, State};
 use crate::sim::tvms::MeshStiffnessLookup;
 
 /// The static solution under the load torque at mean mesh stiffness.
@@ -205,6 +206,17 @@ pub enum RunStatus {
     Unstable,
 }
 
+impl RunStatus {
+    /// How reports say it.
+    pub fn text(self) -> &'static str {
+        match self {
+            RunStatus::Converged => "converged",
+            RunStatus::NotConverged => "NOT CONVERGED",
+            RunStatus::Unstable => "UNSTABLE (parametric resonance: the response grows)",
+        }
+    }
+}
+
 /// RMS and peak-to-peak of a signal over the window.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Amplitude {
@@ -296,30 +308,30 @@ impl Acc {
     }
 }
 
-/// One sample of the measured signals: mesh force, teeth apart or not, accelerations at
-/// M1…M4 (x, y).
+/// One sample of the measured signals: mesh force, teeth apart or not, and the value of every
+/// output channel (the accelerations of the measurement points, in the model's order).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Sample {
+pub(crate) struct Sample<'a> {
     pub(crate) force: f64,
     pub(crate) separated: bool,
-    pub(crate) accel: [[f64; 2]; 4],
+    pub(crate) channels: &'a [f64],
 }
 
-/// Running statistics of a measured window: mesh force, the eight housing accelerations, and
-/// the nodes at which the teeth had separated.
-#[derive(Debug, Clone, Copy)]
+/// Running statistics of a measured window: mesh force, every output channel, and the nodes
+/// at which the teeth had separated.
+#[derive(Debug, Clone)]
 pub(crate) struct Window {
     pub(crate) force: Acc,
-    pub(crate) accel: [[Acc; 2]; 4],
+    pub(crate) channels: Vec<Acc>,
     pub(crate) separated: usize,
     pub(crate) steps: usize,
 }
 
 impl Window {
-    pub(crate) fn new() -> Self {
+    pub(crate) fn new(channels: usize) -> Self {
         Self {
             force: Acc::new(),
-            accel: [[Acc::new(); 2]; 4],
+            channels: vec![Acc::new(); channels],
             separated: 0,
             steps: 0,
         }
@@ -327,41 +339,36 @@ impl Window {
 
     /// The sample at a node where the next step starts (the window's start, or a jump).
     #[inline]
-    pub(crate) fn start(&mut self, s: &Sample) {
+    pub(crate) fn start(&mut self, s: &Sample<'_>) {
         self.force.start(s.force);
-        for (w, a) in self.accel.iter_mut().zip(s.accel) {
-            w[0].start(a[0]);
-            w[1].start(a[1]);
+        for (w, &a) in self.channels.iter_mut().zip(s.channels) {
+            w.start(a);
         }
     }
 
     /// A step of `dt` ending with sample `s`.
     #[inline]
-    pub(crate) fn step(&mut self, dt: f64, s: &Sample) {
+    pub(crate) fn step(&mut self, dt: f64, s: &Sample<'_>) {
         self.force.step(dt, s.force);
         self.separated += usize::from(s.separated);
         self.steps += 1;
-        for (w, a) in self.accel.iter_mut().zip(s.accel) {
-            w[0].step(dt, a[0]);
-            w[1].step(dt, a[1]);
+        for (w, &a) in self.channels.iter_mut().zip(s.channels) {
+            w.step(dt, a);
         }
     }
-}
 
-/// The sample of a full-model step output with its state's accelerations.
-#[inline]
-fn full_sample(mdofs: &[[usize; 2]; 4], out: &StepOutput, a: &[f64]) -> Sample {
-    Sample {
-        force: out.force,
-        separated: out.separated,
-        accel: measured(mdofs, a),
+    /// The amplitudes of the channels.
+    pub(crate) fn channel_amplitudes(&self) -> Vec<Amplitude> {
+        self.channels.iter().map(Acc::amplitude).collect()
     }
 }
 
-/// The accelerations at the measurement DOFs of a full-model state.
+/// The channels' values of a full-model state: its accelerations at their DOFs.
 #[inline]
-pub(crate) fn measured(mdofs: &[[usize; 2]; 4], a: &[f64]) -> [[f64; 2]; 4] {
-    mdofs.map(|d| [a[d[0]], a[d[1]]])
+fn measured(channels: &[Channel], a: &[f64], out: &mut [f64]) {
+    for (o, c) in out.iter_mut().zip(channels) {
+        *o = a[c.dof];
+    }
 }
 
 /// The speed a run may have, rpm.
@@ -389,8 +396,8 @@ pub struct History {
     pub stiffness: Vec<f64>,
     /// Mesh force, N.
     pub force: Vec<f64>,
-    /// Housing accelerations at M1…M4, x then y, m/s² (`accel[point][axis][sample]`).
-    pub accel: [[Vec<f64>; 2]; 4],
+    /// The output channels (the model's `channels`, in order), m/s²: `channels[channel][row]`.
+    pub channels: Vec<Vec<f64>>,
 }
 
 impl History {
@@ -428,15 +435,22 @@ impl History {
         Some(values[i] + (values[i + 1] - values[i]) * f)
     }
 
-    /// Appends one sample: time, deflection, stiffness, force, accelerations at M1…M4 (x, y).
-    pub(crate) fn push(&mut self, t: f64, delta: f64, k: f64, force: f64, a: [[f64; 2]; 4]) {
+    /// An empty history of `channels` output channels.
+    pub fn new(channels: usize) -> Self {
+        Self {
+            channels: vec![Vec::new(); channels],
+            ..Self::default()
+        }
+    }
+
+    /// Appends one row: time, deflection, stiffness, force, and the channels' values.
+    pub(crate) fn push(&mut self, t: f64, delta: f64, k: f64, force: f64, channels: &[f64]) {
         self.t.push(t);
         self.delta.push(delta);
         self.stiffness.push(k);
         self.force.push(force);
-        for (h, a) in self.accel.iter_mut().zip(a) {
-            h[0].push(a[0]);
-            h[1].push(a[1]);
+        for (h, &a) in self.channels.iter_mut().zip(channels) {
+            h.push(a);
         }
     }
 }
@@ -476,8 +490,8 @@ pub struct SteadyState {
     pub mean_force: f64,
     /// Dynamic mesh force, N (RMS as a time average over the window).
     pub dmf: Amplitude,
-    /// Housing acceleration at M1…M4, [x, y], m/s².
-    pub accel: [[Amplitude; 2]; 4],
+    /// RMS and P-P of every output channel (the model's `channels`, in order), m/s².
+    pub accel: Vec<Amplitude>,
     /// Time steps in the window that ended with the teeth separated.
     pub separated_steps: usize,
     /// Time steps in the window.
@@ -535,7 +549,7 @@ pub fn steady_state(
 
     let mut nm = Newmark::new(model.system(), grid, settings.newmark)?;
     let mut state: State = nm.initial_state(stat.u.clone())?;
-    let mdofs = model.measurement_dofs;
+    let channels = &model.channels;
 
     let mut prev: Vec<Amplitude> = Vec::new();
     let mut last = None;
@@ -544,8 +558,8 @@ pub fn steady_state(
     let mut history = None;
     let mut growing = 0;
     for b in 0..max_blocks {
-        let mut h = record.then(History::default);
-        let w = measure_block(&mut nm, &mut state, &mdofs, block * steps, h.as_mut())?;
+        let mut h = record.then(|| History::new(channels.len()));
+        let w = measure_block(&mut nm, &mut state, channels, block * steps, h.as_mut())?;
         blocks_run = b + 1;
         let dmf = w.force.amplitude();
         last = Some(SteadyState {
@@ -556,7 +570,7 @@ pub fn steady_state(
             window_periods: block,
             mean_force: w.force.mean(),
             dmf,
-            accel: w.accel.map(|a| a.map(|x| x.amplitude())),
+            accel: w.channel_amplitudes(),
             separated_steps: w.separated,
             window_steps: w.steps,
             floquet: None,
@@ -606,26 +620,38 @@ pub fn steady_state(
 fn measure_block(
     nm: &mut Newmark<'_>,
     state: &mut State,
-    mdofs: &[[usize; 2]; 4],
+    channels: &[Channel],
     steps: usize,
     mut history: Option<&mut History>,
 ) -> Result<Window, SimError> {
-    let mut w = Window::new();
+    let mut w = Window::new(channels.len());
+    let mut values = vec![0.0; channels.len()];
     for i in 0..steps {
         if i == 0 || nm.at_piece_start(state) {
             let out = nm.node_output(state);
-            w.start(&full_sample(mdofs, &out, &state.a));
+            measured(channels, &state.a, &mut values);
+            w.start(&Sample {
+                force: out.force,
+                separated: out.separated,
+                channels: &values,
+            });
             if let Some(h) = history.as_deref_mut() {
-                let a = measured(mdofs, &state.a);
-                h.push(state.t, out.delta, out.stiffness, out.force, a);
+                h.push(state.t, out.delta, out.stiffness, out.force, &values);
             }
         }
         let dt = nm.next_dt(state);
         let out = nm.step(state)?;
-        w.step(dt, &full_sample(mdofs, &out, &state.a));
+        measured(channels, &state.a, &mut values);
+        w.step(
+            dt,
+            &Sample {
+                force: out.force,
+                separated: out.separated,
+                channels: &values,
+            },
+        );
         if let Some(h) = history.as_deref_mut() {
-            let a = measured(mdofs, &state.a);
-            h.push(state.t, out.delta, out.stiffness, out.force, a);
+            h.push(state.t, out.delta, out.stiffness, out.force, &values);
         }
     }
     Ok(w)
@@ -654,9 +680,9 @@ pub fn fixed_time_run(
     for _ in 0..settle_periods * steps {
         nm.step(&mut state)?;
     }
-    let mdofs = model.measurement_dofs;
-    let first = measure_block(&mut nm, &mut state, &mdofs, window * steps, None)?;
-    let second = measure_block(&mut nm, &mut state, &mdofs, window * steps, None)?;
+    let channels = &model.channels;
+    let first = measure_block(&mut nm, &mut state, channels, window * steps, None)?;
+    let second = measure_block(&mut nm, &mut state, channels, window * steps, None)?;
     let (a, b) = (first.force.amplitude(), second.force.amplitude());
     let rel = |x: f64, y: f64| (x - y).abs() <= settings.tolerance * y.abs().max(1e-9);
     let status = if rel(a.rms, b.rms) && rel(a.pp, b.pp) {
@@ -674,7 +700,7 @@ pub fn fixed_time_run(
         window_periods: window,
         mean_force: second.force.mean(),
         dmf: b,
-        accel: second.accel.map(|a| a.map(|x| x.amplitude())),
+        accel: second.channel_amplitudes(),
         separated_steps: second.separated,
         window_steps: second.steps,
         floquet: None,

@@ -1,7 +1,9 @@
-//! The gearbox description, in SI units: shafts, gears, bearings, housing, drive, load, damping.
+//! The gearbox description, in SI units: shafts, gears, bearings, housing, drive, load, damping,
+//! and the points where the housing vibration is measured.
 //!
-//! The reference gearbox of `shared/model/gearbox.md` is [`GearboxSpec::reference`]; every value
-//! is a field a configuration file can change.
+//! The reference gearbox of `docs/gearbox.md` is [`GearboxSpec::reference`]; every value is a
+//! field a study file can change. Ranges are checked where the file is read (`study::fields`);
+//! the model built from a spec checks its structure (parts on nodes, bearings present).
 
 /// A shaft segment: a length of constant cross-section, meshed into equal elements.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -76,6 +78,52 @@ pub enum ContactLaw {
     Nonlinear,
 }
 
+/// What a measurement point is attached to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointOn {
+    /// The pedestal under the bearing at the point's position (with a rigid housing, the
+    /// bearing's journal node).
+    #[default]
+    Pedestal,
+    /// The shaft node at the point's position.
+    Shaft,
+}
+
+/// A point whose accelerations in x and y are outputs (the paper's housing points M1–M4).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeasurementPointSpec {
+    /// Name, as the outputs label it: "M1".
+    pub name: String,
+    /// The shaft: 0 input (pinion), 1 output (gear).
+    pub shaft: usize,
+    /// Position along the shaft, m (a bearing's position for a pedestal point).
+    pub position: f64,
+    /// What it is attached to.
+    pub on: PointOn,
+}
+
+impl MeasurementPointSpec {
+    /// The paper's four housing points: M1 and M2 the pedestals of the input shaft's bearings,
+    /// M3 and M4 those of the output shaft, each pair in the order of position.
+    pub fn paper_points(shafts: &[ShaftSpec; 2]) -> Vec<Self> {
+        let mut out = Vec::new();
+        for (s, shaft) in shafts.iter().enumerate() {
+            let mut positions: Vec<f64> = shaft.bearings.iter().map(|b| b.position).collect();
+            positions.sort_by(f64::total_cmp);
+            for position in positions.into_iter().take(2) {
+                out.push(Self {
+                    name: format!("M{}", out.len() + 1),
+                    shaft: s,
+                    position,
+                    on: PointOn::Pedestal,
+                });
+            }
+        }
+        out
+    }
+}
+
 /// The whole gearbox.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GearboxSpec {
@@ -99,6 +147,8 @@ pub struct GearboxSpec {
     pub rayleigh_frequencies_hz: [f64; 2],
     /// Mesh contact law.
     pub contact: ContactLaw,
+    /// The measurement points (each gives an x and a y acceleration channel).
+    pub measurement_points: Vec<MeasurementPointSpec>,
 }
 
 impl GearboxSpec {
@@ -121,11 +171,13 @@ impl GearboxSpec {
             inertia_position,
             inertia,
         };
+        let shafts = [shaft(0.04, 0.0, 0.01), shaft(0.05, 0.3, 0.1)];
         Self {
             youngs_modulus: 206e9,
             poisson_ratio: 0.3,
             density: 7850.0,
-            shafts: [shaft(0.04, 0.0, 0.01), shaft(0.05, 0.3, 0.1)],
+            measurement_points: MeasurementPointSpec::paper_points(&shafts),
+            shafts,
             housing: Housing::Pedestals {
                 mass: 3.0,
                 stiffness: 1.0e9,

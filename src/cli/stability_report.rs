@@ -3,7 +3,7 @@
 use anyhow::Context;
 use plotters::prelude::*;
 
-use crate::io::plot::{encode_png, ensure_font};
+use crate::output::plot::{encode_png, ensure_font};
 use crate::sim::gearbox::stability::StabilityChart;
 
 /// Every point of every chart: design, speed, ζ_m, largest |μ| (the rigid rotation left out),
@@ -74,7 +74,9 @@ fn color(rate: f64) -> RGBColor {
 }
 
 /// The colour bar beside the map: growth rates from −100 to +100 1/s on the log scale.
-fn colour_bar<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>) -> anyhow::Result<()>
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -93,8 +95,11 @@ where
         };
         let (lo, hi) = RATE_SCALE;
         let rate = sign * (lo.ln() + t * (hi.ln() - lo.ln())).exp();
-        area.draw(&Rectangle::new([(x0, y), (x1, y + 1)], color(rate).filled()))
-            .map_err(err)?;
+        area.draw(&Rectangle::new(
+            [(x0, y), (x1, y + 1)],
+            color(rate).filled(),
+        ))
+        .map_err(err)?;
     }
     let style = ("sans-serif", 13).into_font();
     let label = |y: i32, text: &str| -> anyhow::Result<()> {
@@ -178,9 +183,7 @@ pub fn stability_png(c: &StabilityChart, width: u32, height: u32) -> anyhow::Res
                 })
             }))
             .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-        whole
-            .present()
-            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        whole.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
     encode_png(&rgb, width, height, 3).context("stability map")
 }

@@ -4,10 +4,10 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::io::config::{NamedPair, PaperTable2};
 use crate::sim::iso6336::{iso6336, Iso6336Stiffness};
 use crate::sim::stiffness::StiffnessOptions;
 use crate::sim::tvms::{Tvms, TvmsError};
+use crate::study::{baseline, Design, PaperRole, PaperTable2};
 use crate::units::{n_per_m2_to_n_per_mm_um, n_per_m_to_n_per_mm, percent_difference, rad_to_deg};
 
 /// The mesh stiffness results of one named pair.
@@ -23,12 +23,14 @@ pub struct PairTvms {
     pub face_width: f64,
     /// The paper's values, if any.
     pub paper: Option<PaperTable2>,
+    /// Which of the paper's designs it is, if any.
+    pub role: Option<PaperRole>,
 }
 
 impl PairTvms {
     /// Computes the mesh stiffness of `p`.
     pub fn compute(
-        p: &NamedPair,
+        p: &Design,
         options: &StiffnessOptions,
         samples_per_cycle: usize,
     ) -> Result<Self, TvmsError> {
@@ -38,6 +40,7 @@ impl PairTvms {
             iso: iso6336(&p.pair),
             face_width: p.pair.spec.face_width,
             paper: p.paper,
+            role: p.role,
         })
     }
 }
@@ -275,12 +278,16 @@ pub fn tvms_table(results: &[PairTvms], options: &StiffnessOptions) -> String {
             "diff"
         );
     }
-    let two = results.len() == 2;
-    if two {
+    // Every other design against the baseline (the paper's standard design, else the first).
+    let base = baseline(results, |r| r.role).map_or(0, |b| {
+        results.iter().position(|r| std::ptr::eq(r, b)).unwrap_or(0)
+    });
+    let others: Vec<usize> = (0..results.len()).filter(|&i| i != base).collect();
+    for &i in &others {
         let _ = write!(
             header,
             "   {:>9}{:>9}",
-            format!("{}/{}", short(&results[1].name), short(&results[0].name)),
+            format!("{}/{}", short(&results[i].name), short(&results[base].name)),
             "paper"
         );
     }
@@ -304,9 +311,9 @@ pub fn tvms_table(results: &[PairTvms], options: &StiffnessOptions) -> String {
                 d
             );
         }
-        if two {
-            let ours_change = pct(percent_difference(row.ours[1], row.ours[0]));
-            let paper_change = match (row.paper[0], row.paper[1]) {
+        for &i in &others {
+            let ours_change = pct(percent_difference(row.ours[i], row.ours[base]));
+            let paper_change = match (row.paper[base], row.paper[i]) {
                 (Some(a), Some(b)) => pct(percent_difference(b, a)),
                 _ => "—".into(),
             };

@@ -1,0 +1,312 @@
+//! The command line's arguments, as clap parses them (raw values: the commands check them
+//! against the field table before use).
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::sim::gearbox::SteadyMethod;
+use crate::sim::stiffness::{FoundationUf, RootModel};
+use crate::study::Study;
+
+/// Mesh stiffness and gearbox dynamics of standard and high contact ratio spur gears.
+#[derive(Debug, Parser)]
+#[command(name = "hcr-explorer", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do; without a command the explorer window opens.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    /// Options of the window.
+    #[command(flatten)]
+    pub window: WindowArgs,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Time-varying mesh stiffness of every pair of the study: the paper's Table 2 beside ours.
+    Tvms(TvmsArgs),
+    /// Natural frequencies, mode labels and predicted critical speeds of the gearbox.
+    Modes(ModesArgs),
+    /// One run at one speed to steady state: summary, and the time history as CSV.
+    Run(RunArgs),
+    /// The speed sweep of every pair: the paper's Tables 3–5 beside ours, CSV and PNG plots.
+    Sweep(SweepArgs),
+    /// Parametric stability over speed and mesh damping ratio (Floquet multipliers): CSV and PNG.
+    Stability(StabilityArgs),
+    /// Render the explorer without a window (no X server) to a PNG, once at steady state.
+    Screenshot(ScreenshotArgs),
+}
+
+/// `hcr-explorer screenshot`.
+#[derive(Debug, clap::Args)]
+pub struct ScreenshotArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// The PNG to write.
+    #[arg(long, value_name = "FILE.png")]
+    pub out: PathBuf,
+    /// Width, pixels.
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Height, pixels.
+    #[arg(long, default_value_t = 800)]
+    pub height: u32,
+    /// Pinion speed, rpm.
+    #[arg(long, default_value_t = 3000.0)]
+    pub speed: f64,
+    /// Design: a pair of the study (Standard, HCR).
+    #[arg(long, default_value = "HCR")]
+    pub design: String,
+    /// Leave the speed sweep out (the window runs it at start-up; by default the screenshot
+    /// waits for it too, a few seconds, so that the sweep plot is filled).
+    #[arg(long)]
+    pub no_sweep: bool,
+}
+
+/// Options of the window (no subcommand).
+#[derive(Debug, clap::Args)]
+pub struct WindowArgs {
+    /// Study file (TOML); default: the embedded study with the paper's two pairs.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Draw this many frames after the start-up sweep, print the frame time (median, p95; and
+    /// that of the frames drawn while the sweep ran) and exit.
+    #[arg(long, value_name = "N")]
+    pub bench_frames: Option<usize>,
+}
+
+/// `hcr-explorer modes`.
+#[derive(Debug, clap::Args)]
+pub struct ModesArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Only this pair (default: every pair of the study).
+    #[arg(long)]
+    pub pair: Option<String>,
+    /// List modes up to this frequency, Hz.
+    #[arg(long, default_value_t = 30_000.0)]
+    pub max_freq: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
+    pub format: ReportFormat,
+    /// Write to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// `hcr-explorer run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// The pair to run (a name from the study, e.g. Standard or HCR).
+    #[arg(long)]
+    pub pair: String,
+    /// Pinion speed, rpm.
+    #[arg(long)]
+    pub speed: f64,
+    /// `csv`: the time history of the recorded window; `json`: the measured steady state.
+    #[arg(long, value_enum, default_value_t = RunFormat::Csv)]
+    pub format: RunFormat,
+    /// Write to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// The pairs and the speed range of `sweep` and `stability`.
+#[derive(Debug, clap::Args)]
+pub struct RangeArgs {
+    /// Only these pairs (repeat the option; default: every pair of the study).
+    #[arg(long)]
+    pub pair: Vec<String>,
+    /// Lowest speed, rpm (default: the study's, 1,000).
+    #[arg(long)]
+    pub from: Option<f64>,
+    /// Highest speed, rpm (default: the study's, 15,000).
+    #[arg(long)]
+    pub to: Option<f64>,
+    /// Speed step, rpm (default: the study's, 100).
+    #[arg(long)]
+    pub step: Option<f64>,
+}
+
+/// `hcr-explorer stability`.
+#[derive(Debug, clap::Args)]
+pub struct StabilityArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Pairs and speeds.
+    #[command(flatten)]
+    pub range: RangeArgs,
+    /// Smallest mesh damping ratio ζ_m.
+    #[arg(long, default_value_t = 0.0)]
+    pub zeta_min: f64,
+    /// Largest mesh damping ratio ζ_m.
+    #[arg(long, default_value_t = 0.1)]
+    pub zeta_max: f64,
+    /// Number of damping ratios from zeta-min to zeta-max.
+    #[arg(long, default_value_t = 11)]
+    pub zeta_count: usize,
+    /// Folder for stability.csv and stability_<pair>.png (created if missing).
+    #[arg(long, default_value = ".")]
+    pub out_dir: PathBuf,
+}
+
+/// `hcr-explorer sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Pairs and speeds.
+    #[command(flatten)]
+    pub range: RangeArgs,
+    /// Folder for sweep.csv and the PNG plots (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "sweep-output")]
+    pub out_dir: PathBuf,
+    /// Output format of the report on standard output.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
+    pub format: ReportFormat,
+    /// Do not draw the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+}
+
+/// Formats of the modes and sweep reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReportFormat {
+    /// Aligned text.
+    Table,
+    /// JSON.
+    Json,
+}
+
+/// Formats of `run`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RunFormat {
+    /// Time history.
+    Csv,
+    /// Steady-state summary.
+    Json,
+}
+
+/// Options shared by the commands that read a study.
+#[derive(Debug, clap::Args)]
+pub struct StudyArgs {
+    /// Study file (TOML); default: the embedded study with the paper's two pairs.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Root model of the tooth (overrides the file).
+    #[arg(long, value_enum)]
+    pub root_model: Option<RootModelArg>,
+    /// Where u_f of the fillet foundation is measured to (overrides the file).
+    #[arg(long, value_enum)]
+    pub uf: Option<UfArg>,
+    /// How steady states are found (overrides the file): `periodic`, shooting on the reduced
+    /// model with Floquet stability (default), or `newmark`, time integration of the full model.
+    #[arg(long, value_enum)]
+    pub method: Option<MethodArg>,
+}
+
+/// Steady-state methods on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Periodic solution of the reduced model by shooting, Floquet stability (fast, default).
+    Periodic,
+    /// Newmark integration of the full model until the DMF settles (slow).
+    Newmark,
+}
+
+/// `hcr-explorer tvms`.
+#[derive(Debug, clap::Args)]
+pub struct TvmsArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Output format: an aligned table, JSON statistics, or CSV curves over one mesh cycle.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    pub format: Format,
+    /// Write to this file (whole or not at all) instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// Output formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Aligned text table.
+    Table,
+    /// JSON.
+    Json,
+    /// CSV.
+    Csv,
+}
+
+/// Root models on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub enum RootModelArg {
+    /// Trochoidal fillet generated by the rack (default).
+    Generated,
+    /// The paper's straight neck from r_f to r_b.
+    StraightNeck,
+    /// Clamped where the involute starts.
+    InvoluteClamp,
+}
+
+impl From<RootModelArg> for RootModel {
+    fn from(a: RootModelArg) -> Self {
+        match a {
+            RootModelArg::Generated => RootModel::Generated,
+            RootModelArg::StraightNeck => RootModel::StraightNeck,
+            RootModelArg::InvoluteClamp => RootModel::InvoluteClamp,
+        }
+    }
+}
+
+/// u_f conventions on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+#[value(rename_all = "snake_case")]
+pub enum UfArg {
+    /// To where the line of action crosses the tooth centreline (default).
+    Intersection,
+    /// To the height of the contact point.
+    ContactHeight,
+}
+
+impl From<UfArg> for FoundationUf {
+    fn from(a: UfArg) -> Self {
+        match a {
+            UfArg::Intersection => FoundationUf::Intersection,
+            UfArg::ContactHeight => FoundationUf::ContactHeight,
+        }
+    }
+}
+
+impl StudyArgs {
+    /// Loads the study and applies the overrides.
+    pub fn load(&self) -> anyhow::Result<Study> {
+        let mut study = match &self.config {
+            Some(path) => Study::from_file(path)?,
+            None => Study::embedded_default()?,
+        };
+        if let Some(r) = self.root_model {
+            study.mesh_stiffness.root_model = r.into();
+        }
+        if let Some(u) = self.uf {
+            study.mesh_stiffness.uf = u.into();
+        }
+        if let Some(m) = self.method {
+            study.run_settings.method = match m {
+                MethodArg::Periodic => SteadyMethod::Periodic,
+                MethodArg::Newmark => SteadyMethod::Newmark,
+            };
+        }
+        Ok(study)
+    }
+}

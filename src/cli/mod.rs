@@ -1,0 +1,298 @@
+//! The command line's commands: `tvms`, `modes`, `run`, `sweep`, `stability`, and their
+//! reports. The explorer's window and screenshot are launched by the binary (`src/main.rs`):
+//! the command line and the explorer both stand on the study layer and neither imports the
+//! other.
+//!
+//! Arguments are parsed by clap into raw values ([`args`]), then checked against the field
+//! table ([`crate::study::fields`]) and validated into a study and options ("parse, don't
+//! validate"); every failure is an error naming the value, never a panic.
+
+pub mod args;
+pub mod modes_report;
+pub mod stability_report;
+pub mod sweep_report;
+pub mod tvms_report;
+
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+
+pub use args::{Cli, Command};
+use args::{Format, ReportFormat};
+use args::{ModesArgs, RangeArgs, RunArgs, RunFormat, StabilityArgs, SweepArgs, TvmsArgs};
+
+use crate::output::plot::render_png;
+use crate::output::write::write_atomic;
+use crate::sim::gearbox::{speed_grid, sweep};
+use crate::study::fields::{self, Field};
+use crate::study::{prepare_all, Study};
+use modes_report::{modes_json, modes_table};
+use sweep_report::{
+    history_csv, run_summary, steady_json, sweep_csv, sweep_json, sweep_plots, sweep_table,
+};
+use tvms_report::{tvms_csv, tvms_json, tvms_table, PairTvms};
+
+/// Runs a command (every one but the explorer's window and screenshot).
+pub fn run(command: &Command) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::Tvms(args) => tvms(args),
+        Command::Modes(args) => modes(args),
+        Command::Run(args) => run_one(args),
+        Command::Sweep(args) => sweep_cmd(args),
+        Command::Stability(args) => stability_cmd(args),
+        Command::Screenshot(_) => {
+            anyhow::bail!("the screenshot is rendered by the explorer, not the command line")
+        }
+    }
+}
+
+/// `value` of the command-line option `option` checked against `field` (the message names
+/// the option: "--speed = -5 is outside the allowed range [10, 100000] rpm").
+pub fn check_option(option: &'static str, field: Field, value: f64) -> anyhow::Result<f64> {
+    Ok(field.keyed(option).check(value)?)
+}
+
+fn tvms(args: &TvmsArgs) -> anyhow::Result<ExitCode> {
+    let study = args.study.load()?;
+    let options = study.mesh_stiffness.options();
+    let results = study
+        .designs
+        .iter()
+        .map(|p| {
+            PairTvms::compute(p, &options, study.mesh_stiffness.samples_per_cycle)
+                .with_context(|| format!("pair \"{}\"", p.name))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let text = match args.format {
+        Format::Table => tvms_table(&results, &options),
+        Format::Json => tvms_json(&results, &options),
+        Format::Csv => tvms_csv(&results)?,
+    };
+    emit(&text, args.out.as_ref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Writes `text` to `out` atomically, or to standard output.
+pub fn emit(text: &str, out: Option<&PathBuf>) -> anyhow::Result<()> {
+    match out {
+        Some(path) => {
+            write_atomic(path, text.as_bytes())?;
+            eprintln!("wrote {}", path.display());
+        }
+        None => {
+            let mut stdout = std::io::stdout().lock();
+            // A closed pipe (`| head`) is not an error worth a message.
+            if let Err(e) = stdout.write_all(text.as_bytes()) {
+                if e.kind() != std::io::ErrorKind::BrokenPipe {
+                    return Err(e.into());
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn modes(args: &ModesArgs) -> anyhow::Result<ExitCode> {
+    let study = args.study.load()?;
+    let max_freq = check_option("--max-freq", fields::MAX_FREQUENCY, args.max_freq)?;
+    let names: Vec<String> = args.pair.iter().cloned().collect();
+    let designs = prepare_all(&study, &study.select(&names)?)?;
+    let text = match args.format {
+        ReportFormat::Table => designs
+            .iter()
+            .map(|d| modes_table(d, max_freq))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        ReportFormat::Json => modes_json(&designs, max_freq),
+    };
+    emit(&text, args.out.as_ref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
+    let speed = check_option("--speed", fields::SPEED, args.speed)?;
+    let study = args.study.load()?;
+    let designs = prepare_all(&study, &study.select(std::slice::from_ref(&args.pair))?)?;
+    let d = &designs[0];
+    let settings = &study.run_settings;
+    let reduced = if d.uses_periodic(settings) {
+        Some(d.reduced(settings, speed)?)
+    } else {
+        None
+    };
+    let (ss, history) = d.steady_state(
+        reduced.as_ref(),
+        speed,
+        settings,
+        args.format == RunFormat::Csv,
+    )?;
+    let channels = &d.model.channels;
+    eprint!(
+        "{}",
+        run_summary(&d.name, &ss, d.model.static_mesh_force(), channels)
+    );
+    let text = match (args.format, history) {
+        (RunFormat::Csv, Some(h)) => history_csv(&h, channels)?,
+        _ => serde_json::to_string_pretty(&steady_json(&ss, channels))? + "\n",
+    };
+    emit(&text, args.out.as_ref())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
+    let study = args.study.load()?;
+    let speeds = speed_range(&study, &args.range)?;
+    let designs = prepare_all(&study, &study.select(&args.range.pair)?)?;
+    let total = speeds.len() * designs.len();
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        indicatif::ProgressBar::new(total as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, ~{eta} left",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message("sweep");
+    let started = std::time::Instant::now();
+    let results = sweep(&designs, &speeds, &study.run_settings, &|done, _| {
+        bar.set_position(done as u64)
+    });
+    bar.finish_and_clear();
+    eprintln!(
+        "swept {} speeds × {} designs in {:.1} s",
+        speeds.len(),
+        designs.len(),
+        started.elapsed().as_secs_f64()
+    );
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let csv_path = args.out_dir.join("sweep.csv");
+    write_atomic(&csv_path, sweep_csv(&results, &designs)?.as_bytes())?;
+    eprintln!("wrote {}", csv_path.display());
+    if !args.no_plots {
+        for (name, plot) in sweep_plots(&results, &designs) {
+            let path = args.out_dir.join(name);
+            write_atomic(&path, &render_png(&plot, 1100, 650)?)?;
+            eprintln!("wrote {}", path.display());
+        }
+    }
+    let text = match args.format {
+        ReportFormat::Table => sweep_table(&results, &speeds, &designs, &study),
+        ReportFormat::Json => sweep_json(&results, &designs, &study),
+    };
+    emit(&text, None)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The speeds of `--from`, `--to`, `--step` (or the study's `[sweep]`), checked.
+fn speed_range(study: &Study, r: &RangeArgs) -> anyhow::Result<Vec<f64>> {
+    let from = check_option(
+        "--from",
+        fields::SPEED,
+        r.from.unwrap_or(study.sweep.speed_min_rpm),
+    )?;
+    let to = r.to.unwrap_or(study.sweep.speed_max_rpm);
+    let to = fields::SPEED
+        .keyed("--to")
+        .check_within(to, from, f64::INFINITY)?;
+    let step = check_option(
+        "--step",
+        fields::SPEED_STEP,
+        r.step.unwrap_or(study.sweep.speed_step_rpm),
+    )?;
+    Ok(speed_grid(from, to, step))
+}
+
+fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
+    use crate::sim::gearbox::stability::stability_chart;
+    use stability_report::{stability_csv, stability_png};
+    let study = args.study.load()?;
+    let speeds = speed_range(&study, &args.range)?;
+    if speeds.len() < 2 {
+        anyhow::bail!(
+            "the speed range gives {} speed(s); a map needs at least 2",
+            speeds.len()
+        );
+    }
+    let zeta_min = check_option("--zeta-min", fields::ZETA, args.zeta_min)?;
+    let zeta_max =
+        fields::ZETA
+            .keyed("--zeta-max")
+            .check_within(args.zeta_max, zeta_min, f64::INFINITY)?;
+    let n = check_option("--zeta-count", fields::ZETA_COUNT, args.zeta_count as f64)? as usize;
+    let zetas: Vec<f64> = (0..n)
+        .map(|i| {
+            if n == 1 {
+                zeta_min
+            } else {
+                zeta_min + (zeta_max - zeta_min) * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect();
+    let designs = study.select(&args.range.pair)?;
+    std::fs::create_dir_all(&args.out_dir)
+        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let started = std::time::Instant::now();
+    let mut charts = Vec::new();
+    for p in designs {
+        let t = crate::study::designs::tvms(&study, p)?;
+        let chart = stability_chart(
+            &p.name,
+            &study.gearbox,
+            &p.pair,
+            &t.lookup(),
+            &speeds,
+            &zetas,
+            &study.run_settings,
+            &|done, total| eprint!("\r{}: {done}/{total} damping ratios", p.name),
+        )
+        .with_context(|| format!("stability of pair \"{}\"", p.name))?;
+        eprintln!();
+        let png = args
+            .out_dir
+            .join(format!("stability_{}.png", file_stem(&p.name)));
+        write_atomic(&png, &stability_png(&chart, 1100, 600)?)?;
+        eprintln!("wrote {}", png.display());
+        println!(
+            "{}: {} of {} (speed, ζ_m) points unstable",
+            p.name,
+            chart.unstable_points(),
+            speeds.len() * zetas.len()
+        );
+        charts.push(chart);
+    }
+    let csv_path = args.out_dir.join("stability.csv");
+    write_atomic(&csv_path, stability_csv(&charts)?.as_bytes())?;
+    eprintln!(
+        "wrote {} ({:.1} s)",
+        csv_path.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A design name as a file name part (letters, digits, '-' and '_'; others become '_').
+pub fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The study of `config` (or the embedded default).
+pub fn load_study(config: Option<&Path>) -> anyhow::Result<Study> {
+    Ok(match config {
+        Some(path) => Study::from_file(path)?,
+        None => Study::embedded_default()?,
+    })
+}

@@ -1,0 +1,660 @@
+//! Reports of the dynamics at one speed and over a sweep: a run's summary and time history, the
+//! sweep's tables (the paper's Tables 3–5 beside ours), CSV, JSON and plots.
+//!
+//! Designs are found by their role and name, never by position: the paper's rows go beside the
+//! design that stands for that paper design, and reductions are against the baseline (the
+//! paper's standard design, else the first). Output channels (the measurement points'
+//! accelerations) come from the model: every column, key and label is made from its list.
+
+use std::fmt::Write as _;
+
+use crate::output::plot::{LinePlot, Series};
+use crate::sim::gearbox::{Channel, DesignSweep, History, PreparedDesign, RunStatus, SteadyState};
+use crate::study::designs::critical_speeds;
+use crate::study::paper::{PaperTable, Quantity, TABLES};
+use crate::study::{PaperRole, Study};
+use crate::units::{m_to_mm, percent_difference};
+
+use super::modes_report::pct;
+
+/// A one-paragraph summary of a run (`channels`: the model's output channels).
+pub fn run_summary(
+    design: &str,
+    s: &SteadyState,
+    static_force: f64,
+    channels: &[Channel],
+) -> String {
+    let mut out = String::new();
+    match &s.floquet {
+        Some(f) => {
+            let _ = writeln!(
+                out,
+                "{design} at {:.0} rpm: {}; periodic steady state by shooting ({} steps per mesh \
+                 period)",
+                s.speed_rpm,
+                s.status.text(),
+                s.steps_per_period,
+            );
+            let _ = writeln!(
+                out,
+                "  largest Floquet multiplier |μ| = {:.6} ({}), growth rate {:+.2} 1/s{}",
+                f.max_multiplier,
+                f.mode,
+                f.growth_rate_per_s,
+                if f.max_multiplier > 1.0 {
+                    ": no steady state exists, the numbers below describe an orbit the system leaves"
+                } else {
+                    ""
+                }
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "{design} at {:.0} rpm: {} after {} mesh periods of Newmark ({} steps per \
+                 period); window {} periods",
+                s.speed_rpm,
+                s.status.text(),
+                s.periods,
+                s.steps_per_period,
+                s.window_periods
+            );
+        }
+    }
+    let _ = writeln!(
+        out,
+        "  mean mesh force {:.1} N (static {:.1} N); DMF RMS {:.1} N, P-P {:.1} N",
+        s.mean_force, static_force, s.dmf.rms, s.dmf.pp
+    );
+    for (c, a) in channels.iter().zip(&s.accel) {
+        let _ = writeln!(
+            out,
+            "  {}: RMS {:.3} P-P {:.3} {}",
+            c.label(),
+            a.rms,
+            a.pp,
+            Channel::UNIT
+        );
+    }
+    if s.separated_steps > 0 {
+        let _ = writeln!(
+            out,
+            "  tooth separation (F_m < 0) in {} of {} steps of the window: the linear result is not physical there",
+            s.separated_steps, s.window_steps
+        );
+    }
+    out
+}
+
+/// The column of a channel in CSV files: `m1_x_m_s2`.
+fn channel_column(c: &Channel, suffix: &str) -> String {
+    format!("{}{suffix}_m_s2", c.key())
+}
+
+/// The time history of a run's window as CSV, units in the header.
+pub fn history_csv(h: &History, channels: &[Channel]) -> Result<String, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec![
+        "t_s".to_string(),
+        "delta_um".into(),
+        "k_n_per_m".into(),
+        "mesh_force_n".into(),
+        "dmf_n".into(),
+    ];
+    header.extend(channels.iter().map(|c| channel_column(c, "")));
+    w.write_record(&header)?;
+    // DMF about the time mean (the rows are not equally spaced: two share each jump's time).
+    let mean = h.mean_force();
+    for i in 0..h.t.len() {
+        let mut rec = vec![
+            format!("{:.12e}", h.t[i]),
+            format!("{:.6}", m_to_mm(h.delta[i]) * 1e3),
+            format!("{:.1}", h.stiffness[i]),
+            format!("{:.3}", h.force[i]),
+            format!("{:.3}", h.force[i] - mean),
+        ];
+        rec.extend(h.channels.iter().map(|c| format!("{:.5}", c[i])));
+        w.write_record(&rec)?;
+    }
+    finish(w)
+}
+
+fn finish(w: csv::Writer<Vec<u8>>) -> Result<String, csv::Error> {
+    let bytes = w
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))?;
+    Ok(String::from_utf8_lossy(&bytes).into_owned())
+}
+
+/// A steady state as JSON, its channels keyed by name (`"m1_x": {"rms", "pp"}`).
+pub fn steady_json(s: &SteadyState, channels: &[Channel]) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).unwrap_or_default();
+    let accel: serde_json::Map<String, serde_json::Value> = channels
+        .iter()
+        .zip(&s.accel)
+        .map(|(c, a)| (c.key(), serde_json::json!({ "rms": a.rms, "pp": a.pp })))
+        .collect();
+    if let Some(o) = v.as_object_mut() {
+        o.insert("accel".into(), serde_json::Value::Object(accel));
+        o.insert("accel_unit".into(), serde_json::json!(Channel::UNIT));
+    }
+    v
+}
+
+/// One design of a sweep with what the reports need of it.
+struct Row<'a> {
+    sweep: &'a DesignSweep,
+    design: &'a PreparedDesign,
+    role: Option<PaperRole>,
+}
+
+impl Row<'_> {
+    fn at(&self, speeds: &[f64], rpm: f64) -> Option<&SteadyState> {
+        let i = speeds.iter().position(|s| (s - rpm).abs() < 1e-6)?;
+        self.sweep.points.get(i)?.as_ref().ok()
+    }
+
+    fn label(&self) -> String {
+        match self.role {
+            Some(r) if !r.name().eq_ignore_ascii_case(&self.sweep.name) => {
+                format!("{} (paper: {})", self.sweep.name, r.name())
+            }
+            _ => self.sweep.name.clone(),
+        }
+    }
+}
+
+fn rows<'a>(
+    sweeps: &'a [DesignSweep],
+    designs: &'a [PreparedDesign],
+    study: &Study,
+) -> Vec<Row<'a>> {
+    sweeps
+        .iter()
+        .zip(designs)
+        .map(|(sweep, design)| Row {
+            sweep,
+            design,
+            role: study.design(&sweep.name).and_then(|d| d.role),
+        })
+        .collect()
+}
+
+/// Reads (RMS, P-P) of one quantity off a steady state.
+type Reading = Box<dyn Fn(&SteadyState) -> (f64, f64)>;
+
+/// How a table reads our value: the DMF, or a channel of the model.
+fn measure(q: Quantity, channels: &[Channel]) -> Option<Reading> {
+    match q {
+        Quantity::Dmf => Some(Box::new(|s: &SteadyState| (s.dmf.rms, s.dmf.pp))),
+        Quantity::Acceleration { point, axis } => {
+            let i = channels
+                .iter()
+                .position(|c| c.point.eq_ignore_ascii_case(point) && c.axis == axis)?;
+            Some(Box::new(move |s: &SteadyState| {
+                s.accel
+                    .get(i)
+                    .map_or((f64::NAN, f64::NAN), |a| (a.rms, a.pp))
+            }))
+        }
+    }
+}
+
+fn value_cell(s: Option<&SteadyState>, v: f64, decimals: usize) -> String {
+    match s {
+        Some(s) if s.status == RunStatus::Converged => format!("{v:.decimals$}"),
+        Some(s) if s.status == RunStatus::Unstable => "unstable".into(),
+        Some(_) => "n.c.".into(),
+        None => "—".into(),
+    }
+}
+
+/// One of the paper's tables with ours beside it: a line per design at each of its speeds.
+fn paper_table(out: &mut String, t: &PaperTable, rows: &[Row<'_>], speeds: &[f64]) {
+    let Some(channels) = rows.first().map(|r| &r.design.model.channels) else {
+        return;
+    };
+    let Some(f) = measure(t.quantity, channels) else {
+        let _ = writeln!(
+            out,
+            "{}: the gearbox has no such measurement channel\n",
+            t.title
+        );
+        return;
+    };
+    let base = crate::study::baseline(rows, |r| r.role);
+    let d = t.decimals;
+    let unit = t.unit;
+    let _ = writeln!(out, "{}", t.title);
+    let _ = writeln!(
+        out,
+        "{:>7}  {:<18} {:>10} {:>10} {:>9} {:>9}   {:>10} {:>10} {:>9} {:>9}",
+        "rpm",
+        "system",
+        &format!("RMS ({unit})"),
+        "paper",
+        "reduct.",
+        "paper",
+        &format!("P-P ({unit})"),
+        "paper",
+        "reduct.",
+        "paper"
+    );
+    for rpm in t.speeds() {
+        if rows.iter().all(|r| r.at(speeds, rpm).is_none()) {
+            let _ = writeln!(out, "{rpm:>7.0}  (not in this sweep)");
+            continue;
+        }
+        let base_ours = base
+            .and_then(|b| b.at(speeds, rpm))
+            .filter(|s| s.status == RunStatus::Converged)
+            .map(&f);
+        for (k, r) in rows.iter().enumerate() {
+            let s = r.at(speeds, rpm);
+            let (rms, pp) = s.map_or((f64::NAN, f64::NAN), &f);
+            let paper = r.role.and_then(|role| t.value(role, rpm));
+            let is_base = base.is_some_and(|b| std::ptr::eq(b, r));
+            let ours_reduction = |v: f64, b: f64| {
+                if is_base || s.is_none_or(|s| s.status != RunStatus::Converged) {
+                    String::new()
+                } else {
+                    format!("{:+.1}%", -percent_difference(v, b))
+                }
+            };
+            let (red_rms, red_pp) = match base_ours {
+                Some((b_rms, b_pp)) => (ours_reduction(rms, b_rms), ours_reduction(pp, b_pp)),
+                None => (String::new(), String::new()),
+            };
+            let paper_reduction = match (r.role, t.reduction(rpm)) {
+                (Some(PaperRole::Hcr), Some((a, b))) if !is_base => {
+                    (format!("{:.1}%", 100.0 * a), format!("{:.1}%", 100.0 * b))
+                }
+                _ => (String::new(), String::new()),
+            };
+            let _ = writeln!(
+                out,
+                "{:>7}  {:<18} {:>10} {:>10} {:>9} {:>9}   {:>10} {:>10} {:>9} {:>9}",
+                if k == 0 {
+                    format!("{rpm:.0}")
+                } else {
+                    String::new()
+                },
+                r.label(),
+                value_cell(s, rms, d),
+                paper.map_or("—".into(), |p| format!("{:.d$}", p.0)),
+                red_rms,
+                paper_reduction.0,
+                value_cell(s, pp, d),
+                paper.map_or("—".into(), |p| format!("{:.d$}", p.1)),
+                red_pp,
+                paper_reduction.1
+            );
+        }
+    }
+    let _ = writeln!(out);
+}
+
+/// The sweep report: the paper's Tables 3–5 with ours, how often each design is lower than the
+/// baseline, and each design's largest peaks and unstable speeds.
+pub fn sweep_table(
+    sweeps: &[DesignSweep],
+    speeds: &[f64],
+    designs: &[PreparedDesign],
+    study: &Study,
+) -> String {
+    let rows = rows(sweeps, designs, study);
+    let base = crate::study::baseline(&rows, |r| r.role);
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Speed sweep {:.0}–{:.0} rpm, {} speeds, designs: {}.{}",
+        speeds.first().copied().unwrap_or(0.0),
+        speeds.last().copied().unwrap_or(0.0),
+        speeds.len(),
+        rows.iter().map(Row::label).collect::<Vec<_>>().join(", "),
+        match base {
+            Some(b) if rows.len() > 1 =>
+                format!(" Reduction = ({0} − design) / {0}.", b.sweep.name),
+            _ => String::new(),
+        }
+    );
+    let _ = writeln!(
+        out,
+        "Our gearbox is the reference gearbox of docs/gearbox.md, not the paper's: compare trends, not digits."
+    );
+    let periodic = sweeps
+        .iter()
+        .flat_map(|s| &s.points)
+        .any(|p| p.as_ref().is_ok_and(|p| p.floquet.is_some()));
+    let _ = writeln!(
+        out,
+        "{}\n",
+        if periodic {
+            "Each point: the periodic steady state of the reduced model by shooting; stability from its Floquet multipliers."
+        } else {
+            "Each point: Newmark time integration of the full model until the DMF settled."
+        }
+    );
+    if rows.iter().any(|r| r.role.is_some()) {
+        for t in &TABLES {
+            paper_table(&mut out, t, &rows, speeds);
+        }
+    }
+    if let Some(b) = base {
+        for r in rows.iter().filter(|r| !std::ptr::eq(*r, b)) {
+            let mut lower = 0;
+            let mut both = 0;
+            for (p, q) in b.sweep.points.iter().zip(&r.sweep.points) {
+                if let (Ok(p), Ok(q)) = (p, q) {
+                    if p.status == RunStatus::Converged && q.status == RunStatus::Converged {
+                        both += 1;
+                        lower += usize::from(q.dmf.rms < p.dmf.rms);
+                    }
+                }
+            }
+            let _ = writeln!(
+                out,
+                "{} has a lower DMF RMS than {} at {lower} of {both} speeds where both converged.\n",
+                r.sweep.name, b.sweep.name
+            );
+        }
+    }
+    for r in &rows {
+        peaks_and_bands(&mut out, r);
+    }
+    out
+}
+
+/// A design's five largest DMF peaks with the nearest critical speed, and its unstable speeds.
+fn peaks_and_bands(out: &mut String, r: &Row<'_>) {
+    let mut peaks: Vec<&SteadyState> = r
+        .sweep
+        .points
+        .iter()
+        .filter_map(|p| p.as_ref().ok())
+        .filter(|p| p.status == RunStatus::Converged)
+        .collect();
+    peaks.sort_by(|x, y| y.dmf.rms.total_cmp(&x.dmf.rms));
+    let crit = critical_speeds(r.design);
+    let _ = writeln!(out, "{}: the largest DMF RMS peaks", r.sweep.name);
+    for p in peaks.iter().take(5) {
+        let near = crit.iter().min_by(|x, y| {
+            (x.speed_rpm - p.speed_rpm)
+                .abs()
+                .total_cmp(&(y.speed_rpm - p.speed_rpm).abs())
+        });
+        let why = near.map_or(String::new(), |c| {
+            format!(
+                "   nearest critical speed {:.0} rpm: harmonic {} × mode {} ({:.0} Hz, {} mesh strain)",
+                c.speed_rpm, c.harmonic, c.mode, c.frequency_hz, pct(c.mesh_strain)
+            )
+        });
+        let sep = if p.separated_steps > 0 {
+            "  [teeth separate: the linear result is not physical]"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            out,
+            "  {:>7.0} rpm  DMF RMS {:>9.1} N  P-P {:>9.1} N{why}{sep}",
+            p.speed_rpm, p.dmf.rms, p.dmf.pp
+        );
+    }
+    let with_status = |status: RunStatus| -> Vec<f64> {
+        r.sweep
+            .points
+            .iter()
+            .filter_map(|p| p.as_ref().ok())
+            .filter(|p| p.status == status)
+            .map(|p| p.speed_rpm)
+            .collect()
+    };
+    let unstable = with_status(RunStatus::Unstable);
+    let nc = with_status(RunStatus::NotConverged).len();
+    let failed = r.sweep.points.iter().filter(|p| p.is_err()).count();
+    if !unstable.is_empty() {
+        let _ = writeln!(
+            out,
+            "  unstable (Floquet multiplier > 1 or growing response, no steady state): {}",
+            ranges(&unstable)
+        );
+    }
+    if nc > 0 {
+        let _ = writeln!(
+            out,
+            "  not converged within the time limit at {nc} speed(s)"
+        );
+    }
+    if failed > 0 {
+        let _ = writeln!(out, "  failed at {failed} speed(s)");
+    }
+    let _ = writeln!(out);
+}
+
+/// Compresses a sorted list of speeds into "a–b, c" ranges (grid step inferred).
+fn ranges(speeds: &[f64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let step = speeds
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    let mut start = speeds[0];
+    let mut prev = speeds[0];
+    for &s in &speeds[1..] {
+        if s - prev > step * 1.5 {
+            parts.push(if start == prev {
+                format!("{start:.0}")
+            } else {
+                format!("{start:.0}–{prev:.0}")
+            });
+            start = s;
+        }
+        prev = s;
+    }
+    parts.push(if start == prev {
+        format!("{start:.0} rpm")
+    } else {
+        format!("{start:.0}–{prev:.0} rpm")
+    });
+    parts.join(", ")
+}
+
+/// Every speed and output of a sweep as CSV, units in the header (the channel columns from the
+/// designs' model).
+pub fn sweep_csv(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Result<String, csv::Error> {
+    let channels: &[Channel] = designs.first().map_or(&[], |d| &d.model.channels);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = [
+        "design",
+        "speed_rpm",
+        "status",
+        "periods",
+        "steps_per_period",
+        "mean_force_n",
+        "dmf_rms_n",
+        "dmf_pp_n",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for c in channels {
+        header.push(channel_column(c, "_rms"));
+        header.push(channel_column(c, "_pp"));
+    }
+    header.extend(
+        [
+            "separated_steps",
+            "window_steps",
+            "max_floquet_multiplier",
+            "floquet_growth_rate_1_s",
+            "floquet_mode",
+            "error",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header)?;
+    for s in sweeps {
+        for p in &s.points {
+            let mut rec: Vec<String> = vec![s.name.clone()];
+            match p {
+                Ok(p) => {
+                    rec.extend([
+                        format!("{:.1}", p.speed_rpm),
+                        format!("{:?}", p.status).to_lowercase(),
+                        p.periods.to_string(),
+                        p.steps_per_period.to_string(),
+                        format!("{:.3}", p.mean_force),
+                        format!("{:.4}", p.dmf.rms),
+                        format!("{:.4}", p.dmf.pp),
+                    ]);
+                    for a in &p.accel {
+                        rec.push(format!("{:.5}", a.rms));
+                        rec.push(format!("{:.5}", a.pp));
+                    }
+                    rec.push(p.separated_steps.to_string());
+                    rec.push(p.window_steps.to_string());
+                    match &p.floquet {
+                        Some(f) => rec.extend([
+                            format!("{:.8}", f.max_multiplier),
+                            format!("{:.5}", f.growth_rate_per_s),
+                            f.mode.clone(),
+                        ]),
+                        None => rec.extend([String::new(), String::new(), String::new()]),
+                    }
+                    rec.push(String::new());
+                }
+                Err(e) => {
+                    rec.extend(std::iter::repeat_n(String::new(), header.len() - 2));
+                    rec.push(e.to_string());
+                }
+            }
+            w.write_record(&rec)?;
+        }
+    }
+    finish(w)
+}
+
+/// JSON of a sweep: a list of designs, each with its critical speeds and its points.
+pub fn sweep_json(sweeps: &[DesignSweep], designs: &[PreparedDesign], study: &Study) -> String {
+    let doc: Vec<serde_json::Value> = sweeps
+        .iter()
+        .zip(designs)
+        .map(|(s, d)| {
+            serde_json::json!({
+                "name": s.name,
+                "paper_design": study.design(&s.name).and_then(|x| x.role),
+                "critical_speeds": critical_speeds(d),
+                "points": s
+                    .points
+                    .iter()
+                    .map(|p| match p {
+                        Ok(p) => steady_json(p, &d.model.channels),
+                        Err(e) => serde_json::json!({ "error": e.to_string() }),
+                    })
+                    .collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n"
+}
+
+/// The sweep plots: DMF RMS and P-P, and the RMS of the channels the paper's tables report
+/// (M1 x, M4 y) where the gearbox has them: (file name, plot).
+pub fn sweep_plots(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Vec<(String, LinePlot)> {
+    let colors = [(200, 60, 40), (30, 100, 200), (40, 150, 60), (150, 60, 160)];
+    let series = |f: &dyn Fn(&SteadyState) -> f64| -> Vec<Series> {
+        sweeps
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Series {
+                name: s.name.clone(),
+                points: s
+                    .points
+                    .iter()
+                    .filter_map(|p| p.as_ref().ok())
+                    .map(|p| {
+                        (
+                            p.speed_rpm,
+                            (p.status == RunStatus::Converged).then(|| f(p)),
+                        )
+                    })
+                    .collect(),
+                color: colors[i % colors.len()],
+            })
+            .collect()
+    };
+    // Critical speeds of the first-harmonic and higher, from every design (labelled).
+    let mut markers = Vec::new();
+    for d in designs {
+        for c in critical_speeds(d)
+            .into_iter()
+            .filter(|c| c.mesh_strain >= 0.2)
+        {
+            markers.push((
+                c.speed_rpm,
+                format!("{}×{:.0}Hz", c.harmonic, c.frequency_hz),
+            ));
+        }
+    }
+    markers.sort_by(|a, b| a.0.total_cmp(&b.0));
+    markers.dedup_by(|a, b| (a.0 - b.0).abs() < 150.0);
+    let mut shaded = Vec::new();
+    for s in sweeps {
+        for p in s.points.iter().filter_map(|p| p.as_ref().ok()) {
+            if p.status == RunStatus::Unstable {
+                shaded.push((p.speed_rpm - 50.0, p.speed_rpm + 50.0));
+            }
+        }
+    }
+    let plot = |title: String, y: &str, f: &dyn Fn(&SteadyState) -> f64| LinePlot {
+        title,
+        x_label: "pinion speed (rpm)".into(),
+        y_label: y.to_string(),
+        series: series(f),
+        markers: markers.clone(),
+        shaded: shaded.clone(),
+        log_y: true,
+    };
+    let mut out = vec![
+        (
+            "dmf_rms.png".to_string(),
+            plot(
+                "Dynamic mesh force, RMS (grey: critical speeds, red: unstable)".into(),
+                "DMF RMS (N)",
+                &|s| s.dmf.rms,
+            ),
+        ),
+        (
+            "dmf_pp.png".to_string(),
+            plot(
+                "Dynamic mesh force, peak-to-peak".into(),
+                "DMF P-P (N)",
+                &|s| s.dmf.pp,
+            ),
+        ),
+    ];
+    let channels: &[Channel] = designs.first().map_or(&[], |d| &d.model.channels);
+    for t in &TABLES {
+        if let Quantity::Acceleration { point, axis } = t.quantity {
+            if let Some(i) = channels
+                .iter()
+                .position(|c| c.point.eq_ignore_ascii_case(point) && c.axis == axis)
+            {
+                let c = &channels[i];
+                out.push((
+                    format!("{}{}_rms.png", c.point.to_lowercase(), c.axis.name()),
+                    plot(
+                        format!(
+                            "Housing acceleration at {}, {} direction, RMS",
+                            c.point,
+                            c.axis.name()
+                        ),
+                        "acceleration RMS (m/s²)",
+                        &move |s| s.accel.get(i).map_or(f64::NAN, |a| a.rms),
+                    ),
+                ));
+            }
+        }
+    }
+    out
+}

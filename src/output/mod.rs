@@ -1,0 +1,5 @@
+//! Files the program writes: each whole or not at all ([`write`]), PNG images and line plots
+//! ([`plot`]).
+
+pub mod plot;
+pub mod write;

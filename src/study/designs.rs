@@ -1,0 +1,101 @@
+//! Designs prepared for the dynamics: the mesh stiffness of the pair, the gearbox model that
+//! carries it, its modes and static state; and the critical speeds the reports mark.
+
+use super::{Design, Study};
+use crate::sim::gearbox::{CriticalSpeed, GearboxModel, ModelError, PreparedDesign, SimError};
+use crate::sim::tvms::{Tvms, TvmsError};
+
+/// Why a design could not be prepared.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    /// Its mesh stiffness.
+    #[error("pair \"{design}\": {source}")]
+    Tvms {
+        /// The design.
+        design: String,
+        /// Why.
+        source: TvmsError,
+    },
+    /// Its gearbox model.
+    #[error("gearbox with pair \"{design}\": {source}")]
+    Model {
+        /// The design.
+        design: String,
+        /// Why.
+        source: ModelError,
+    },
+    /// Its modes or static state.
+    #[error("pair \"{design}\": {source}")]
+    Sim {
+        /// The design.
+        design: String,
+        /// Why.
+        source: SimError,
+    },
+}
+
+/// The speed range in which the reports list critical speeds, rpm.
+pub const CRITICAL_RANGE_RPM: (f64, f64) = (1000.0, 15000.0);
+/// A mode counts for the critical-speed tables when at least this share of its strain energy is
+/// in the mesh.
+pub const CRITICAL_MESH_SHARE: f64 = 0.05;
+
+/// The critical speeds of a design in [`CRITICAL_RANGE_RPM`] (mesh harmonics 1–3).
+pub fn critical_speeds(d: &PreparedDesign) -> Vec<CriticalSpeed> {
+    d.modes.critical_speeds(
+        d.model.teeth[0],
+        CRITICAL_RANGE_RPM.0,
+        CRITICAL_RANGE_RPM.1,
+        3,
+        CRITICAL_MESH_SHARE,
+    )
+}
+
+/// The mesh stiffness of `design` under the study's options.
+pub fn tvms(study: &Study, design: &Design) -> Result<Tvms, DesignError> {
+    Tvms::compute(
+        &design.pair,
+        &study.mesh_stiffness.options(),
+        study.mesh_stiffness.samples_per_cycle,
+    )
+    .map_err(|source| DesignError::Tvms {
+        design: design.name.clone(),
+        source,
+    })
+}
+
+/// `design` in the study's gearbox, with its modes and static state.
+pub fn prepare(study: &Study, design: &Design) -> Result<PreparedDesign, DesignError> {
+    let t = tvms(study, design)?;
+    let model = GearboxModel::new(&study.gearbox, &design.pair, t.lookup()).map_err(|source| {
+        DesignError::Model {
+            design: design.name.clone(),
+            source,
+        }
+    })?;
+    PreparedDesign::new(&design.name, model).map_err(|source| DesignError::Sim {
+        design: design.name.clone(),
+        source,
+    })
+}
+
+/// Why designs asked for by name could not be prepared.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PrepareError {
+    /// A name the study does not have.
+    #[error(transparent)]
+    Unknown(#[from] super::UnknownDesign),
+    /// A design that fails.
+    #[error(transparent)]
+    Design(#[from] DesignError),
+}
+
+/// The designs called `names` (every design when empty), prepared.
+pub fn prepare_named(study: &Study, names: &[String]) -> Result<Vec<PreparedDesign>, PrepareError> {
+    Ok(prepare_all(study, &study.select(names)?)?)
+}
+
+/// Every design of `designs`, prepared.
+pub fn prepare_all(study: &Study, designs: &[&Design]) -> Result<Vec<PreparedDesign>, DesignError> {
+    designs.iter().map(|d| prepare(study, d)).collect()
+}
