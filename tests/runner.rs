@@ -140,8 +140,9 @@ fn a_failing_configuration_yields_a_failed_event_and_the_thread_lives_on() {
         panic!("no Failed event")
     };
     assert_eq!(run_id, 1);
+    let error = error.to_string();
     assert!(
-        error.contains("speed = -5") && error.contains("[10, 100000]"),
+        error.contains("speed_rpm = -5") && error.contains("[10, 100000]"),
         "{error}"
     );
     let mut bad = config(3000.0);
@@ -154,6 +155,11 @@ fn a_failing_configuration_yields_a_failed_event_and_the_thread_lives_on() {
         panic!("no Failed event")
     };
     assert_eq!(run_id, 2);
+    assert!(
+        matches!(error, hcr_explorer::runner::RunError::Model(_)),
+        "{error:?}"
+    );
+    let error = error.to_string();
     assert!(error.contains("gear") && error.contains("151"), "{error}");
     // A good configuration still runs.
     h.configure(config(3000.0));

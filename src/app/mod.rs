@@ -576,6 +576,14 @@ impl App {
                 Event::SweepFinished { sweep_id, .. } if sweep_id == self.sweep.id => {
                     self.sweep.running = false
                 }
+                Event::SweepFailed { sweep_id, error } => {
+                    if sweep_id == self.sweep.id {
+                        self.sweep.running = false;
+                        self.sweep.error = Some(error.to_string());
+                    } else if Some(sweep_id) == self.compare.sweep_id {
+                        self.live.error = Some(error.to_string());
+                    }
+                }
                 Event::Panicked { message } => {
                     self.live.error = Some(format!(
                         "the simulation thread stopped: {message}. Press \"Restart simulation\"."

@@ -30,6 +30,31 @@ use crate::sim::stiffness::StiffnessOptions;
 /// Identifies one run: every configuration change starts a new one.
 pub type RunId = u64;
 
+/// Why a run, or a point of a sweep, failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// The speed is outside its range.
+    #[error(transparent)]
+    Speed(#[from] crate::study::RangeError),
+    /// The mesh stiffness of the pair.
+    #[error(transparent)]
+    Tvms(#[from] crate::sim::tvms::TvmsError),
+    /// The gearbox model.
+    #[error(transparent)]
+    Model(#[from] crate::sim::gearbox::ModelError),
+    /// The dynamics.
+    #[error(transparent)]
+    Sim(#[from] crate::sim::gearbox::SimError),
+    /// A worker thread could not start.
+    #[error("cannot start the {what} thread: {message}")]
+    Thread {
+        /// Which thread.
+        what: &'static str,
+        /// The system's account.
+        message: String,
+    },
+}
+
 /// One design in one gearbox at one speed: what the sim thread runs.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
@@ -181,7 +206,7 @@ pub struct SweepPoint {
     /// Speed, rpm.
     pub speed_rpm: f64,
     /// The result or the error.
-    pub result: Result<SteadyState, String>,
+    pub result: Result<SteadyState, RunError>,
 }
 
 /// Events from the sim thread.
@@ -234,7 +259,14 @@ pub enum Event {
         /// Run.
         run_id: RunId,
         /// What went wrong.
-        error: String,
+        error: RunError,
+    },
+    /// A sweep could not start.
+    SweepFailed {
+        /// Sweep number.
+        sweep_id: u64,
+        /// Why.
+        error: RunError,
     },
     /// The sim thread panicked; restart it from the UI.
     Panicked {

@@ -9,12 +9,14 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
 use rayon::prelude::*;
 
+use super::RunError;
 use super::{
     Command, Event, Frame, RunConfig, RunId, RunInfo, SampleBatch, Shared, SweepLane, SweepPoint,
     SweepRequest,
 };
 use crate::sim::gearbox::{
-    Dof, GearboxModel, Newmark, NodeId, PreparedDesign, ReducedModels, ShaftId, SimError, State,
+    sweep, Dof, GearboxModel, Newmark, NodeId, PreparedDesign, RunSettings, ShaftId, SimError,
+    State, SteadyState, SweepObserver,
 };
 use crate::sim::tvms::Tvms;
 use crate::units::rpm_to_rad_s;
@@ -89,7 +91,7 @@ fn fail(
     shared: &Shared,
     waker: &(dyn Fn() + Send + Sync),
     run_id: RunId,
-    error: String,
+    error: RunError,
 ) {
     send(tx, shared, Event::Failed { run_id, error });
     waker();
@@ -136,18 +138,11 @@ fn take_config(shared: &Shared) -> Option<RunConfig> {
 }
 
 /// Builds the model, modes and static state of a configuration.
-pub(crate) fn build(config: &RunConfig) -> Result<(PreparedDesign, Tvms), String> {
-    if !(config.speed_rpm.is_finite() && (10.0..=100_000.0).contains(&config.speed_rpm)) {
-        return Err(format!(
-            "speed = {} rpm is outside the allowed range [10, 100000] rpm",
-            config.speed_rpm
-        ));
-    }
-    let tvms = Tvms::compute(&config.pair, &config.stiffness, config.samples_per_cycle)
-        .map_err(|e| e.to_string())?;
-    let model = GearboxModel::new(&config.gearbox, &config.pair, tvms.lookup())
-        .map_err(|e| e.to_string())?;
-    let design = PreparedDesign::new(&config.name, model).map_err(|e| e.to_string())?;
+pub(crate) fn build(config: &RunConfig) -> Result<(PreparedDesign, Tvms), RunError> {
+    crate::study::fields::SPEED.check(config.speed_rpm)?;
+    let tvms = Tvms::compute(&config.pair, &config.stiffness, config.samples_per_cycle)?;
+    let model = GearboxModel::new(&config.gearbox, &config.pair, tvms.lookup())?;
+    let design = PreparedDesign::new(&config.name, model)?;
     Ok((design, tvms))
 }
 
@@ -256,17 +251,18 @@ fn live(
     let mut nm = match Newmark::new(d.model.system(), grid, config.settings.newmark) {
         Ok(nm) => nm,
         Err(e) => {
-            fail(tx, shared, waker, run_id, e.to_string());
+            fail(tx, shared, waker, run_id, e.into());
             return Flow::Continue;
         }
     };
     let mut state = match nm.initial_state(d.static_state.u.clone()) {
         Ok(s) => s,
         Err(e) => {
-            fail(tx, shared, waker, run_id, e.to_string());
+            fail(tx, shared, waker, run_id, e.into());
             return Flow::Continue;
         }
     };
+    let mut last_force = nm.mesh_output(&state).force;
     let started = Instant::now();
     let mut stats_started = false;
     let mut last = Instant::now();
@@ -320,6 +316,7 @@ fn live(
         while state.t - t_start + 0.5 * nm.next_dt(&state) < sim_debt {
             match nm.step(&mut state) {
                 Ok(out) => {
+                    last_force = out.force;
                     if done % stride == 0 {
                         batch.t.push(state.t);
                         batch.force.push(out.force);
@@ -330,7 +327,7 @@ fn live(
                     }
                 }
                 Err(e) => {
-                    fail(tx, shared, waker, run_id, e.to_string());
+                    fail(tx, shared, waker, run_id, e.into());
                     // Keep the thread alive: wait for the next configuration.
                     return wait_for_restart(rx, tx, shared, waker, c);
                 }
@@ -347,7 +344,7 @@ fn live(
             send(tx, shared, Event::Samples { run_id, batch });
         }
         if let Ok(mut f) = shared.frame.lock() {
-            *f = Some(frame(run_id, &built, omega, &state));
+            *f = Some(frame(run_id, &built, omega, &state, last_force));
         }
         waker();
         let used = slice_start.elapsed();
@@ -383,8 +380,9 @@ fn wait_for_restart(
     }
 }
 
-/// The scene frame of a state.
-fn frame(run_id: RunId, built: &Built, omega: f64, state: &State) -> Frame {
+/// The scene frame of a state whose last step gave the mesh force `mesh_force` (the contact law
+/// applied: zero while the teeth are apart).
+fn frame(run_id: RunId, built: &Built, omega: f64, state: &State, mesh_force: f64) -> Frame {
     let m = &built.design.model;
     let mut shaft_xy: [Vec<[f64; 2]>; 2] = [vec![], vec![]];
     for (s, xy) in shaft_xy.iter_mut().enumerate() {
@@ -409,8 +407,6 @@ fn frame(run_id: RunId, built: &Built, omega: f64, state: &State) -> Frame {
         .enumerate()
         .map(|(j, k)| (t.path_start + sigma + j as f64 * t.base_pitch, k / total))
         .collect();
-    let out_force = m.mesh.stiffness.at(theta) * m.mesh.deflection(&state.u)
-        + m.mesh.damping * m.mesh.deflection(&state.v);
     Frame {
         run_id,
         t: state.t,
@@ -421,7 +417,7 @@ fn frame(run_id: RunId, built: &Built, omega: f64, state: &State) -> Frame {
             state.u[m.dofs.shaft(m.gear_nodes[0], Dof::Rz)],
             state.u[m.dofs.shaft(m.gear_nodes[1], Dof::Rz)],
         ],
-        mesh_force: out_force,
+        mesh_force,
         contacts,
     }
 }
@@ -474,7 +470,7 @@ fn start_stats(
                 },
                 Err(e) => Event::Failed {
                     run_id,
-                    error: e.to_string(),
+                    error: e.into(),
                 },
             };
             send(&tx, &shared, e);
@@ -482,7 +478,10 @@ fn start_stats(
     if let Err(e) = spawned {
         let _ = tx_err.try_send(Event::Failed {
             run_id,
-            error: format!("cannot start a worker thread: {e}"),
+            error: RunError::Thread {
+                what: "steady-state",
+                message: e.to_string(),
+            },
         });
     }
 }
@@ -544,13 +543,62 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
             }
         });
     if let Err(e) = spawned {
-        let _ = tx_err.try_send(Event::Panicked {
-            message: format!("cannot start the sweep thread: {e}"),
+        let _ = tx_err.try_send(Event::SweepFailed {
+            sweep_id,
+            error: RunError::Thread {
+                what: "sweep",
+                message: e.to_string(),
+            },
         });
     }
 }
 
-/// The body of [`start_sweep`], in whichever rayon pool it is installed.
+/// Streams a sweep's points to the UI as they land, and stops it when the lane's flag is set.
+struct Streamer<'a> {
+    sweep_id: u64,
+    tx: &'a Sender<Event>,
+    shared: &'a Shared,
+    cancel: &'a std::sync::atomic::AtomicBool,
+    /// The request's index of each design of the sweep.
+    index: Vec<usize>,
+    speeds: &'a [f64],
+    done: &'a std::sync::atomic::AtomicUsize,
+    total: usize,
+}
+
+impl SweepObserver for Streamer<'_> {
+    fn point(
+        &self,
+        design: usize,
+        speed_index: usize,
+        result: &Result<SteadyState, SimError>,
+        _done: usize,
+        _total: usize,
+    ) {
+        let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        send(
+            self.tx,
+            self.shared,
+            Event::SweepPoint {
+                sweep_id: self.sweep_id,
+                point: SweepPoint {
+                    design: self.index[design],
+                    speed_rpm: self.speeds[speed_index],
+                    result: result.clone().map_err(RunError::from),
+                },
+                done,
+                total: self.total,
+            },
+        );
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.load(Ordering::Relaxed)
+    }
+}
+
+/// The body of [`start_sweep`], in whichever rayon pool it is installed: the request's designs
+/// built, then [`sweep`] of the core, once per group of designs that share their settings.
 fn run_sweep(
     sweep_id: u64,
     req: &SweepRequest,
@@ -558,49 +606,58 @@ fn run_sweep(
     shared: &Arc<Shared>,
     cancel: &std::sync::atomic::AtomicBool,
 ) {
-    // One design per configuration (each carries its own settings).
-    let built: Vec<Result<(PreparedDesign, ReducedModels), String>> = req
+    let built: Vec<Result<PreparedDesign, RunError>> = req
         .designs
         .par_iter()
-        .map(|c| {
-            let (d, _) = build(c)?;
-            let d = [d];
-            let red = ReducedModels::build(&d, &req.speeds, &c.settings);
-            let [d] = d;
-            Ok((d, red))
-        })
+        .map(|c| build(c).map(|(d, _)| d))
         .collect();
-    let jobs: Vec<(usize, f64)> = (0..req.designs.len())
-        .flat_map(|d| req.speeds.iter().map(move |&s| (d, s)))
-        .collect();
-    let total = jobs.len();
+    let total = req.designs.len() * req.speeds.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
-    jobs.par_iter().for_each(|&(di, speed)| {
-        if cancel.load(Ordering::Relaxed) {
-            return;
-        }
-        let result = match &built[di] {
-            Ok((d, red)) => {
-                red.steady_state(std::slice::from_ref(d), 0, speed, &req.designs[di].settings)
+    let mut groups: Vec<(RunSettings, Vec<usize>)> = Vec::new();
+    for (i, (c, b)) in req.designs.iter().zip(&built).enumerate() {
+        if let Err(e) = b {
+            // Every point of a design that cannot be built fails with its reason.
+            for &speed in &req.speeds {
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                send(
+                    tx,
+                    shared,
+                    Event::SweepPoint {
+                        sweep_id,
+                        point: SweepPoint {
+                            design: i,
+                            speed_rpm: speed,
+                            result: Err(e.clone()),
+                        },
+                        done: n,
+                        total,
+                    },
+                );
             }
-            Err(e) => Err(e.clone()),
-        };
-        let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-        send(
+            continue;
+        }
+        match groups.iter_mut().find(|(s, _)| *s == c.settings) {
+            Some((_, members)) => members.push(i),
+            None => groups.push((c.settings, vec![i])),
+        }
+    }
+    for (settings, members) in groups {
+        let designs: Vec<PreparedDesign> = members
+            .iter()
+            .filter_map(|&i| built[i].as_ref().ok().cloned())
+            .collect();
+        let streamer = Streamer {
+            sweep_id,
             tx,
             shared,
-            Event::SweepPoint {
-                sweep_id,
-                point: SweepPoint {
-                    design: di,
-                    speed_rpm: speed,
-                    result,
-                },
-                done: n,
-                total,
-            },
-        );
-    });
+            cancel,
+            index: members,
+            speeds: &req.speeds,
+            done: &done,
+            total,
+        };
+        let _ = sweep(&designs, &req.speeds, &settings, &streamer);
+    }
     let cancelled = cancel.load(Ordering::Relaxed);
     send(
         tx,

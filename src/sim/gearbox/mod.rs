@@ -40,4 +40,4 @@ pub use spec::{
     BearingSpec, ContactLaw, GearboxSpec, Housing, MeasurementPointSpec, PointOn, SegmentSpec,
     ShaftSpec,
 };
-pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign, ReducedModels};
+pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign, ReducedModels, SweepObserver};

@@ -79,19 +79,22 @@ pub struct State {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
     /// The state became non-finite (an unstable step or a bad model).
-    #[error("the state became non-finite at t = {t:.6e} s (DOF {dof})")]
+    #[error(
+        "the state became non-finite at t = {t:.6e} s{}",
+        dof.map_or(String::new(), |d| format!(" (DOF {d})"))
+    )]
     NonFinite {
         /// Time, s.
         t: f64,
-        /// First non-finite DOF.
-        dof: usize,
+        /// First non-finite DOF, where the state is the full model's.
+        dof: Option<usize>,
     },
     /// A matrix that must be positive definite is not.
     #[error("{what} is not positive definite: {detail}")]
     NotPositiveDefinite {
         /// Which matrix.
         what: &'static str,
-        /// The solver's message.
+        /// The factorization's own account.
         detail: String,
     },
     /// A bad integration setting.
@@ -106,9 +109,29 @@ pub enum SimError {
         /// Largest allowed.
         max: f64,
     },
-    /// The periodic (shooting) solver failed.
+    /// The modes of the mean-stiffness system.
+    #[error(transparent)]
+    Modes(#[from] super::modes::ModesError),
+    /// The periodic (shooting) solver or the Floquet analysis failed.
     #[error("periodic steady state: {0}")]
-    Periodic(String),
+    Floquet(#[from] crate::sim::floquet::FloquetError),
+    /// A model built for a varied value (the stability chart's damping ratios).
+    #[error("the gearbox with mesh damping ratio {zeta}: {source}")]
+    Model {
+        /// The mesh damping ratio tried.
+        zeta: f64,
+        /// Why the model failed.
+        source: super::model::ModelError,
+    },
+    /// A method that needs the periodic solver was asked of a design that cannot have it.
+    #[error(
+        "this needs the periodic solver, which takes the linear contact law and Newmark's \
+         average-acceleration rule (γ = ½, β = ¼)"
+    )]
+    NeedsPeriodic,
+    /// A sweep was cancelled before this point ran.
+    #[error("cancelled")]
+    Cancelled,
 }
 
 /// A sparse symmetric positive definite matrix, factored once, solved many times without
@@ -523,7 +546,10 @@ impl<'m> Newmark<'m> {
         };
         if !force.is_finite() || !s.a[mesh.dofs[0]].is_finite() {
             let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(SimError::NonFinite { t: t1, dof });
+            return Err(SimError::NonFinite {
+                t: t1,
+                dof: Some(dof),
+            });
         }
         Ok(StepOutput {
             delta,

@@ -340,7 +340,7 @@ fn measure_period(
         }
     })?;
     if let Some(t) = bad {
-        return Err(SimError::NonFinite { t, dof: 0 });
+        return Err(SimError::NonFinite { t, dof: None });
     }
     Ok(w)
 }

@@ -30,14 +30,8 @@ use super::grid::PeriodGrid;
 use super::model::GearboxModel;
 use super::modes::Modes;
 use super::newmark::SimError;
-use crate::sim::floquet::{BlockBasis, FloquetError, PeriodMap, RankOneSystem, Segment};
+use crate::sim::floquet::{BlockBasis, PeriodMap, RankOneSystem, Segment};
 use crate::sim::tvms::MeshStiffnessLookup;
-
-impl From<FloquetError> for SimError {
-    fn from(e: FloquetError) -> Self {
-        SimError::Periodic(e.to_string())
-    }
-}
 
 /// C φ.
 fn c_phi_of(c: &DMatrix<f64>, phi: &DVector<f64>) -> DVector<f64> {

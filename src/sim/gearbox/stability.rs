@@ -64,15 +64,8 @@ pub fn stability_chart(
     for (i, &zeta) in zetas.iter().enumerate() {
         let mut s = spec.clone();
         s.mesh_damping_ratio = zeta;
-        let model = GearboxModel::new(&s, pair, lookup.clone()).map_err(|e| {
-            SimError::OutOfRange {
-                field: "mesh_damping_ratio",
-                value: zeta,
-                min: 0.0,
-                max: 1.0,
-            }
-            .with_detail(e.to_string())
-        })?;
+        let model = GearboxModel::new(&s, pair, lookup.clone())
+            .map_err(|source| SimError::Model { zeta, source })?;
         if period.is_empty() {
             period = speeds_rpm
                 .iter()
@@ -86,10 +79,8 @@ pub fn stability_chart(
             .map(|&rpm| match reduced.get(&d, 0, rpm, settings) {
                 Some(Ok(red)) => floquet(red, &d[0].modes, rpm, settings)
                     .map(|f| (f.margin.max_multiplier, f.margin.mode)),
-                Some(Err(e)) => Err(SimError::Periodic(e.clone())),
-                None => Err(SimError::Periodic(
-                    "the stability chart needs the periodic solver".into(),
-                )),
+                Some(Err(e)) => Err(e.clone()),
+                None => Err(SimError::NeedsPeriodic),
             })
             .collect::<Result<_, _>>()?;
         let (mu, mode): (Vec<f64>, Vec<String>) = row.into_iter().unzip();
@@ -105,12 +96,4 @@ pub fn stability_chart(
         mode: names,
         mesh_period_s: period,
     })
-}
-
-impl SimError {
-    /// Keeps a range error's message but says what the model reported (for configuration errors
-    /// met while varying a value).
-    fn with_detail(self, detail: String) -> Self {
-        SimError::Periodic(format!("{self}: {detail}"))
-    }
 }

@@ -38,10 +38,7 @@ pub struct PreparedDesign {
 impl PreparedDesign {
     /// Computes the modes and the static state of `model`.
     pub fn new(name: &str, model: GearboxModel) -> Result<Self, SimError> {
-        let modes = Modes::compute(&model).map_err(|e| SimError::NotPositiveDefinite {
-            what: "the mass matrix",
-            detail: e.to_string(),
-        })?;
+        let modes = Modes::compute(&model)?;
         let static_state = static_state(&model, &modes)?;
         Ok(Self {
             name: name.to_string(),
@@ -114,32 +111,71 @@ pub fn speed_grid(min: f64, max: f64, step: f64) -> Vec<f64> {
 }
 
 /// Results of one design over the speeds.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct DesignSweep {
     /// Design name.
     pub name: String,
-    /// One result per speed, in order; a failed run carries its error.
-    pub points: Vec<Result<SteadyState, String>>,
+    /// One result per speed, in order; a failed run carries its error (a cancelled sweep leaves
+    /// [`SimError::Cancelled`] where it did not run).
+    pub points: Vec<Result<SteadyState, SimError>>,
 }
 
-/// Runs every design at every speed; `progress(done, total)` is called after each run.
+/// What a sweep tells as it runs: each point as it lands, and whether to go on. Progress
+/// bars, the explorer's runner (which streams the points to the window and can cancel) and
+/// tests are observers; a closure `Fn(done, total)` is one.
+pub trait SweepObserver: Sync {
+    /// Point `speed_index` of design `design` landed (points land in any order); `done` of
+    /// `total` have.
+    fn point(
+        &self,
+        design: usize,
+        speed_index: usize,
+        result: &Result<SteadyState, SimError>,
+        done: usize,
+        total: usize,
+    );
+
+    /// True to stop: points not yet started are left out (as [`SimError::Cancelled`]).
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+impl<F: Fn(usize, usize) + Sync> SweepObserver for F {
+    fn point(
+        &self,
+        _: usize,
+        _: usize,
+        _: &Result<SteadyState, SimError>,
+        done: usize,
+        total: usize,
+    ) {
+        self(done, total)
+    }
+}
+
+/// Runs every design at every speed, in parallel; `observer` sees each point as it lands and
+/// may cancel.
 pub fn sweep(
     designs: &[PreparedDesign],
     speeds: &[f64],
     settings: &RunSettings,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    observer: &dyn SweepObserver,
 ) -> Vec<DesignSweep> {
-    let jobs: Vec<(usize, f64)> = (0..designs.len())
-        .flat_map(|d| speeds.iter().map(move |&s| (d, s)))
+    let jobs: Vec<(usize, usize)> = (0..designs.len())
+        .flat_map(|d| (0..speeds.len()).map(move |s| (d, s)))
         .collect();
     let total = jobs.len();
     let done = AtomicUsize::new(0);
     let reduced = ReducedModels::build(designs, speeds, settings);
-    let results: Vec<Result<SteadyState, String>> = jobs
+    let results: Vec<Result<SteadyState, SimError>> = jobs
         .par_iter()
-        .map(|&(d, speed)| {
-            let r = reduced.steady_state(designs, d, speed, settings);
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+        .map(|&(d, i)| {
+            if observer.cancelled() {
+                return Err(SimError::Cancelled);
+            }
+            let r = reduced.steady_state(designs, d, speeds[i], settings);
+            observer.point(d, i, &r, done.fetch_add(1, Ordering::Relaxed) + 1, total);
             r
         })
         .collect();
@@ -158,7 +194,7 @@ pub fn sweep(
 #[derive(Debug, Default)]
 pub struct ReducedModels {
     /// (design, kept modes) → the model, or why it could not be built.
-    models: Vec<((usize, usize), Result<ReducedModel, String>)>,
+    models: Vec<((usize, usize), Result<ReducedModel, SimError>)>,
 }
 
 impl ReducedModels {
@@ -179,12 +215,7 @@ impl ReducedModels {
         }
         let models = keys
             .par_iter()
-            .map(|&(i, kept, s)| {
-                (
-                    (i, kept),
-                    designs[i].reduced(settings, s).map_err(|e| e.to_string()),
-                )
-            })
+            .map(|&(i, kept, s)| ((i, kept), designs[i].reduced(settings, s)))
             .collect();
         Self { models }
     }
@@ -196,7 +227,7 @@ impl ReducedModels {
         design: usize,
         speed_rpm: f64,
         settings: &RunSettings,
-    ) -> Option<&Result<ReducedModel, String>> {
+    ) -> Option<&Result<ReducedModel, SimError>> {
         let kept = designs[design].kept_modes(settings, speed_rpm);
         self.models
             .iter()
@@ -211,7 +242,7 @@ impl ReducedModels {
         design: usize,
         speed_rpm: f64,
         settings: &RunSettings,
-    ) -> Result<SteadyState, String> {
+    ) -> Result<SteadyState, SimError> {
         let d = &designs[design];
         let red = match self.get(designs, design, speed_rpm, settings) {
             Some(Ok(r)) => Some(r),
@@ -220,6 +251,5 @@ impl ReducedModels {
         };
         d.steady_state(red, speed_rpm, settings, false)
             .map(|(s, _)| s)
-            .map_err(|e| e.to_string())
     }
 }
