@@ -104,6 +104,36 @@ pub fn return_freed_memory() {
     }
 }
 
+/// `value` as a message shows it beside a `bound` it violates: six significant figures, or as
+/// many more as it takes to read different from the bound (1.5000015 beside 1.5, not "1.5").
+pub fn figures_apart(value: f64, bound: f64) -> String {
+    if !value.is_finite() {
+        return format!("{value}");
+    }
+    let shown_bound: f64 = six_figures(bound).parse().unwrap_or(bound);
+    for figures in 6..=17 {
+        let s = significant(value, figures);
+        if s.parse::<f64>() != Ok(shown_bound) {
+            return s;
+        }
+    }
+    format!("{value}")
+}
+
+/// `x` to `figures` significant figures, trailing zeros dropped.
+fn significant(x: f64, figures: i32) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let decimals = (figures - 1 - x.abs().log10().floor() as i32).clamp(0, 17) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -113,5 +143,12 @@ mod tests {
         assert!((rad_to_deg(deg_to_rad(24.0)) - 24.0).abs() < 1e-12);
         assert!((rad_s_to_rpm(rpm_to_rad_s(3000.0)) - 3000.0).abs() < 1e-9);
         assert!((m_to_mm(mm_to_m(2.75)) - 2.75).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_value_beside_its_bound_reads_different_from_it() {
+        assert_eq!(figures_apart(1.5000015, 1.5), "1.500001");
+        assert_eq!(figures_apart(40.0, 35.0), "40");
+        assert_eq!(figures_apart(-1e-9, 0.0), "-0.000000001");
     }
 }

@@ -587,3 +587,187 @@ fn run_and_sweeps_of_any_range_give_one_answer_at_a_speed() {
         assert_eq!(p["accel"], run["accel"], "range {range:?}");
     }
 }
+
+/// The embedded study's two pair blocks (Standard, HCR), each from its `[[pair]]` line.
+fn pair_blocks() -> (String, String, String) {
+    let text = hcr_explorer::study::DEFAULT_STUDY_TOML;
+    let first = text.find("[[pair]]").unwrap();
+    let second = text[first + 1..].find("[[pair]]").unwrap() + first + 1;
+    (
+        text[..first].to_string(),
+        text[first..second].to_string(),
+        text[second..].to_string(),
+    )
+}
+
+/// Table 3 of a one-speed sweep at 1,000 rpm of `study` (`pairs` selected): its lines, and
+/// each design's DMF RMS from the JSON of the same sweep.
+fn table3_at_1000(study: &str, pairs: &[&str]) -> (Vec<String>, Vec<(String, f64)>) {
+    let path = tmp(&format!("ids-{}.toml", study.len() + pairs.len()));
+    std::fs::write(&path, study).unwrap();
+    let dir = tmp("ids-out");
+    let run = |json: bool| {
+        let mut args: Vec<String> = ["sweep", "--from", "1000", "--to", "1000", "--no-plots"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        for p in pairs {
+            args.push("--pair".into());
+            args.push(p.to_string());
+        }
+        if json {
+            args.extend(["--format".into(), "json".into()]);
+        }
+        let out = bin()
+            .args(&args)
+            .arg("--config")
+            .arg(&path)
+            .arg("--out-dir")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let table: Vec<String> = run(false)
+        .lines()
+        .skip_while(|l| !l.starts_with("Table 3"))
+        .take_while(|l| !l.is_empty())
+        .map(String::from)
+        .collect();
+    let json: serde_json::Value = serde_json::from_str(&run(true)).unwrap();
+    let rms = json
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| {
+            (
+                d["name"].as_str().unwrap().to_string(),
+                d["points"][0]["dmf"]["rms"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    (table, rms)
+}
+
+/// The line of Table 3 for design `name`.
+fn row<'a>(table: &'a [String], name: &str) -> &'a str {
+    table
+        .iter()
+        .find(|l| l.split_whitespace().any(|w| w == name))
+        .unwrap_or_else(|| panic!("no row for {name}: {table:#?}"))
+}
+
+#[test]
+fn designs_are_found_by_their_role_whatever_their_order_and_number() {
+    // Each design's row carries its own DMF RMS, the paper's value of the design it stands
+    // for, and its reduction against the standard design; a design without a role shows no
+    // paper value.
+    let (head, standard, hcr) = pair_blocks();
+    let check = |table: &[String], rms: &[(String, f64)]| {
+        let get = |n: &str| rms.iter().find(|(m, _)| m == n).map(|r| r.1);
+        for (name, v) in rms {
+            assert!(
+                row(table, name).contains(&format!("{v:.1}")),
+                "{name}: {table:#?}"
+            );
+        }
+        if let Some(s) = get("Standard") {
+            assert!(row(table, "Standard").contains("145.2"), "{table:#?}");
+            if let Some(h) = get("HCR") {
+                let reduction = format!("{:+.1}%", 100.0 * (s - h) / s);
+                assert!(
+                    row(table, "HCR").contains(&reduction),
+                    "{reduction}: {table:#?}"
+                );
+                assert!(row(table, "HCR").contains("131.9"), "{table:#?}");
+            }
+        } else if get("HCR").is_some() {
+            assert!(row(table, "HCR").contains("131.9"), "{table:#?}");
+            assert!(
+                !row(table, "HCR").contains('+'),
+                "no baseline, no reduction"
+            );
+        }
+    };
+    // The pairs in reverse order.
+    let reversed = format!("{head}{hcr}\n{standard}");
+    let (table, rms) = table3_at_1000(&reversed, &[]);
+    assert_eq!(rms[0].0, "HCR");
+    check(&table, &rms);
+    // Only the HCR pair.
+    let (table, rms) = table3_at_1000(&format!("{head}{hcr}"), &[]);
+    assert_eq!(rms.len(), 1);
+    check(&table, &rms);
+    // --pair HCR --pair Standard on the embedded order.
+    let (table, rms) = table3_at_1000(
+        hcr_explorer::study::DEFAULT_STUDY_TOML,
+        &["HCR", "Standard"],
+    );
+    assert_eq!(rms[0].0, "HCR");
+    check(&table, &rms);
+    // Three pairs: a third without a paper role, between the two.
+    let mid = hcr
+        .replace("name = \"HCR\"", "name = \"Mid\"")
+        .replace("pressure_angle_deg = 18.0", "pressure_angle_deg = 21.0");
+    let mid = &mid[..mid.find("[pair.paper]").unwrap()];
+    let three = format!("{head}{standard}\n{mid}\n{hcr}");
+    let (table, rms) = table3_at_1000(&three, &[]);
+    assert_eq!(rms.len(), 3);
+    check(&table, &rms);
+    let (s, m) = (rms[0].1, rms[1].1);
+    let mid_row = row(&table, "Mid");
+    assert!(
+        mid_row.contains(&format!("{:+.1}%", 100.0 * (s - m) / s)),
+        "{mid_row}"
+    );
+    assert!(mid_row.contains('—'), "no paper value for Mid: {mid_row}");
+}
+
+#[test]
+fn a_fifth_measurement_point_in_the_study_file_is_an_output_everywhere() {
+    // Channels are data: a point added in the study file shows up in `run`'s CSV and JSON
+    // without any other change.
+    let points = "\n[gearbox]\nmeasurement_points = [\n  { name = \"M1\", shaft = \"input\", position_mm = 50.0 },\n  { name = \"M2\", shaft = \"input\", position_mm = 250.0 },\n  { name = \"M3\", shaft = \"output\", position_mm = 50.0 },\n  { name = \"M4\", shaft = \"output\", position_mm = 250.0 },\n  { name = \"M5\", shaft = \"input\", position_mm = 150.0, on = \"shaft\" },\n]\n";
+    let path = tmp("five.toml");
+    std::fs::write(
+        &path,
+        format!("{}{points}", hcr_explorer::study::DEFAULT_STUDY_TOML),
+    )
+    .unwrap();
+    let run = |format: &str| {
+        let out = bin()
+            .args([
+                "run", "--pair", "HCR", "--speed", "3000", "--format", format, "--config",
+            ])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (
+            String::from_utf8(out.stdout).unwrap(),
+            String::from_utf8(out.stderr).unwrap(),
+        )
+    };
+    let (csv, summary) = run("csv");
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.ends_with("m4_x_m_s2,m4_y_m_s2,m5_x_m_s2,m5_y_m_s2"),
+        "{header}"
+    );
+    assert!(summary.contains("M5 x: RMS"), "{summary}");
+    let (json, _) = run("json");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let m5 = v["accel"]["m5_y"]["rms"].as_f64().unwrap();
+    // The gear's own node moves far more than a pedestal under a bearing.
+    let m1 = v["accel"]["m1_y"]["rms"].as_f64().unwrap();
+    assert!(m5 > m1 && m1 > 0.0, "M5 {m5}, M1 {m1}");
+}

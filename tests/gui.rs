@@ -583,3 +583,41 @@ fn a_png_export_from_a_bgra_window_is_the_picture_in_rgba_with_its_text() {
     }
     assert!(dark > 2000, "the panel has its text ({dark} dark pixels)");
 }
+
+#[test]
+fn a_fifth_measurement_point_in_the_study_file_is_in_the_explorers_picker() {
+    // Channels are data: the run streams a point added in the study file and the live panel's
+    // point picker offers it, without any other change.
+    use egui_kittest::kittest::Queryable;
+    let points = "\n[gearbox]\nmeasurement_points = [\n  { name = \"M1\", shaft = \"input\", position_mm = 50.0 },\n  { name = \"M5\", shaft = \"input\", position_mm = 150.0, on = \"shaft\" },\n]\n";
+    let text = format!("{}{points}", hcr_explorer::study::DEFAULT_STUDY_TOML);
+    let study = Study::from_toml_str(&text, std::path::Path::new("five.toml")).unwrap();
+    let mut a = App::new(study, Some("HCR"), 3000.0, None).unwrap();
+    let start = std::time::Instant::now();
+    while a.live.traces.t.is_empty() && start.elapsed() < Duration::from_secs(60) {
+        a.pump();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let info = &a.live.run.as_ref().expect("the run started").1;
+    let labels: Vec<String> = info.channels.iter().map(|c| c.label()).collect();
+    assert_eq!(labels, ["M1 x", "M1 y", "M5 x", "M5 y"]);
+    assert_eq!(a.live.traces.channels.len(), 4);
+    assert!(!a.live.traces.channels[3].is_empty(), "M5 y is streamed");
+    struct S {
+        live: hcr_explorer::app::LiveRun,
+        view: hcr_explorer::app::ViewState,
+    }
+    let mut h = egui_kittest::Harness::builder()
+        .with_size(egui::vec2(500.0, 600.0))
+        .build_ui_state(
+            |ui, s: &mut S| hcr_explorer::app::panels::live_ui(&s.live, &mut s.view, ui, 120.0),
+            S {
+                live: a.live.clone(),
+                view: a.view.clone(),
+            },
+        );
+    h.run();
+    h.get_by_label("M5").click();
+    h.run();
+    assert_eq!(h.state().view.channel, 2, "M5 x chosen");
+}

@@ -1,4 +1,5 @@
-//! The numerical core: gear geometry, mesh stiffness and (later) the gearbox dynamics.
+//! The numerical core: gear geometry, mesh stiffness, the gearbox dynamics (its steady states,
+//! sweeps and stability) and the Floquet machinery under them.
 //!
 //! Pure and headless: SI units throughout, no threads, files, printing or graphics. Everything
 //! that can fail returns a typed error that carries the offending value.

@@ -26,7 +26,7 @@ use super::geometry::{GearGeometry, GearPair, GeometryWarning, Member};
 use super::profile::ToothProfile;
 use super::quadrature::GaussLegendre;
 
-/// How the tooth below the involute is modelled (`shared/model/tvms.md`).
+/// How the tooth below the involute is modelled (`docs/mesh-stiffness.md`).
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
 )]

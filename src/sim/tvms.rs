@@ -11,7 +11,7 @@
 //!
 //! The contact point moves along the line of action at r_b1 per radian of pinion rotation, so one
 //! mesh cycle is p_b / r_b1 = 2π / z₁ of pinion angle θ, and σ = (r_b1 θ) mod p_b with the phase
-//! of `shared/model/gearbox.md` (at θ = 0 a pair enters contact at s_A).
+//! of `docs/gearbox.md` (at θ = 0 a pair enters contact at s_A).
 
 use super::geometry::{GearPair, GeometryWarning};
 use super::quadrature::GaussLegendre;

@@ -13,7 +13,7 @@
 
 use std::ops::RangeInclusive;
 
-use crate::units::six_figures;
+use crate::units::{figures_apart, six_figures};
 
 /// A number of the study file (or of the command line): its key, meaning, unit and range.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -35,7 +35,7 @@ pub struct Field {
 #[error(
     "{key}{} = {} is outside the allowed range [{}, {}]{}",
     index.map_or(String::new(), |i| format!("[{i}]")),
-    six_figures(*value),
+    figures_apart(*value, if *value < *min { *min } else { *max }),
     six_figures(*min),
     six_figures(*max),
     if unit.is_empty() { String::new() } else { format!(" {unit}") }

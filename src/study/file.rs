@@ -294,9 +294,17 @@ impl PairConfig {
             tip_clearance_coefficient: f::CLEARANCE.check(self.tip_clearance_coefficient)?,
             profile_shift: f::PROFILE_SHIFT.check_each(self.profile_shift)?,
             face_width: mm_to_m(f::FACE_WIDTH.check(self.face_width_mm)?),
+            // Its largest value is the full round that fits the rack's tip (of this α, ha*, c*).
             rack_tip_radius_coefficient: self
                 .rack_tip_radius_coefficient
-                .map(|r| f::RACK_TIP_RADIUS.check(r))
+                .map(|r| {
+                    let full = crate::sim::geometry::full_round_coefficient(
+                        deg_to_rad(self.pressure_angle_deg),
+                        self.addendum_coefficient,
+                        self.tip_clearance_coefficient,
+                    );
+                    f::RACK_TIP_RADIUS.check_within(r, 0.0, full)
+                })
                 .transpose()?,
             bore_radius: f::BORE
                 .check_each(self.bore_diameter_mm)?
@@ -572,17 +580,21 @@ impl GearboxConfig {
             self.input_shaft.to_spec("gearbox.input_shaft")?,
             self.output_shaft.to_spec("gearbox.output_shaft")?,
         ];
+        // The two frequencies in order: the second above the first.
         let [f1, f2] = self.rayleigh_frequencies_hz;
-        let f1 = f::RAYLEIGH_FREQUENCY.check(f1).map_err(top())?;
-        f::RAYLEIGH_FREQUENCY
-            .check_within(f2, f1 * 1.0001, f64::INFINITY)
-            .map_err(|e| FieldError {
+        let indexed = |i: usize| {
+            move |e: RangeError| FieldError {
                 section: "[gearbox]".into(),
                 source: RangeError {
-                    index: Some(1),
+                    index: Some(i),
                     ..e
                 },
-            })?;
+            }
+        };
+        let f1 = f::RAYLEIGH_FREQUENCY.check(f1).map_err(indexed(0))?;
+        f::RAYLEIGH_FREQUENCY
+            .check_within(f2, f1 * 1.0001, f64::INFINITY)
+            .map_err(indexed(1))?;
         let measurement_points = if self.measurement_points.is_empty() {
             MeasurementPointSpec::paper_points(&shafts)
         } else {

@@ -1,6 +1,6 @@
 //! The coupled gear–shaft–bearing finite element model of the gearbox and its dynamics.
 //!
-//! - [`spec`]: the description (SI), with the reference gearbox of `shared/model/gearbox.md`;
+//! - [`spec`]: the description (SI), with the reference gearbox of `docs/gearbox.md`;
 //! - [`beam`]: the Timoshenko beam element;
 //! - [`grid`]: the time grid of a mesh period, with a node at every stiffness jump;
 //! - [`model`]: the DOF map and the sparse global matrices, the mesh element, the loads;

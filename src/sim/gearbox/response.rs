@@ -1,5 +1,5 @@
 //! The static state and the steady-state response at one speed, measured as
-//! `shared/model/gearbox.md` pins it.
+//! `docs/gearbox.md` pins it.
 //!
 //! - Static state: K̄ u = f at the mean mesh stiffness. K̄ is singular along the rigid-body modes
 //!   φ_r (the drivetrain's free rotation); the load is balanced (φ_rᵀ f = 0), so we solve
@@ -14,10 +14,10 @@
 //!   lightly damped (the drivetrain's torsion mode, ζ ≈ 0.002), so blocks only count once the
 //!   slowest mesh-coupled mode has decayed by the tolerance, t ≥ ln(1/tol) / min(ζω); then the
 //!   run is settled when the RMS and the peak-to-peak of DMF change by less than the tolerance
-//!   (0.1 %) over two successive pairs of blocks. The last block is the recorded window;
-//!   housing accelerations at M1–M4 (x, y) are measured over it. A run that does not settle
-//!   within the limit is "not converged"; one whose response keeps growing is "unstable"
-//!   (parametric resonance: no steady state exists).
+//!   (0.1 %) over two successive pairs of blocks. The last block is the recorded window; the
+//!   output channels (the measurement points' accelerations) are measured over it. A run that
+//!   does not settle within the limit is "not converged"; one whose response keeps growing is
+//!   "unstable" (parametric resonance: no steady state exists).
 
 use nalgebra::DVector;
 

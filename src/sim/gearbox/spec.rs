@@ -152,7 +152,7 @@ pub struct GearboxSpec {
 }
 
 impl GearboxSpec {
-    /// The reference gearbox of `shared/model/gearbox.md`.
+    /// The reference gearbox of `docs/gearbox.md`.
     pub fn reference() -> Self {
         let bearing = |position: f64, axial: f64| BearingSpec {
             position,

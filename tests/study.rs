@@ -1,0 +1,406 @@
+//! The study layer: every field of the study file against the one table of ranges
+//! (`study::fields`), set just outside its range (a one-line error that names the file, the
+//! field, the value and the range) and at its bounds (accepted: a valid study, and for the
+//! gearbox's, simulation's and sweep's fields a model that builds).
+
+use hcr_explorer::study::Study;
+use hcr_explorer::study::{
+    fields::{self, Field},
+    prepare, StudyConfig, DEFAULT_STUDY_TOML,
+};
+use hcr_explorer::units::six_figures;
+use toml::Value;
+
+/// One place of the study file: a path of keys and array indices from the top.
+#[derive(Debug, Clone, Copy)]
+enum Key {
+    K(&'static str),
+    I(usize),
+}
+use Key::{I, K};
+
+/// A field at a place, with its effective range there (a bound that depends on another value
+/// is given as it is for the embedded study) and whether it is a whole number.
+struct Case {
+    path: &'static [Key],
+    field: Field,
+    range: Option<(f64, f64)>,
+    integer: bool,
+    /// The model is built at the bounds too (gearbox, simulation and sweep fields; a pair's
+    /// geometry at one extreme of one field may fail a geometry check instead).
+    model: bool,
+    /// The values tried inside, where they are not the bounds.
+    inside: Option<[f64; 2]>,
+}
+
+const fn case(path: &'static [Key], field: Field) -> Case {
+    Case {
+        path,
+        field,
+        range: None,
+        integer: false,
+        model: false,
+        inside: None,
+    }
+}
+
+fn cases() -> Vec<Case> {
+    use fields as f;
+    let pair = |key: &'static [Key], field: Field| case(key, field);
+    let mut v = vec![
+        pair(&[K("pair"), I(1), K("module_mm")], f::MODULE),
+        pair(
+            &[K("pair"), I(1), K("pressure_angle_deg")],
+            f::PRESSURE_ANGLE,
+        ),
+        pair(&[K("pair"), I(1), K("addendum_coefficient")], f::ADDENDUM),
+        pair(
+            &[K("pair"), I(1), K("tip_clearance_coefficient")],
+            f::CLEARANCE,
+        ),
+        pair(
+            &[K("pair"), I(1), K("profile_shift"), I(0)],
+            f::PROFILE_SHIFT,
+        ),
+        pair(
+            &[K("pair"), I(1), K("profile_shift"), I(1)],
+            f::PROFILE_SHIFT,
+        ),
+        pair(&[K("pair"), I(1), K("face_width_mm")], f::FACE_WIDTH),
+        Case {
+            // Its largest value is the full round that fits the rack's tip, computed.
+            range: Some((
+                0.0,
+                hcr_explorer::sim::geometry::full_round_coefficient(
+                    18f64.to_radians(),
+                    1.3283,
+                    0.25,
+                ),
+            )),
+            ..pair(
+                &[K("pair"), I(1), K("rack_tip_radius_coefficient")],
+                f::RACK_TIP_RADIUS,
+            )
+        },
+        pair(&[K("pair"), I(1), K("bore_diameter_mm"), I(0)], f::BORE),
+        pair(
+            &[K("pair"), I(1), K("youngs_modulus_gpa")],
+            f::PAIR_YOUNGS_MODULUS,
+        ),
+        pair(&[K("pair"), I(1), K("poisson_ratio")], f::POISSON),
+        pair(
+            &[K("pair"), I(1), K("center_distance_mm")],
+            f::CENTER_DISTANCE,
+        ),
+        pair(&[K("pair"), I(1), K("helix_angle_deg")], f::HELIX_ANGLE),
+        pair(
+            &[K("pair"), I(1), K("paper"), K("contact_ratio")],
+            f::PAPER_CONTACT_RATIO,
+        ),
+        pair(
+            &[K("pair"), I(1), K("paper"), K("total_mean_n_per_mm")],
+            f::PAPER_STIFFNESS.keyed("total_mean_n_per_mm"),
+        ),
+        pair(
+            &[K("pair"), I(1), K("paper"), K("variation")],
+            f::PAPER_VARIATION,
+        ),
+    ];
+    for (path, field) in [
+        (&[K("pair"), I(1), K("teeth"), I(0)][..], f::TEETH),
+        (&[K("pair"), I(1), K("teeth"), I(1)][..], f::TEETH),
+        (
+            &[K("mesh_stiffness"), K("samples_per_cycle")][..],
+            f::SAMPLES_PER_CYCLE,
+        ),
+    ] {
+        v.push(Case {
+            integer: true,
+            ..case(path, field)
+        });
+    }
+    let model = |path: &'static [Key], field: Field| Case {
+        model: true,
+        ..case(path, field)
+    };
+    v.extend([
+        model(&[K("gearbox"), K("youngs_modulus_gpa")], f::YOUNGS_MODULUS),
+        model(&[K("gearbox"), K("poisson_ratio")], f::POISSON),
+        model(&[K("gearbox"), K("density_kg_m3")], f::DENSITY),
+        model(&[K("gearbox"), K("pedestal_mass_kg")], f::PEDESTAL_MASS),
+        model(
+            &[K("gearbox"), K("pedestal_stiffness_n_per_m")],
+            f::PEDESTAL_STIFFNESS,
+        ),
+        model(
+            &[K("gearbox"), K("pedestal_damping_ns_per_m")],
+            f::PEDESTAL_DAMPING,
+        ),
+        model(&[K("gearbox"), K("input_torque_nm")], f::TORQUE),
+        model(&[K("gearbox"), K("mesh_damping_ratio")], f::MESH_DAMPING),
+        model(
+            &[K("gearbox"), K("rayleigh_damping_ratio")],
+            f::RAYLEIGH_RATIO,
+        ),
+        Case {
+            // The second frequency (5,000 Hz) must stay above it.
+            inside: Some([1e-3, 4999.0]),
+            ..model(
+                &[K("gearbox"), K("rayleigh_frequencies_hz"), I(0)],
+                f::RAYLEIGH_FREQUENCY,
+            )
+        },
+        Case {
+            range: Some((500.0 * 1.0001, 1e6)),
+            ..model(
+                &[K("gearbox"), K("rayleigh_frequencies_hz"), I(1)],
+                f::RAYLEIGH_FREQUENCY,
+            )
+        },
+        model(
+            &[K("gearbox"), K("input_shaft"), K("inertia_kg_m2")],
+            f::INERTIA,
+        ),
+        Case {
+            range: Some((0.0, 39.6)),
+            ..model(
+                &[
+                    K("gearbox"),
+                    K("input_shaft"),
+                    K("segments"),
+                    I(0),
+                    K("inner_diameter_mm"),
+                ],
+                f::INNER_DIAMETER,
+            )
+        },
+        model(
+            &[
+                K("gearbox"),
+                K("output_shaft"),
+                K("bearings"),
+                I(1),
+                K("radial_stiffness_n_per_m"),
+            ],
+            f::RADIAL_STIFFNESS,
+        ),
+        model(
+            &[
+                K("gearbox"),
+                K("output_shaft"),
+                K("bearings"),
+                I(0),
+                K("radial_damping_ns_per_m"),
+            ],
+            f::RADIAL_DAMPING,
+        ),
+        model(
+            &[
+                K("gearbox"),
+                K("input_shaft"),
+                K("bearings"),
+                I(0),
+                K("axial_stiffness_n_per_m"),
+            ],
+            f::AXIAL_STIFFNESS,
+        ),
+        model(
+            &[
+                K("gearbox"),
+                K("input_shaft"),
+                K("bearings"),
+                I(0),
+                K("tilt_stiffness_nm_per_rad"),
+            ],
+            f::TILT_STIFFNESS,
+        ),
+        model(&[K("simulation"), K("newmark_gamma")], f::NEWMARK_GAMMA),
+        model(&[K("simulation"), K("newmark_beta")], f::NEWMARK_BETA),
+        model(
+            &[K("simulation"), K("steady_state_tolerance")],
+            f::TOLERANCE,
+        ),
+        model(&[K("simulation"), K("extra_time_s")], f::EXTRA_TIME),
+        model(
+            &[K("simulation"), K("modal_cutoff_mode_factor")],
+            f::CUTOFF_MODE,
+        ),
+        model(
+            &[K("simulation"), K("modal_cutoff_mesh_factor")],
+            f::CUTOFF_MESH,
+        ),
+        Case {
+            // The highest speed (15,000 rpm) must stay at or above it.
+            inside: Some([10.0, 15000.0]),
+            ..model(
+                &[K("sweep"), K("speed_min_rpm")],
+                f::SPEED.keyed("speed_min_rpm"),
+            )
+        },
+        Case {
+            range: Some((1000.0, 100_000.0)),
+            ..model(
+                &[K("sweep"), K("speed_max_rpm")],
+                f::SPEED.keyed("speed_max_rpm"),
+            )
+        },
+        model(&[K("sweep"), K("speed_step_rpm")], f::SPEED_STEP),
+    ]);
+    for (path, field) in [
+        (
+            &[K("simulation"), K("steps_per_mesh_period")][..],
+            f::STEPS_PER_PERIOD,
+        ),
+        (
+            &[K("simulation"), K("steps_per_mode_period")][..],
+            f::STEPS_PER_MODE,
+        ),
+        (&[K("simulation"), K("min_window_periods")][..], f::WINDOW),
+        (&[K("simulation"), K("refinement")][..], f::REFINEMENT),
+    ] {
+        v.push(Case {
+            integer: true,
+            ..model(path, field)
+        });
+    }
+    v.push(Case {
+        integer: true,
+        // The gear and the bearings (at 50, 150, 250 mm of 300 mm) need nodes there: a
+        // multiple of 6 elements. The largest, 996, makes a 6,000-DOF model whose dense modes
+        // take minutes; 96 stands for many.
+        inside: Some([6.0, 96.0]),
+        ..model(
+            &[
+                K("gearbox"),
+                K("input_shaft"),
+                K("segments"),
+                I(0),
+                K("elements"),
+            ],
+            f::ELEMENTS,
+        )
+    });
+    v
+}
+
+/// The embedded study with every section written out (the defaults filled in).
+fn full_study() -> Value {
+    let raw: StudyConfig = toml::from_str(DEFAULT_STUDY_TOML).unwrap();
+    Value::try_from(raw).unwrap()
+}
+
+fn set(doc: &mut Value, path: &[Key], v: Value) {
+    let mut at = doc;
+    for (i, k) in path.iter().enumerate() {
+        let last = i + 1 == path.len();
+        at = match *k {
+            K(name) => {
+                let t = at.as_table_mut().unwrap();
+                if last {
+                    t.insert(name.into(), v);
+                    return;
+                }
+                t.entry(name).or_insert(Value::Table(Default::default()))
+            }
+            I(j) => {
+                let a = at.as_array_mut().unwrap();
+                if last {
+                    a[j] = v;
+                    return;
+                }
+                &mut a[j]
+            }
+        };
+    }
+}
+
+fn with_value(c: &Case, x: f64) -> String {
+    let mut doc = full_study();
+    let v = if c.integer {
+        Value::Integer(x as i64)
+    } else {
+        Value::Float(x)
+    };
+    set(&mut doc, c.path, v);
+    toml::to_string(&doc).unwrap()
+}
+
+#[test]
+fn every_field_just_outside_its_range_is_refused_in_one_line_that_names_it() {
+    let file = std::path::Path::new("prop.toml");
+    for c in cases() {
+        let (min, max) = c.range.unwrap_or((c.field.min, c.field.max));
+        let outside = if c.integer {
+            vec![max + 1.0, min - 1.0]
+        } else {
+            let eps = |b: f64| b.abs().max(1.0) * 1e-6;
+            vec![max + eps(max), min - eps(min)]
+        };
+        for x in outside {
+            if c.integer && x < 0.0 {
+                continue; // a negative count is a type error of the file, not a range
+            }
+            let text = with_value(&c, x);
+            let e = match Study::from_toml_str(&text, file) {
+                Ok(_) => panic!("{:?} = {x} was accepted", c.path),
+                Err(e) => e.to_string(),
+            };
+            assert!(!e.contains('\n'), "{:?}: not one line: {e}", c.path);
+            for needle in [
+                "prop.toml".to_string(),
+                format!("[{}, {}]", six_figures(min), six_figures(max)),
+            ] {
+                assert!(
+                    e.contains(&needle),
+                    "{:?} = {x}: {needle:?} missing in {e}",
+                    c.path
+                );
+            }
+            // The field by its key, and the value as given (to the figures that tell it from
+            // the bound).
+            let after = e
+                .split_once(c.field.key)
+                .and_then(|(_, rest)| rest.split_once(" = "))
+                .map(|(_, rest)| rest.split_whitespace().next().unwrap_or(""))
+                .unwrap_or_else(|| panic!("{:?}: no `{} = ` in {e}", c.path, c.field.key));
+            let shown: f64 = after.parse().unwrap_or(f64::NAN);
+            let bound = if x > max { max } else { min };
+            assert!(
+                (shown - x).abs() <= 5e-6 * x.abs().max(1e-9) && shown != bound,
+                "{:?}: the value reads {after} for {x} in {e}",
+                c.path
+            );
+        }
+    }
+}
+
+#[test]
+fn every_field_at_its_bounds_is_accepted() {
+    let file = std::path::Path::new("prop.toml");
+    for c in cases() {
+        let (min, max) = c.range.unwrap_or((c.field.min, c.field.max));
+        for x in c.inside.unwrap_or([min, max]) {
+            let text = with_value(&c, x);
+            match Study::from_toml_str(&text, file) {
+                Ok(study) => {
+                    if c.model {
+                        let d = study.design("HCR").unwrap();
+                        if let Err(e) = prepare(&study, d) {
+                            panic!("{:?} = {x}: the model does not build: {e}", c.path);
+                        }
+                    }
+                }
+                Err(e) => {
+                    // A pair's geometry at one extreme may fail a check of the physics (a
+                    // pointed tip, interference): never the range of the field itself.
+                    let e = e.to_string();
+                    assert!(
+                        !c.model && !e.contains(&format!("{} = ", c.field.key)),
+                        "{:?} = {x} refused: {e}",
+                        c.path
+                    );
+                }
+            }
+        }
+    }
+}
