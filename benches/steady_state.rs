@@ -210,8 +210,13 @@ fn bench_steady(c: &mut Criterion) {
             })
         });
     }
+    // Built anew each time (`PreparedDesign::reduced` builds once and shares).
+    let cutoff = s.cutoff_hz(&d.modes, d.model.teeth[0], 15000.0);
     group.bench_function("reduced_model_build", |b| {
-        b.iter(|| d.reduced(&s, 15000.0).expect("reduced"))
+        b.iter(|| {
+            hcr_explorer::sim::gearbox::reduced::ReducedModel::new(&d.model, &d.modes, cutoff)
+                .expect("reduced")
+        })
     });
     group.finish();
 }

@@ -98,7 +98,7 @@ fn basis_study(d: &PreparedDesign, settings: &RunSettings, rpm: f64) -> anyhow::
         .iter()
         .map(|k| ReducedModel::new(&d.model, &d.modes, k * f_top))
         .collect::<Result<_, _>>()?;
-    models.push(d.reduced(settings, rpm)?);
+    models.push((*d.reduced(settings, rpm)?).clone());
     models.push(ReducedModel::new(&d.model, &d.modes, f64::MAX)?);
     for red in &models {
         let (s, _) = periodic_steady_state(red, &d.modes, rpm, settings, false)?;

@@ -2,7 +2,8 @@
 //! the simulation running, drawn as the window draws on this adapter; the same with a speed
 //! sweep running in the background; the cost of feathering measured side by side (alternate
 //! frames with and without); and the time from a slider release to the first frame of the new
-//! run and to the new steady-state table. Prints a table; see the README for the numbers.
+//! run, to its steady state and to the new steady-state table (a design slider and the speed
+//! slider, ten releases each). Prints a table; see the README for the numbers.
 //!
 //! `FRAMES=N` sets the frames per measurement (default 300).
 
@@ -22,6 +23,19 @@ fn timed_frame(h: &mut Headless) -> f64 {
         timeout: None,
     });
     t0.elapsed().as_secs_f64() * 1e3
+}
+
+/// Slider releases of each kind measured.
+const RELEASES: usize = 10;
+
+/// Draws frames (as the window does, one after the other) until `done`; the time since `t0`, ms.
+fn frames_until(h: &mut Headless, t0: Instant, done: impl Fn(&App) -> bool) -> (f64, usize) {
+    let mut n = 0;
+    while !done(&h.app) && t0.elapsed() < Duration::from_secs(60) {
+        h.frame();
+        n += 1;
+    }
+    (t0.elapsed().as_secs_f64() * 1e3, n)
 }
 
 /// Median and 95th percentile, ms.
@@ -87,40 +101,65 @@ fn main() -> anyhow::Result<()> {
         );
     }
 
-    // Slider release: a new pressure angle, then frames until the first frame of the new run.
-    h.app.editor.params.pressure_angle_deg = 19.0;
-    let old = h.app.live.run.as_ref().map(|r| r.0);
-    let t0 = Instant::now();
-    let _ = h.app.apply(Intent::DesignEdited { restart: true });
-    loop {
-        h.frame();
-        let new_run = h.app.live.run.as_ref().map(|r| r.0) != old;
-        if new_run
-            && h.app
-                .live
-                .frame
-                .as_ref()
-                .is_some_and(|f| Some(f.run_id) != old)
-        {
-            break;
-        }
-        if t0.elapsed() > Duration::from_secs(60) {
-            break;
-        }
+    // Slider releases, alternately a design slider (a new pressure angle: the run's design is
+    // rebuilt, the table of the study's designs stays) and the speed slider (the table is
+    // recomputed at the new speed). Frames are drawn throughout, as in the window.
+    let mut first_frame = Vec::new();
+    let mut design_steady = Vec::new();
+    let mut speed_table = Vec::new();
+    let mut speed_steady = Vec::new();
+    for i in 0..RELEASES {
+        // A new value each time: nothing comes from the runner's cache of prepared designs.
+        h.app.editor.params.pressure_angle_deg = 19.0 + 0.1 * i as f64;
+        let t0 = Instant::now();
+        let _ = h.app.apply(Intent::DesignEdited { restart: true });
+        let old = h.app.live.run.as_ref().map(|r| r.0);
+        let (frame_ms, _) = frames_until(&mut h, t0, |app| {
+            let new_run = app.live.run.as_ref().map(|r| r.0) != old;
+            new_run
+                && app
+                    .live
+                    .frame
+                    .as_ref()
+                    .is_some_and(|f| Some(f.run_id) != old)
+        });
+        first_frame.push(frame_ms);
+        let (ms, _) = frames_until(&mut h, t0, |app| app.live.stats.is_some());
+        design_steady.push(ms);
+
+        h.app.editor.speed_rpm = if i % 2 == 0 { 5000.0 } else { 3000.0 } + 10.0 * i as f64;
+        let t0 = Instant::now();
+        let _ = h.app.apply(Intent::RunEdited { restart: true });
+        let (ms, _) = frames_until(&mut h, t0, |app| {
+            app.compare.designs.iter().all(|d| d.stats.is_some())
+        });
+        speed_table.push(ms);
+        let (ms, _) = frames_until(&mut h, t0, |app| app.live.stats.is_some());
+        speed_steady.push(ms);
     }
-    println!(
-        "slider release to the first frame of the new run: {:.0} ms",
-        t0.elapsed().as_secs_f64() * 1e3
+    let line = |what: &str, v: &[f64]| {
+        let max = v.iter().copied().fold(0.0, f64::max);
+        let (m, _) = stats(v.to_vec());
+        println!(
+            "{what}: median {m:.0} ms, max {max:.0} ms ({} releases)",
+            v.len()
+        );
+    };
+    line(
+        "design slider release to the first frame of the new run",
+        &first_frame,
     );
-    while h.app.compare.designs.iter().any(|d| d.stats.is_none())
-        && t0.elapsed() < Duration::from_secs(120)
-    {
-        h.frame();
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    println!(
-        "slider release to the new steady-state table: {:.0} ms",
-        t0.elapsed().as_secs_f64() * 1e3
+    line(
+        "design slider release to the new design's steady state",
+        &design_steady,
+    );
+    line(
+        "speed slider release to the new steady-state table (every study design)",
+        &speed_table,
+    );
+    line(
+        "speed slider release to the run's steady state at the new speed",
+        &speed_steady,
     );
     Ok(())
 }

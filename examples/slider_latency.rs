@@ -5,7 +5,8 @@
 //! cargo run --release --no-default-features --example slider_latency
 //! ```
 //!
-//! For each of 20 changes (pressure angle and speed alternately, as a slider drag would give),
+//! For each of 20 changes (a new pressure angle and a new speed each time, so every change builds
+//! a new design: TVMS, FE model, modes, static state, reduced model),
 //! the time from `configure` to the `Stats` event of the new run, which carries the periodic
 //! steady state and its one-period DMF trace. Prints the median and the largest.
 
@@ -33,9 +34,10 @@ fn main() -> anyhow::Result<()> {
     for k in 0..21 {
         let mut c = base.clone();
         c.speed_rpm = 3000.0 + 250.0 * f64::from(k);
-        // Pressure angle changes go through the geometry: rebuild the pair.
+        // Pressure angle changes go through the geometry: rebuild the pair. Every change is a
+        // new design (none comes from the runner's cache of prepared designs).
         let mut spec = c.pair.spec.clone();
-        spec.pressure_angle = (20.0 + 0.1 * f64::from(k % 5)).to_radians();
+        spec.pressure_angle = (20.0 + 0.05 * f64::from(k)).to_radians();
         c.pair = hcr_explorer::sim::GearPair::new(spec)?;
         let t0 = Instant::now();
         h.configure(c);

@@ -154,6 +154,8 @@ pub struct Comparison {
     pub speed_rpm: f64,
     /// The runner's sweep that fills the table.
     sweep_id: Option<u64>,
+    /// What that sweep was asked for (a release that changes none of it keeps the table).
+    requested: Vec<RunConfig>,
 }
 
 /// Live traces of the current run (bounded ring buffers).
@@ -315,6 +317,7 @@ impl App {
                 .collect(),
             speed_rpm,
             sweep_id: None,
+            requested: Vec::new(),
         };
         let n = study.designs.len();
         let mut app = Self {
@@ -398,15 +401,21 @@ impl App {
         runner.configure(self.run_config(&self.design_name(), &pair, speed));
         self.live.stats = None;
         self.live.history = None;
+        // The table holds the study's designs: an edit of the run's design leaves it as it is.
+        let designs = self.compared_configs(speed);
+        if designs == self.compare.requested {
+            return;
+        }
         for d in &mut self.compare.designs {
             d.stats = None;
         }
         self.compare.speed_rpm = speed;
         runner.send(Command::StartSweep(SweepRequest {
-            designs: self.compared_configs(speed),
+            designs: designs.clone(),
             speeds: vec![speed],
             lane: SweepLane::Table,
         }));
+        self.compare.requested = designs;
         self.sweeps_started += 1;
         self.compare.sweep_id = Some(self.sweeps_started);
     }
@@ -505,6 +514,7 @@ impl App {
             Ok(r) => {
                 self.runner = Some(r);
                 self.live.error = None;
+                self.compare.requested.clear();
                 self.reconfigure();
             }
             Err(e) => self.live.error = Some(format!("cannot start the simulation thread: {e}")),

@@ -123,7 +123,7 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
         None
     };
     let (ss, history) = d.steady_state(
-        reduced.as_ref(),
+        reduced.as_deref(),
         speed,
         settings,
         args.format == RunFormat::Csv,

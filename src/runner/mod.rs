@@ -14,6 +14,7 @@
 //! speed sweeps are computed at full speed on worker threads and reported as events. The runner
 //! knows nothing of egui, winit or wgpu: a waker closure tells the UI that something arrived.
 
+mod cache;
 mod thread;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -56,7 +57,7 @@ pub enum RunError {
 }
 
 /// One design in one gearbox at one speed: what the sim thread runs.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RunConfig {
     /// Design name (shown in the UI).
     pub name: String,
@@ -72,6 +73,18 @@ pub struct RunConfig {
     pub settings: RunSettings,
     /// Pinion speed, rpm.
     pub speed_rpm: f64,
+}
+
+impl RunConfig {
+    /// Whether `other` is the same design in the same gearbox (its speed and run settings
+    /// aside): the prepared design, which depends on neither, can be shared.
+    pub fn same_design(&self, other: &RunConfig) -> bool {
+        self.name == other.name
+            && self.pair == other.pair
+            && self.gearbox == other.gearbox
+            && self.stiffness == other.stiffness
+            && self.samples_per_cycle == other.samples_per_cycle
+    }
 }
 
 /// A speed sweep request.
@@ -312,6 +325,8 @@ pub(crate) struct Shared {
     /// Cancel flag of the running sweep of each lane (a new sweep cancels the previous one of
     /// its lane).
     pub(crate) sweep_cancel: [Mutex<Arc<AtomicBool>>; 2],
+    /// Prepared designs of recent configurations.
+    pub(crate) designs: cache::DesignCache,
 }
 
 /// The UI's side of the runner.

@@ -9,14 +9,15 @@ use std::time::{Duration, Instant};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender, TrySendError};
 use rayon::prelude::*;
 
+use super::cache::BuiltDesign;
 use super::RunError;
 use super::{
     Command, Event, Frame, RunConfig, RunId, RunInfo, SampleBatch, Shared, SweepLane, SweepPoint,
     SweepRequest,
 };
 use crate::sim::gearbox::{
-    sweep, Dof, GearboxModel, Newmark, NodeId, PreparedDesign, RunSettings, ShaftId, SimError,
-    State, SteadyState, SweepObserver,
+    sweep, Dof, Newmark, NodeId, PreparedDesign, RunSettings, ShaftId, SimError, State,
+    SteadyState, SweepObserver,
 };
 use crate::sim::tvms::Tvms;
 use crate::units::rpm_to_rad_s;
@@ -27,9 +28,10 @@ const SLICE_BUDGET: Duration = Duration::from_millis(8);
 const SLICE_PERIOD: Duration = Duration::from_millis(16);
 /// Most samples in one batch (decimated beyond).
 const MAX_BATCH: usize = 512;
-/// A run must live this long before its steady state is computed (a drag restarts runs): short
-/// for the periodic solver (tens of milliseconds of work), longer for Newmark (seconds).
-const STATS_DEBOUNCE_PERIODIC: Duration = Duration::from_millis(15);
+/// A run must live this long before its steady state is computed (quick key presses restart
+/// runs; a drag restarts on release only): none for the periodic solver (tens of milliseconds
+/// of work, and the wait is the user's), longer for Newmark (seconds).
+const STATS_DEBOUNCE_PERIODIC: Duration = Duration::ZERO;
 const STATS_DEBOUNCE_NEWMARK: Duration = Duration::from_millis(150);
 
 struct Controls {
@@ -44,11 +46,20 @@ enum Flow {
     Exit,
 }
 
-/// A built run: the design, its TVMS, and what the UI is told.
+/// A built run: the design and its TVMS (shared with the cache), and what the UI is told.
 struct Built {
-    design: PreparedDesign,
-    tvms: Tvms,
+    design: BuiltDesign,
     info: RunInfo,
+}
+
+impl Built {
+    fn design(&self) -> &PreparedDesign {
+        &self.design.0
+    }
+
+    fn tvms(&self) -> &Tvms {
+        &self.design.1
+    }
 }
 
 pub(crate) fn main(
@@ -138,14 +149,6 @@ fn take_config(shared: &Shared) -> Option<RunConfig> {
 }
 
 /// Builds the model, modes and static state of a configuration.
-pub(crate) fn build(config: &RunConfig) -> Result<(PreparedDesign, Tvms), RunError> {
-    crate::study::fields::SPEED.check(config.speed_rpm)?;
-    let tvms = Tvms::compute(&config.pair, &config.stiffness, config.samples_per_cycle)?;
-    let model = GearboxModel::new(&config.gearbox, &config.pair, tvms.lookup())?;
-    let design = PreparedDesign::new(&config.name, model)?;
-    Ok((design, tvms))
-}
-
 fn run_loop(
     rx: &Receiver<Command>,
     tx: &Sender<Event>,
@@ -175,9 +178,9 @@ fn run_loop(
         };
         run_id += 1;
         shared.current_run.store(run_id, Ordering::Relaxed);
-        let built = match build(&config) {
-            Ok((design, tvms)) => {
-                let m = &design.model;
+        let built = match shared.designs.get(&config) {
+            Ok(design) => {
+                let m = &design.0.model;
                 let omega = rpm_to_rad_s(config.speed_rpm);
                 let info = RunInfo {
                     name: config.name.clone(),
@@ -187,6 +190,7 @@ fn run_loop(
                     static_force: m.static_mesh_force(),
                     mean_stiffness: m.mesh.mean_stiffness,
                     frequencies_hz: design
+                        .0
                         .modes
                         .elastic
                         .iter()
@@ -196,7 +200,7 @@ fn run_loop(
                     channels: m.channels.clone(),
                     layout: super::ModelLayout::of(m),
                 };
-                Built { design, tvms, info }
+                Built { design, info }
             }
             Err(error) => {
                 fail(tx, shared, waker, run_id, error);
@@ -239,7 +243,7 @@ fn live(
     waker: &(dyn Fn() + Send + Sync),
     c: &mut Controls,
 ) -> Flow {
-    let d = &built.design;
+    let d = built.design();
     let omega = rpm_to_rad_s(config.speed_rpm);
     let grid = config.settings.grid(
         &d.modes,
@@ -275,7 +279,7 @@ fn live(
                 Flow::Continue => {}
             }
         }
-        let debounce = if built.design.uses_periodic(&config.settings) {
+        let debounce = if built.design().uses_periodic(&config.settings) {
             STATS_DEBOUNCE_PERIODIC
         } else {
             STATS_DEBOUNCE_NEWMARK
@@ -383,7 +387,7 @@ fn wait_for_restart(
 /// The scene frame of a state whose last step gave the mesh force `mesh_force` (the contact law
 /// applied: zero while the teeth are apart).
 fn frame(run_id: RunId, built: &Built, omega: f64, state: &State, mesh_force: f64) -> Frame {
-    let m = &built.design.model;
+    let m = &built.design().model;
     let mut shaft_xy: [Vec<[f64; 2]>; 2] = [vec![], vec![]];
     for (s, xy) in shaft_xy.iter_mut().enumerate() {
         for index in 0..m.dofs.nodes(ShaftId(s)) {
@@ -398,7 +402,7 @@ fn frame(run_id: RunId, built: &Built, omega: f64, state: &State, mesh_force: f6
         }
     }
     let theta = omega * state.t;
-    let t = &built.tvms;
+    let t = built.tvms();
     let sigma = t.cycle_position(theta);
     let ks = t.pairs_stiffness_at(theta);
     let total: f64 = ks.iter().sum();
@@ -441,7 +445,7 @@ fn steady_of(
     } else {
         None
     };
-    d.steady_state(red.as_ref(), speed_rpm, settings, record)
+    d.steady_state(red.as_deref(), speed_rpm, settings, record)
 }
 
 /// Computes the steady state of a run at full speed on a worker thread; the result is sent
@@ -457,7 +461,7 @@ fn start_stats(
     let spawned = std::thread::Builder::new()
         .name("hcr-stats".into())
         .spawn(move || {
-            let d = &built.design;
+            let d = built.design();
             let r = steady_of(d, config.speed_rpm, &config.settings, true);
             if shared.current_run.load(Ordering::Relaxed) != run_id {
                 return;
@@ -606,10 +610,10 @@ fn run_sweep(
     shared: &Arc<Shared>,
     cancel: &std::sync::atomic::AtomicBool,
 ) {
-    let built: Vec<Result<PreparedDesign, RunError>> = req
+    let built: Vec<Result<BuiltDesign, RunError>> = req
         .designs
         .par_iter()
-        .map(|c| build(c).map(|(d, _)| d))
+        .map(|c| shared.designs.get(c))
         .collect();
     let total = req.designs.len() * req.speeds.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -644,7 +648,7 @@ fn run_sweep(
     for (settings, members) in groups {
         let designs: Vec<PreparedDesign> = members
             .iter()
-            .filter_map(|&i| built[i].as_ref().ok().cloned())
+            .filter_map(|&i| built[i].as_ref().ok().map(|b| b.0.clone()))
             .collect();
         let streamer = Streamer {
             sweep_id,

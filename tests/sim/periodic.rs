@@ -237,6 +237,16 @@ fn one_answer_per_speed_whatever_the_range_of_the_sweep() {
     let full = &sweep(&d, &speed_grid(1000.0, 15000.0, 1000.0), &s, &|_, _| {})[0].points[0];
     let red = d[0].reduced(&s, rpm).unwrap();
     let (direct, _) = periodic_steady_state(&red, &d[0].modes, rpm, &s, false).unwrap();
+    // The design shares its reduced model between runs (built on the first request, here at
+    // another speed with the same basis): the same numbers as one built anew for this speed.
+    let cutoff = s.cutoff_hz(&d[0].modes, d[0].model.teeth[0], rpm);
+    let fresh = ReducedModel::new(&d[0].model, &d[0].modes, cutoff).unwrap();
+    let (anew, _) = periodic_steady_state(&fresh, &d[0].modes, rpm, &s, false).unwrap();
+    assert!(std::sync::Arc::ptr_eq(
+        &red,
+        &d[0].reduced(&s, 2000.0).unwrap()
+    ));
+    assert_eq!(figures(&anew), figures(&direct));
     for p in [alone, short, full] {
         let p = p.as_ref().unwrap();
         assert_eq!(figures(p), figures(&direct));

@@ -9,6 +9,7 @@
 //! count.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
@@ -33,7 +34,13 @@ pub struct PreparedDesign {
     pub modes: Modes,
     /// Its static state.
     pub static_state: StaticState,
+    /// The reduced models built so far, by number of kept modes (shared by clones: a model is
+    /// built once per design and basis, however many runs, sweeps and threads ask for it).
+    reduced: Arc<Mutex<Vec<(usize, SharedReduced)>>>,
 }
+
+/// A reduced model shared between the runs of a design.
+pub type SharedReduced = Arc<ReducedModel>;
 
 impl PreparedDesign {
     /// Computes the modes and the static state of `model`.
@@ -45,6 +52,7 @@ impl PreparedDesign {
             model,
             modes,
             static_state,
+            reduced: Arc::default(),
         })
     }
 
@@ -69,14 +77,35 @@ impl PreparedDesign {
     }
 
     /// The reduced model for `speed_rpm` by the cut-off rule of `settings`. Two speeds that
-    /// keep the same modes get the same model, bit for bit.
+    /// keep the same modes get the same model, bit for bit: it is built on the first request
+    /// (its `cutoff_hz` is that request's) and shared after.
     pub fn reduced(
         &self,
         settings: &RunSettings,
         speed_rpm: f64,
-    ) -> Result<ReducedModel, SimError> {
+    ) -> Result<SharedReduced, SimError> {
+        let kept = self.kept_modes(settings, speed_rpm);
+        let built = |list: &[(usize, SharedReduced)]| {
+            list.iter()
+                .find(|(k, _)| *k == kept)
+                .map(|(_, m)| m.clone())
+        };
+        if let Some(m) = self.reduced.lock().ok().and_then(|l| built(&l)) {
+            return Ok(m);
+        }
+        // Built outside the lock; a second thread that raced to the same model keeps the first.
         let cutoff = settings.cutoff_hz(&self.modes, self.model.teeth[0], speed_rpm);
-        ReducedModel::new(&self.model, &self.modes, cutoff)
+        let model = Arc::new(ReducedModel::new(&self.model, &self.modes, cutoff)?);
+        Ok(match self.reduced.lock() {
+            Ok(mut list) => match built(&list) {
+                Some(first) => first,
+                None => {
+                    list.push((kept, model.clone()));
+                    model
+                }
+            },
+            Err(_) => model,
+        })
     }
 
     /// The steady state at one speed by the method `settings` choose (`reduced`: the design's
@@ -194,7 +223,7 @@ pub fn sweep(
 #[derive(Debug, Default)]
 pub struct ReducedModels {
     /// (design, kept modes) → the model, or why it could not be built.
-    models: Vec<((usize, usize), Result<ReducedModel, SimError>)>,
+    models: Vec<((usize, usize), Result<SharedReduced, SimError>)>,
 }
 
 impl ReducedModels {
@@ -227,7 +256,7 @@ impl ReducedModels {
         design: usize,
         speed_rpm: f64,
         settings: &RunSettings,
-    ) -> Option<&Result<ReducedModel, SimError>> {
+    ) -> Option<&Result<SharedReduced, SimError>> {
         let kept = designs[design].kept_modes(settings, speed_rpm);
         self.models
             .iter()
@@ -245,7 +274,7 @@ impl ReducedModels {
     ) -> Result<SteadyState, SimError> {
         let d = &designs[design];
         let red = match self.get(designs, design, speed_rpm, settings) {
-            Some(Ok(r)) => Some(r),
+            Some(Ok(r)) => Some(&**r),
             Some(Err(e)) => return Err(e.clone()),
             None => None,
         };
