@@ -10,12 +10,16 @@ use clap::Parser;
 use hcr_explorer::cli::{self, Cli, Command};
 
 fn main() -> ExitCode {
-    hcr_explorer::units::return_freed_memory();
     let args = Cli::parse();
     let result = match &args.command {
         None => window(&args),
         Some(Command::Screenshot(s)) => screenshot(s),
-        Some(c) => cli::run(c),
+        Some(c) => {
+            // Still one thread. Not for the window: it builds its scene's buffers every frame,
+            // and a fixed threshold maps and unmaps them each time.
+            hcr_explorer::units::return_freed_memory();
+            cli::run(c)
+        }
     };
     match result {
         Ok(code) => code,

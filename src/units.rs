@@ -95,7 +95,9 @@ pub fn six_figures(x: f64) -> String {
 /// itself glibc raises it each time such a block is freed, and the per-speed temporaries of a
 /// sweep (the 143 × 143 monodromy matrix and its factors, above 128 KiB) then stay in fragmented
 /// heap arenas: the 10 rpm sweep's peak memory grew to 54 MB; with the threshold fixed it is
-/// 12 MB and does not grow with the number of speeds. Elsewhere a no-op.
+/// 12 MB and does not grow with the number of speeds. For the command line only: the explorer
+/// builds buffers of that size every frame, and mapping them afresh each time (page faults)
+/// made its frames 12 % slower on a software renderer. Elsewhere a no-op.
 pub fn return_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only sets an allocator parameter; called before any thread starts.

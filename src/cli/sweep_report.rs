@@ -263,6 +263,8 @@ fn paper_table(out: &mut String, t: &PaperTable, rows: &[Row<'_>], speeds: &[f64
             };
             let (red_rms, red_pp) = match base_ours {
                 Some((b_rms, b_pp)) => (ours_reduction(rms, b_rms), ours_reduction(pp, b_pp)),
+                // No baseline value (unstable or not converged there): no reduction.
+                None if !is_base => ("—".into(), "—".into()),
                 None => (String::new(), String::new()),
             };
             let paper_reduction = match (r.role, t.reduction(rpm)) {

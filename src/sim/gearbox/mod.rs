@@ -26,10 +26,11 @@ pub mod sweep;
 
 pub use grid::PeriodGrid;
 pub use model::{
-    check_structure, Axis, Channel, Dof, DofMap, GearboxModel, ModelError, NodeId, ShaftId,
+    check_structure, Axis, Channel, Dof, DofMap, GearboxModel, LinearSystem, ModelError, NodeId,
+    ShaftId,
 };
 pub use modes::{CriticalSpeed, Mode, Modes};
-pub use newmark::{LinearSystem, Newmark, NewmarkParams, SimError, State};
+pub use newmark::{Newmark, NewmarkParams, SimError, State};
 pub use periodic::{floquet, periodic_steady_state, periodic_steady_state_on, FloquetResult};
 pub use reduced::ReducedModel;
 pub use response::{

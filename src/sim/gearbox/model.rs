@@ -15,7 +15,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use nalgebra::DMatrix;
 
 use super::beam::{self, BeamSection};
-use super::spec::{GearboxSpec, Housing, PointOn};
+use super::spec::{ContactLaw, GearboxSpec, Housing, PointOn};
 use crate::sim::geometry::GearPair;
 use crate::sim::tvms::MeshStiffnessLookup;
 
@@ -218,6 +218,24 @@ pub struct GearBody {
     pub polar_inertia: f64,
     /// Diametral inertia, kg·m².
     pub diametral_inertia: f64,
+}
+
+/// The linear system Newmark integrates: M ü + (C₀ + c_m v vᵀ) u̇ + (K₀ + k(Ωt) v vᵀ) u = f,
+/// borrowed from a model (the gearbox, or a test's own small system).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearSystem<'a> {
+    /// M.
+    pub mass: &'a SparseColMat<usize, f64>,
+    /// K₀ (without the mesh).
+    pub stiffness: &'a SparseColMat<usize, f64>,
+    /// C₀ (without the mesh).
+    pub damping: &'a SparseColMat<usize, f64>,
+    /// The rank-one mesh term.
+    pub mesh: &'a MeshElement,
+    /// The constant load f.
+    pub force: &'a [f64],
+    /// Contact law of the mesh.
+    pub contact: ContactLaw,
 }
 
 /// The mesh element: the rank-one coupling of the two gear nodes along the line of action.
@@ -665,8 +683,8 @@ impl GearboxModel {
     }
 
     /// The linear system for time integration.
-    pub fn system(&self) -> super::newmark::LinearSystem<'_> {
-        super::newmark::LinearSystem {
+    pub fn system(&self) -> LinearSystem<'_> {
+        LinearSystem {
             mass: &self.mass,
             stiffness: &self.stiffness,
             damping: &self.damping,

@@ -24,7 +24,7 @@ use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Par, Side};
 
 use super::grid::PeriodGrid;
-use super::model::{spmv_add, MeshElement};
+use super::model::{spmv_add, LinearSystem};
 use super::spec::ContactLaw;
 use crate::sim::tvms::MeshStiffnessLookup;
 
@@ -217,24 +217,6 @@ pub fn sparse_sum(terms: &[(f64, &SparseColMat<usize, f64>)]) -> SparseColMat<us
         Ok(m) => m,
         Err(e) => unreachable!("indices come from valid matrices: {e:?}"),
     }
-}
-
-/// The linear system Newmark integrates: M ü + (C₀ + c_m v vᵀ) u̇ + (K₀ + k(Ωt) v vᵀ) u = f,
-/// borrowed from a model (the gearbox, or a test's own small system).
-#[derive(Debug, Clone, Copy)]
-pub struct LinearSystem<'a> {
-    /// M.
-    pub mass: &'a SparseColMat<usize, f64>,
-    /// K₀ (without the mesh).
-    pub stiffness: &'a SparseColMat<usize, f64>,
-    /// C₀ (without the mesh).
-    pub damping: &'a SparseColMat<usize, f64>,
-    /// The rank-one mesh term.
-    pub mesh: &'a MeshElement,
-    /// The constant load f.
-    pub force: &'a [f64],
-    /// Contact law of the mesh.
-    pub contact: ContactLaw,
 }
 
 /// What one step produced at its end time.
