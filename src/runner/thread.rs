@@ -274,9 +274,8 @@ fn live(
     loop {
         for cmd in rx.try_iter() {
             match handle(cmd, c, tx, shared, waker) {
-                Flow::Exit => return Flow::Exit,
-                Flow::Restart => return Flow::Restart,
                 Flow::Continue => {}
+                other => return other,
             }
         }
         let debounce = if built.design().uses_periodic(&config.settings) {
@@ -295,14 +294,8 @@ fn live(
             );
         }
         if !c.running {
-            match rx.recv_timeout(Duration::from_millis(50)) {
-                Ok(cmd) => match handle(cmd, c, tx, shared, waker) {
-                    Flow::Exit => return Flow::Exit,
-                    Flow::Restart => return Flow::Restart,
-                    Flow::Continue => {}
-                },
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => return Flow::Exit,
+            if let Some(flow) = wait_command(rx, Duration::from_millis(50), c, tx, shared, waker) {
+                return flow;
             }
             last = Instant::now();
             continue;
@@ -353,16 +346,30 @@ fn live(
         waker();
         let used = slice_start.elapsed();
         if used < SLICE_PERIOD {
-            match rx.recv_timeout(SLICE_PERIOD - used) {
-                Ok(cmd) => match handle(cmd, c, tx, shared, waker) {
-                    Flow::Exit => return Flow::Exit,
-                    Flow::Restart => return Flow::Restart,
-                    Flow::Continue => {}
-                },
-                Err(RecvTimeoutError::Timeout) => {}
-                Err(RecvTimeoutError::Disconnected) => return Flow::Exit,
+            if let Some(flow) = wait_command(rx, SLICE_PERIOD - used, c, tx, shared, waker) {
+                return flow;
             }
         }
+    }
+}
+
+/// Waits up to `timeout` for a command and handles it: `Some` when the run must end (restart or
+/// exit; a closed channel is an exit).
+fn wait_command(
+    rx: &Receiver<Command>,
+    timeout: Duration,
+    c: &mut Controls,
+    tx: &Sender<Event>,
+    shared: &Arc<Shared>,
+    waker: &(dyn Fn() + Send + Sync),
+) -> Option<Flow> {
+    match rx.recv_timeout(timeout) {
+        Ok(cmd) => match handle(cmd, c, tx, shared, waker) {
+            Flow::Continue => None,
+            other => Some(other),
+        },
+        Err(RecvTimeoutError::Timeout) => None,
+        Err(RecvTimeoutError::Disconnected) => Some(Flow::Exit),
     }
 }
 
