@@ -6,6 +6,7 @@ mod sim {
     mod floquet;
     mod geometry;
     mod iso6336;
+    mod nonlinear;
     mod periodic;
     mod properties;
     mod stiffness;

@@ -297,6 +297,13 @@ impl BlockBasis {
         out
     }
 
+    /// B z: the constant part in block coordinates applied to `z`.
+    pub fn apply_b(&self, z: &[f64]) -> Vec<f64> {
+        let mut out = z.to_vec();
+        apply_diag(&self.pairs, &self.reals, &mut out);
+        out
+    }
+
     /// ê = W⁻¹ e.
     pub fn e(&self) -> &[f64] {
         &self.e
@@ -356,6 +363,20 @@ pub struct Stepper<'b> {
 impl<'b> Stepper<'b> {
     /// Prepares steps of size `dt` (s).
     pub fn new(basis: &'b BlockBasis, dt: f64) -> Result<Self, FloquetError> {
+        Self::with_output(basis, dt, &basis.f)
+    }
+
+    /// Steps of size `dt` (s) of the system with the read-out `output` (block coordinates) in
+    /// place of f̂: ż = B z + ê (κ outputᵀz + g) + b̂. The nonlinear mesh's free flight is one:
+    /// its read-out carries the removal of the mesh damping.
+    pub fn with_output(
+        basis: &'b BlockBasis,
+        dt: f64,
+        output: &[f64],
+    ) -> Result<Self, FloquetError> {
+        if output.len() != basis.len() {
+            return Err(FloquetError::Dimension("the read-out has the wrong size"));
+        }
         if !(dt.is_finite() && dt > 0.0) {
             return Err(FloquetError::Step(dt));
         }
@@ -381,10 +402,10 @@ impl<'b> Stepper<'b> {
         apply_diag(&gi_pairs, &gi_reals, &mut c0);
         // The transpose of multiplication by c on a pair is multiplication by conj(c).
         let conj: Vec<Complex<f64>> = pm_pairs.iter().map(|c| c.conj()).collect();
-        let mut fp = basis.f.clone();
+        let mut fp = output.to_vec();
         apply_diag(&conj, &pm_reals, &mut fp);
-        let gamma = dot(&basis.f, &g);
-        let fc0 = dot(&basis.f, &c0);
+        let gamma = dot(output, &g);
+        let fc0 = dot(output, &c0);
         Ok(Self {
             basis,
             h,
@@ -414,9 +435,25 @@ impl<'b> Stepper<'b> {
         kappa1: f64,
         forced: bool,
     ) -> Result<f64, FloquetError> {
-        let h = self.h;
         let d = if forced { self.basis.d } else { 0.0 };
-        let a1 = h * (kappa0 * fy0 + (kappa0 + kappa1) * d);
+        self.step_affine(z, fy0, [kappa0, kappa1], [kappa0 * d, kappa1 * d], forced)
+    }
+
+    /// The step of ż = B z + ê (κ(t) r(z) + g(t)) + b̂ (b̂ only when `forced`), r the read-out
+    /// of this stepper, from κ₀, g₀ to κ₁, g₁; `r0` is r(z) at the start. Returns r at the end.
+    /// [`Stepper::step`] is the case g = κ d.
+    #[inline]
+    pub fn step_affine(
+        &self,
+        z: &mut [f64],
+        r0: f64,
+        [kappa0, kappa1]: [f64; 2],
+        [g0, g1]: [f64; 2],
+        forced: bool,
+    ) -> Result<f64, FloquetError> {
+        let h = self.h;
+        let fy0 = r0;
+        let a1 = h * (kappa0 * fy0 + g0 + g1);
         let mut fr = dot(&self.fp, z) + self.gamma * a1;
         if forced {
             fr += self.fc0;
@@ -685,6 +722,6 @@ pub fn multipliers(phi: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError
 }
 
 #[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -78,8 +78,11 @@ pub struct GearPairSpec {
     pub youngs_modulus: f64,
     /// Poisson's ratio ν (both gears).
     pub poisson_ratio: f64,
-    /// Operating centre distance, m; `None` means zero backlash.
+    /// Operating centre distance, m; `None` means the zero-backlash centre distance.
     pub center_distance: Option<f64>,
+    /// Total normal backlash along the line of action, m; `None`: derived from the teeth at
+    /// `center_distance` where that is given, else [`DEFAULT_BACKLASH`].
+    pub backlash: Option<f64>,
     /// Helix angle β, rad; 0 for spur gears (only the ISO cross-check accepts β ≠ 0).
     pub helix_angle: f64,
 }
@@ -171,6 +174,29 @@ pub enum GeometryError {
     ContactRatioBelowOne {
         /// The contact ratio.
         contact_ratio: f64,
+    },
+    /// A centre distance at which the teeth overlap (negative backlash).
+    #[error(
+        "at centre distance {center_distance_mm:.4} mm the teeth overlap by {overlap_um:.4} µm \
+         along the line of action: the centre distance must be at least the zero-backlash one, \
+         {zero_backlash_mm:.4} mm"
+    )]
+    NegativeBacklash {
+        /// The given centre distance, mm.
+        center_distance_mm: f64,
+        /// The overlap, µm.
+        overlap_um: f64,
+        /// The zero-backlash centre distance, mm.
+        zero_backlash_mm: f64,
+    },
+    /// Both the backlash and a centre distance that fixes it were given.
+    #[error(
+        "give either backlash_um or center_distance_mm, not both: the centre distance fixes the \
+         backlash ({derived_um:.4} µm here)"
+    )]
+    BacklashTwice {
+        /// The backlash the centre distance gives, µm.
+        derived_um: f64,
     },
     /// A given centre distance at which the gears cannot mesh.
     #[error(
@@ -293,6 +319,9 @@ pub struct GearPair {
     pub contact_ratio: f64,
     /// Radial tip clearance [pinion tip to gear root, gear tip to pinion root], m.
     pub tip_clearance: [f64; 2],
+    /// Total normal backlash along the line of action, m (given, or derived from the teeth at
+    /// the operating centre distance: [`backlash_at`]).
+    pub backlash: f64,
     /// Checks that passed with a caveat.
     pub warnings: Vec<GeometryWarning>,
 }
@@ -367,6 +396,20 @@ pub fn full_round_coefficient(
 /// Millimetres, for messages only (the sim stays SI; this keeps error texts readable).
 fn mm(v: f64) -> f64 {
     crate::units::m_to_mm(v)
+}
+
+/// The backlash of a pair that states none and no centre distance, m (100 µm).
+pub const DEFAULT_BACKLASH: f64 = 100e-6;
+
+/// The total normal backlash along the line of action of two involute gears (base radii `rb`,
+/// half tooth angles at the base circle `psi_b`, base pitch `p_b`) meshing at working pressure
+/// angle `alpha_w`: the base pitch less the two teeth's thicknesses on the line of action,
+/// j_n = p_b − 2 r_b1 (ψ_b1 − inv α_w) − 2 r_b2 (ψ_b2 − inv α_w) (the transverse backlash on
+/// the working circles times cos α_w). Zero at the zero-backlash centre distance; negative
+/// where the teeth would overlap. m.
+pub fn backlash_at(p_b: f64, rb: [f64; 2], psi_b: [f64; 2], alpha_w: f64) -> f64 {
+    let inv = involute(alpha_w);
+    p_b - 2.0 * rb[0] * (psi_b[0] - inv) - 2.0 * rb[1] * (psi_b[1] - inv)
 }
 
 impl GearPair {
@@ -593,6 +636,41 @@ impl GearPair {
             }
         }
 
+        let derived = backlash_at(
+            p_b,
+            [rb[0], rb[1]],
+            [
+                gears[0].0.half_tooth_angle_base,
+                gears[1].0.half_tooth_angle_base,
+            ],
+            alpha_w,
+        );
+        let backlash = match (spec.backlash, spec.center_distance) {
+            (Some(_), Some(_)) => {
+                return Err(GeometryError::BacklashTwice {
+                    derived_um: derived * 1e6,
+                })
+            }
+            (Some(b), None) => {
+                check_range("backlash", b, 0.0, f64::MAX)?;
+                b
+            }
+            (None, None) => DEFAULT_BACKLASH,
+            (None, Some(a)) => {
+                if derived < -1e-12 * p_b {
+                    let inv_w =
+                        involute(alpha_t) + 2.0 * (x[0] + x[1]) * alpha_n.tan() / (z[0] + z[1]);
+                    let aw0 = inverse_involute(inv_w.max(1e-12));
+                    return Err(GeometryError::NegativeBacklash {
+                        center_distance_mm: mm(a),
+                        overlap_um: -derived * 1e6,
+                        zero_backlash_mm: mm((r[0] + r[1]) * alpha_t.cos() / aw0.cos()),
+                    });
+                }
+                derived.max(0.0)
+            }
+        };
+
         let [(g0, _, _), (g1, _, _)] = gears;
         Ok(Self {
             spec,
@@ -606,6 +684,7 @@ impl GearPair {
             path_end: s_e,
             contact_ratio: eps,
             tip_clearance: clearance,
+            backlash,
             warnings,
         })
     }

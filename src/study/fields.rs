@@ -144,6 +144,9 @@ fields! {
     POISSON = "poisson_ratio", "Poisson's ratio", "", [0.0, 0.49];
     /// Operating centre distance (default: zero backlash).
     CENTER_DISTANCE = "center_distance_mm", "centre distance", "mm", [0.1, 100_000.0];
+    /// Total normal backlash along the line of action (default: from the centre distance where
+    /// one is given, else 100 µm).
+    BACKLASH = "backlash_um", "backlash", "µm", [0.0, 5000.0];
     /// Helix angle (the mesh stiffness model needs 0; the ISO cross-check accepts others).
     HELIX_ANGLE = "helix_angle_deg", "helix angle", "°", [-45.0, 45.0];
     // [mesh_stiffness]

@@ -212,6 +212,10 @@ pub struct PairConfig {
     /// Operating centre distance, mm; default zero backlash.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center_distance_mm: Option<f64>,
+    /// Total normal backlash along the line of action, µm; default: from the centre distance
+    /// where one is given, else 100 µm.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub backlash_um: Option<f64>,
     /// Helix angle, degrees (spur: 0; only the ISO cross-check accepts other values).
     #[serde(default)]
     pub helix_angle_deg: f64,
@@ -314,6 +318,10 @@ impl PairConfig {
             center_distance: self
                 .center_distance_mm
                 .map(|a| f::CENTER_DISTANCE.check(a).map(mm_to_m))
+                .transpose()?,
+            backlash: self
+                .backlash_um
+                .map(|b| f::BACKLASH.check(b).map(|b| b * 1e-6))
                 .transpose()?,
             helix_angle: deg_to_rad(f::HELIX_ANGLE.check(self.helix_angle_deg)?),
         })
@@ -798,6 +806,7 @@ pub fn file_field(si_field: &str) -> Option<(Field, Option<usize>, f64)> {
         "youngs_modulus" => (f::PAIR_YOUNGS_MODULUS, 1e-9),
         "poisson_ratio" => (f::POISSON, 1.0),
         "center_distance" => (f::CENTER_DISTANCE, 1e3),
+        "backlash" => (f::BACKLASH, 1e6),
         "helix_angle" => (f::HELIX_ANGLE, deg),
         _ => return None,
     };

@@ -309,6 +309,7 @@ impl Sdof {
                 mean_stiffness: k,
                 damping: 0.0,
                 equivalent_mass: m,
+                backlash: 0.0,
             },
             force: vec![0.0],
         }

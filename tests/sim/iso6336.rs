@@ -20,6 +20,7 @@ fn example() -> GearPair {
         youngs_modulus: 206e9,
         poisson_ratio: 0.3,
         center_distance: None,
+        backlash: None,
         helix_angle: deg_to_rad(15.8),
     })
     .expect("the ISO example is a valid pair")

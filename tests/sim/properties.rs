@@ -35,6 +35,7 @@ fn spec_strategy(wide: bool) -> impl Strategy<Value = GearPairSpec> {
                 youngs_modulus: 206e9,
                 poisson_ratio: 0.3,
                 center_distance: None,
+                backlash: None,
                 helix_angle: 0.0,
             }
         })

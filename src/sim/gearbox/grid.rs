@@ -145,6 +145,14 @@ impl PeriodGrid {
         lookup.at_in_region(self.pieces[p].region, self.sigma(p, i))
     }
 
+    /// k at the fractional node `s` (0 ≤ s ≤ steps) of piece `p`, inside the piece, N/m.
+    #[inline]
+    pub fn stiffness_at(&self, lookup: &MeshStiffnessLookup, p: usize, s: f64) -> f64 {
+        let piece = &self.pieces[p];
+        let (a, b) = piece.sigma;
+        lookup.at_in_region(piece.region, a + (b - a) * s / piece.steps as f64)
+    }
+
     /// The piece and the step within it of step `n` of a period (0 ≤ n < steps).
     #[inline]
     pub fn locate(&self, n: usize) -> (usize, usize) {

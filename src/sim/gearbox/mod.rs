@@ -9,6 +9,7 @@
 //! - [`response`]: static state and steady-state response at one speed (Newmark);
 //! - [`reduced`]: the reduced-order model (kept modes + residual flexibility);
 //! - [`periodic`]: the periodic steady state by shooting, and the Floquet multipliers;
+//! - [`nonlinear`]: the mesh with backlash (contact loss): events, nonlinear periodic orbits;
 //! - [`sweep`]: the speed sweep, parallel over speeds;
 //! - [`stability`]: the stability chart over speed and mesh damping.
 
@@ -17,6 +18,7 @@ pub mod grid;
 pub mod model;
 pub mod modes;
 pub mod newmark;
+pub mod nonlinear;
 pub mod periodic;
 pub mod reduced;
 pub mod response;
@@ -34,8 +36,8 @@ pub use newmark::{Newmark, NewmarkParams, SimError, State};
 pub use periodic::{floquet, periodic_steady_state, periodic_steady_state_on, FloquetResult};
 pub use reduced::ReducedModel;
 pub use response::{
-    steady_state, Amplitude, FloquetMargin, History, RunSettings, RunStatus, StaticState,
-    SteadyMethod, SteadyState,
+    steady_state, Amplitude, ContactSummary, FloquetMargin, History, RunSettings, RunStatus,
+    StaticState, SteadyMethod, SteadyState,
 };
 pub use spec::{
     BearingSpec, ContactLaw, GearboxSpec, Housing, MeasurementPointSpec, PointOn, SegmentSpec,

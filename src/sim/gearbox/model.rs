@@ -253,6 +253,9 @@ pub struct MeshElement {
     pub damping: f64,
     /// Equivalent mass m_eq = I₁ I₂ / (I₁ r_b2² + I₂ r_b1²), kg.
     pub equivalent_mass: f64,
+    /// Total normal backlash b along the line of action, m (the nonlinear law's free flight
+    /// is −b ≤ δ ≤ 0).
+    pub backlash: f64,
 }
 
 impl MeshElement {
@@ -669,6 +672,7 @@ impl GearboxModel {
                 mean_stiffness: k_mean,
                 damping: c_m,
                 equivalent_mass: m_eq,
+                backlash: pair.backlash,
             },
             force,
             gear_nodes,

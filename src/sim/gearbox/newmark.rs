@@ -132,6 +132,17 @@ pub enum SimError {
     /// A sweep was cancelled before this point ran.
     #[error("cancelled")]
     Cancelled,
+    /// Newton's method found no periodic orbit of the nonlinear mesh.
+    #[error(
+        "no periodic orbit of the nonlinear mesh found in {iterations} Newton iterations \
+         (relative residual {residual:.1e}): the response may not be periodic here"
+    )]
+    NoOrbit {
+        /// Iterations made.
+        iterations: usize,
+        /// The last relative residual.
+        residual: f64,
+    },
 }
 
 /// A sparse symmetric positive definite matrix, factored once, solved many times without

@@ -293,6 +293,7 @@ pub fn periodic_steady_state_on(
             separated_steps: w.separated,
             window_steps: w.steps,
             floquet: Some(margin),
+            contact: None,
         },
         h,
     ))

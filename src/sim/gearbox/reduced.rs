@@ -63,6 +63,8 @@ pub struct ReducedModel {
     pub mean_stiffness: f64,
     /// Mesh damping c_m, N·s/m.
     pub mesh_damping: f64,
+    /// Total normal backlash, m.
+    pub backlash: f64,
     /// Pinion teeth.
     pub teeth_pinion: u32,
     lookup: MeshStiffnessLookup,
@@ -299,6 +301,7 @@ impl ReducedModel {
             residual_deflection: d_f,
             mean_stiffness: model.mesh.mean_stiffness,
             mesh_damping: model.mesh.damping,
+            backlash: model.mesh.backlash,
             teeth_pinion: model.teeth[0],
             lookup: model.mesh.stiffness.clone(),
             basis,
@@ -399,6 +402,27 @@ impl ReducedModel {
         }
     }
 
+    /// The row reading the modal mesh velocity w̃ᵀq̇ from block coordinates.
+    pub fn velocity_row(&self) -> &[f64] {
+        &self.vel_row
+    }
+
+    /// The output channels of block state `z` where the coefficient of ê in ż (the mesh's
+    /// force term) is `sigma`, written into `out`. [`ReducedModel::accelerations`] is the case
+    /// σ = κ (fᵀy + d) of the linear mesh.
+    pub fn accelerations_sigma(&self, z: &[f64], sigma: f64, out: &mut [f64]) {
+        let c = self.acc_e.len();
+        out.fill(0.0);
+        for (r, &x) in self.acc_rows.chunks_exact(c).zip(z) {
+            for (a, rk) in out.iter_mut().zip(r) {
+                *a += rk * x;
+            }
+        }
+        for ((a, e), b) in out.iter_mut().zip(&self.acc_e).zip(&self.acc_b) {
+            *a += sigma * e + b;
+        }
+    }
+
     /// Number of output channels.
     pub fn channels(&self) -> usize {
         self.acc_e.len()
@@ -407,17 +431,7 @@ impl ReducedModel {
     /// The output channels (the accelerations of the measurement points, in the model's order)
     /// of block state `z` (modal deflection `fy`, κ), written into `out`.
     pub fn accelerations(&self, z: &[f64], fy: f64, kappa: f64, out: &mut [f64]) {
-        let c = self.acc_e.len();
-        out.fill(0.0);
-        for (r, &x) in self.acc_rows.chunks_exact(c).zip(z) {
-            for (a, rk) in out.iter_mut().zip(r) {
-                *a += rk * x;
-            }
-        }
-        let s = kappa * (fy + self.basis.d());
-        for ((a, e), b) in out.iter_mut().zip(&self.acc_e).zip(&self.acc_b) {
-            *a += s * e + b;
-        }
+        self.accelerations_sigma(z, kappa * (fy + self.basis.d()), out);
     }
 
     /// Modal mesh deflection fᵀy of block state `z`.

@@ -498,6 +498,23 @@ pub struct SteadyState {
     pub window_steps: usize,
     /// The Floquet stability margin (periodic solver only).
     pub floquet: Option<FloquetMargin>,
+    /// What the nonlinear mesh did over the window (the nonlinear periodic solver only).
+    pub contact: Option<ContactSummary>,
+}
+
+/// The contact of the nonlinear mesh over a periodic steady state's period.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ContactSummary {
+    /// Share of the period in free flight (no flank in contact), 0–1.
+    pub free_fraction: f64,
+    /// Share of the period on the back flanks, 0–1.
+    pub back_fraction: f64,
+    /// Back-side impacts per mesh period.
+    pub back_impacts: usize,
+    /// Contact losses and regains per mesh period.
+    pub events: usize,
+    /// Newton iterations the orbit took.
+    pub newton_iterations: usize,
 }
 
 impl SteadyState {
@@ -574,6 +591,7 @@ pub fn steady_state(
             separated_steps: w.separated,
             window_steps: w.steps,
             floquet: None,
+            contact: None,
         });
         history = h;
         // Growth: the RMS rising block after block past many times the static load.
@@ -704,5 +722,6 @@ pub fn fixed_time_run(
         separated_steps: second.separated,
         window_steps: second.steps,
         floquet: None,
+        contact: None,
     })
 }

@@ -56,12 +56,11 @@ impl PreparedDesign {
         })
     }
 
-    /// True when `settings` choose the periodic solver for this design: it needs the linear
-    /// contact law and the average-acceleration rule (γ = ½, β = ¼) it reproduces exactly;
+    /// True when `settings` choose the periodic solver for this design (linear or nonlinear
+    /// mesh): it needs the average-acceleration rule (γ = ½, β = ¼) it reproduces exactly;
     /// otherwise the full model is integrated by Newmark.
     pub fn uses_periodic(&self, settings: &RunSettings) -> bool {
         settings.method == SteadyMethod::Periodic
-            && self.model.spec.contact == ContactLaw::Linear
             && settings.newmark == super::newmark::NewmarkParams::AVERAGE_ACCELERATION
     }
 
@@ -118,9 +117,22 @@ impl PreparedDesign {
         record: bool,
     ) -> Result<(SteadyState, Option<super::response::History>), SimError> {
         match reduced {
-            Some(r) if self.uses_periodic(settings) => {
-                periodic_steady_state(r, &self.modes, speed_rpm, settings, record)
-            }
+            Some(r) if self.uses_periodic(settings) => match self.model.spec.contact {
+                ContactLaw::Linear => {
+                    periodic_steady_state(r, &self.modes, speed_rpm, settings, record)
+                }
+                ContactLaw::Nonlinear => {
+                    let s = super::nonlinear::nonlinear_steady_state(
+                        r,
+                        &self.modes,
+                        speed_rpm,
+                        settings,
+                        None,
+                        record,
+                    )?;
+                    Ok((s.state, s.history))
+                }
+            },
             _ => steady_state(
                 &self.model,
                 &self.modes,

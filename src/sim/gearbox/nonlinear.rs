@@ -1,0 +1,847 @@
+//! The nonlinear mesh with backlash on the reduced model: event-accurate stepping, periodic
+//! orbits by Newton shooting, and their Floquet multipliers.
+//!
+//! # The contact law (docs/nonlinear.md)
+//!
+//! δ is the mesh deflection along the line of action, b the total normal backlash:
+//!
+//! - drive-side contact, δ > 0: F = k(θ) δ + c_m δ̇;
+//! - free flight, −b ≤ δ ≤ 0: F = 0 (no mesh damping either);
+//! - back-side contact, δ < −b: F = k(θ) (δ + b) + c_m δ̇.
+//!
+//! # In the reduced model
+//!
+//! The reduced model ([`super::reduced`]) is built on the modes of the mean system, whose mesh
+//! spring k̄ is part of the modes; the mesh adds the force G − k̄ δ along v. With x = fᵀy + d the
+//! deflection that the modal coordinates and the truncated modes' static part give, each law is
+//! linear: ż = B z + ê σ + b̂ with the coefficient σ of the mesh term
+//!
+//! - drive: σ = κ(k) x, δ = x / (1 + k̃ρ);
+//! - back:  σ = κ(k) x + k b / (1 + k̃ρ), δ = (x − ρ k b) / (1 + k̃ρ);
+//! - free:  σ = κ₀ x − c_m w̃ᵀq̇, κ₀ = −k̄ / (1 − k̄ρ), δ = x / (1 − k̄ρ) (the mean spring and the
+//!   mesh damping taken out again).
+//!
+//! σ is continuous in x except for the mesh damping force, and the law is a function of x
+//! alone: drive for x > 0, back for x < x_b = −b (1 − k̄ρ), free between. So an event (contact
+//! lost or regained) is x crossing 0 or x_b.
+//!
+//! # Events inside a step
+//!
+//! A step of the grid is taken with the law at its start. Where x ends on the other side of a
+//! threshold, the crossing time τ is found by the Illinois variant of regula falsi on x(τ) (each
+//! trial a sub-step of length τ), the step is split there and continues with the new law. Each
+//! sub-step integrates a smooth system, so the trapezoidal rule stays second order, as at the
+//! stiffness jumps ([`super::grid`]). The measurement windows see the event as a node (the force
+//! before and after it), so RMS and P-P stay time averages over the period.
+//!
+//! # Periodic orbits and their stability
+//!
+//! The map P of one period is piecewise affine in the state; its Jacobian is the product of the
+//! homogeneous steps of each law (the linear monodromy) with a saltation matrix at every event,
+//! S = I + ê Δσ f̂ᵀ / ẋ⁻ (Δσ the jump of σ at the event, ẋ⁻ the rate of x arriving). Newton's
+//! method z ← z + (I − DP)⁻¹ (P(z) − z), with backtracking where the residual grows, finds the
+//! orbit on the Floquet grid; the orbit on the finer measuring grid follows by the chord
+//! iteration with that Jacobian, as for the linear mesh. The eigenvalues of DP at the orbit are
+//! its Floquet multipliers: a real one through −1 is a period doubling, through +1 a turning
+//! point (fold), a complex pair leaving the unit circle a torus (Neimark–Sacker).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::grid::PeriodGrid;
+use super::modes::Modes;
+use super::newmark::SimError;
+use super::periodic::{default_grid, margin};
+use super::reduced::ReducedModel;
+use super::response::{
+    check_speed, ContactSummary, History, RunSettings, RunStatus, Sample, SteadyState, Window,
+};
+use crate::sim::floquet::{dot, multipliers, FloquetError, Stepper};
+
+/// Which flanks are in contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Contact {
+    /// Drive flanks, δ > 0.
+    Drive,
+    /// No contact, −b ≤ δ ≤ 0.
+    Free,
+    /// Back flanks, δ < −b.
+    Back,
+}
+
+/// What one period did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct PeriodEvents {
+    /// Contact lost or regained (threshold crossings).
+    pub events: usize,
+    /// Time in free flight, s.
+    pub free_time: f64,
+    /// Time in back-side contact, s.
+    pub back_time: f64,
+    /// Back-side impacts (free flight → back contact).
+    pub back_impacts: usize,
+}
+
+/// A point of a period, handed to the visitor of [`NonlinearPeriod::run`].
+#[derive(Debug, Clone, Copy)]
+pub struct Point<'a> {
+    /// Time from the start of the period, s.
+    pub t: f64,
+    /// Time since the previous point (0 for the first point of a piece and for the second
+    /// point of an event: a node where the next step starts), s.
+    pub dt: f64,
+    /// True where the next step starts here (piece start, the side after an event).
+    pub starts: bool,
+    /// The law from here on.
+    pub contact: Contact,
+    /// Block state.
+    pub z: &'a [f64],
+    /// fᵀy.
+    pub fy: f64,
+    /// Mesh stiffness here, N/m.
+    pub k: f64,
+}
+
+/// The mesh's values at a point: deflection, force and the coefficient σ of ê.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshValues {
+    /// δ, m.
+    pub delta: f64,
+    /// F, N.
+    pub force: f64,
+    /// σ.
+    pub sigma: f64,
+}
+
+/// One period of the nonlinear mesh of a reduced model on one grid.
+#[derive(Debug, Clone)]
+pub struct NonlinearPeriod<'r> {
+    red: &'r ReducedModel,
+    grid: PeriodGrid,
+    backlash: f64,
+    contact: Vec<Stepper<'r>>,
+    free: Vec<Stepper<'r>>,
+    k: Vec<Vec<f64>>,
+    f_free: Vec<f64>,
+    kappa_free: f64,
+    x_back: f64,
+    bt_f: Vec<f64>,
+    fe: f64,
+    fb: f64,
+}
+
+/// Sub-steps an event search may try.
+const EVENT_ITERATIONS: usize = 60;
+/// Events one step may hold before the rest of it is taken as it is (grazing).
+const EVENTS_PER_STEP: usize = 4;
+
+impl<'r> NonlinearPeriod<'r> {
+    /// The period of `red` on `grid` with total normal backlash `backlash` (m).
+    pub fn new(red: &'r ReducedModel, grid: &PeriodGrid, backlash: f64) -> Result<Self, SimError> {
+        if !(backlash.is_finite() && backlash >= 0.0) {
+            return Err(SimError::OutOfRange {
+                field: "backlash (m)",
+                value: backlash,
+                min: 0.0,
+                max: f64::INFINITY,
+            });
+        }
+        let basis = red.basis();
+        let rho = red.residual_compliance;
+        let kbar = red.mean_stiffness;
+        let kappa_free = -kbar / (1.0 - kbar * rho);
+        let f_free: Vec<f64> = basis
+            .f()
+            .iter()
+            .zip(red.velocity_row())
+            .map(|(f, v)| kappa_free * f - red.mesh_damping * v)
+            .collect();
+        let mut contact = Vec::with_capacity(grid.pieces.len());
+        let mut free = Vec::with_capacity(grid.pieces.len());
+        let mut k = Vec::with_capacity(grid.pieces.len());
+        for (p, piece) in grid.pieces.iter().enumerate() {
+            contact.push(Stepper::new(basis, piece.dt)?);
+            free.push(Stepper::with_output(basis, piece.dt, &f_free)?);
+            k.push(
+                (0..=piece.steps)
+                    .map(|i| grid.stiffness(red.lookup(), p, i))
+                    .collect(),
+            );
+        }
+        Ok(Self {
+            red,
+            grid: grid.clone(),
+            backlash,
+            contact,
+            free,
+            k,
+            x_back: -backlash * (1.0 - kbar * rho),
+            bt_f: basis.apply_bt(basis.f()),
+            fe: dot(basis.f(), basis.e()),
+            fb: dot(basis.f(), basis.b()),
+            f_free,
+            kappa_free,
+        })
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &PeriodGrid {
+        &self.grid
+    }
+
+    /// The reduced model.
+    pub fn model(&self) -> &'r ReducedModel {
+        self.red
+    }
+
+    /// The law at x = fᵀy + d.
+    #[inline]
+    pub fn law(&self, x: f64) -> Contact {
+        if x > 0.0 {
+            Contact::Drive
+        } else if x < self.x_back {
+            Contact::Back
+        } else {
+            Contact::Free
+        }
+    }
+
+    /// The law of block state `z`.
+    pub fn law_of(&self, z: &[f64]) -> Contact {
+        self.law(self.red.modal_deflection(z) + self.red.basis().d())
+    }
+
+    /// The mesh's values at block state `z` (fᵀy = `fy`) under `law` at stiffness `k`.
+    #[inline]
+    pub fn values(&self, law: Contact, z: &[f64], fy: f64, k: f64) -> MeshValues {
+        let red = self.red;
+        let x = fy + red.basis().d();
+        let kt = k - red.mean_stiffness;
+        let den = 1.0 + kt * red.residual_compliance;
+        let vel = || red.mesh_damping * dot(red.velocity_row(), z);
+        match law {
+            Contact::Drive => {
+                let delta = x / den;
+                MeshValues {
+                    delta,
+                    force: k * delta + vel(),
+                    sigma: red.kappa_of(k) * x,
+                }
+            }
+            Contact::Back => {
+                let delta = (x - red.residual_compliance * k * self.backlash) / den;
+                MeshValues {
+                    delta,
+                    force: k * (delta + self.backlash) + vel(),
+                    sigma: red.kappa_of(k) * x + k * self.backlash / den,
+                }
+            }
+            Contact::Free => MeshValues {
+                delta: x / (1.0 - red.mean_stiffness * red.residual_compliance),
+                force: 0.0,
+                sigma: self.kappa_free * x - vel(),
+            },
+        }
+    }
+
+    /// κ and g of `law` at stiffness `k` (σ = κ r(z) + g, r the law's read-out), forced.
+    #[inline]
+    fn coefficients(&self, law: Contact, k: f64) -> (f64, f64) {
+        let red = self.red;
+        let d = red.basis().d();
+        match law {
+            Contact::Drive => {
+                let kappa = red.kappa_of(k);
+                (kappa, kappa * d)
+            }
+            Contact::Back => {
+                let kappa = red.kappa_of(k);
+                let den = 1.0 + (k - red.mean_stiffness) * red.residual_compliance;
+                (kappa, kappa * d + k * self.backlash / den)
+            }
+            Contact::Free => (1.0, self.kappa_free * d),
+        }
+    }
+
+    /// The read-out of `law` at `z`.
+    #[inline]
+    fn readout(&self, law: Contact, z: &[f64], fy: f64) -> f64 {
+        match law {
+            Contact::Free => dot(&self.f_free, z),
+            _ => fy,
+        }
+    }
+
+    /// A sub-step of step `i` of piece `p` from fraction `a` to `b` under `law`: `z` forced,
+    /// and each column of `tangent` homogeneous. Returns fᵀy at the end.
+    #[allow(clippy::too_many_arguments)]
+    fn substep(
+        &self,
+        p: usize,
+        i: usize,
+        (a, b): (f64, f64),
+        law: Contact,
+        z: &mut [f64],
+        fy: f64,
+        tangent: Option<&mut DMatrix<f64>>,
+    ) -> Result<f64, FloquetError> {
+        let piece = &self.grid.pieces[p];
+        let full = a == 0.0 && b == 1.0;
+        let (k0, k1) = if full {
+            (self.k[p][i], self.k[p][i + 1])
+        } else {
+            let lookup = self.red.lookup();
+            (
+                self.grid.stiffness_at(lookup, p, i as f64 + a),
+                self.grid.stiffness_at(lookup, p, i as f64 + b),
+            )
+        };
+        let own;
+        let stepper = if full {
+            match law {
+                Contact::Free => &self.free[p],
+                _ => &self.contact[p],
+            }
+        } else {
+            let dt = (b - a) * piece.dt;
+            own = match law {
+                Contact::Free => Stepper::with_output(self.red.basis(), dt, &self.f_free)?,
+                _ => Stepper::new(self.red.basis(), dt)?,
+            };
+            &own
+        };
+        let (kap0, g0) = self.coefficients(law, k0);
+        let (kap1, g1) = self.coefficients(law, k1);
+        let r0 = self.readout(law, z, fy);
+        let r1 = stepper.step_affine(z, r0, [kap0, kap1], [g0, g1], true)?;
+        if let Some(t) = tangent {
+            let n = t.nrows();
+            let f = self.red.basis().f();
+            for col in t.as_mut_slice().chunks_exact_mut(n) {
+                let r = match law {
+                    Contact::Free => dot(&self.f_free, col),
+                    _ => dot(f, col),
+                };
+                stepper.step_affine(col, r, [kap0, kap1], [0.0, 0.0], false)?;
+            }
+        }
+        Ok(match law {
+            Contact::Free => self.red.modal_deflection(z),
+            _ => r1,
+        })
+    }
+
+    /// The saltation matrix of an event at `z` (fᵀy = `fy`, stiffness `k`) from `from` to
+    /// `to`, applied to `tangent`.
+    fn saltation(
+        &self,
+        from: Contact,
+        to: Contact,
+        z: &[f64],
+        fy: f64,
+        k: f64,
+        tangent: &mut DMatrix<f64>,
+    ) {
+        let before = self.values(from, z, fy, k).sigma;
+        let after = self.values(to, z, fy, k).sigma;
+        let rate = dot(&self.bt_f, z) + self.fe * before + self.fb;
+        let scale = (dot(&self.bt_f, z).abs() + self.fb.abs()).max(f64::MIN_POSITIVE);
+        if rate.abs() <= 1e-12 * scale {
+            // Grazing: the event's time does not depend smoothly on the state.
+            return;
+        }
+        let jump = (after - before) / rate;
+        let n = tangent.nrows();
+        let f = self.red.basis().f();
+        let e = self.red.basis().e();
+        for col in tangent.as_mut_slice().chunks_exact_mut(n) {
+            let s = jump * dot(f, col);
+            for (c, ei) in col.iter_mut().zip(e) {
+                *c += s * ei;
+            }
+        }
+    }
+
+    /// The threshold of x that a state leaving `law` towards `x_end` crosses.
+    fn threshold(&self, law: Contact, x_end: f64) -> f64 {
+        match law {
+            Contact::Drive => 0.0,
+            Contact::Back => self.x_back,
+            Contact::Free => {
+                if x_end > 0.0 {
+                    0.0
+                } else {
+                    self.x_back
+                }
+            }
+        }
+    }
+
+    /// Runs one period from block state `z` (forced) starting under the law of `z`, carrying
+    /// `tangent` (the columns of DP, start with the identity) when given, and calling `visit`
+    /// at every node and event. Returns what the period did.
+    pub fn run(
+        &self,
+        z: &mut [f64],
+        mut tangent: Option<&mut DMatrix<f64>>,
+        mut visit: impl FnMut(&Point<'_>),
+    ) -> Result<PeriodEvents, SimError> {
+        let d = self.red.basis().d();
+        let mut fy = self.red.modal_deflection(z);
+        let mut law = self.law(fy + d);
+        let mut ev = PeriodEvents::default();
+        let mut trial = vec![0.0; z.len()];
+        for (p, piece) in self.grid.pieces.iter().enumerate() {
+            visit(&Point {
+                t: piece.start,
+                dt: 0.0,
+                starts: true,
+                contact: law,
+                z,
+                fy,
+                k: self.k[p][0],
+            });
+            for i in 0..piece.steps {
+                let mut a = 0.0;
+                let mut events_here = 0;
+                loop {
+                    trial.copy_from_slice(z);
+                    let fy_end = self.substep(p, i, (a, 1.0), law, &mut trial, fy, None)?;
+                    let mut x_end = fy_end + d;
+                    let mut end = 1.0;
+                    if self.law(x_end) == law && events_here < EVENTS_PER_STEP {
+                        // Both ends under one law: a dip across a threshold and back inside
+                        // the step shows in the cubic through x and ẋ at the two ends.
+                        if let Some(tau) = self.dip(law, z, fy, &trial, fy_end, a, piece.dt) {
+                            let mut probe = z.to_vec();
+                            let fy_m = self.substep(p, i, (a, tau), law, &mut probe, fy, None)?;
+                            if self.law(fy_m + d) != law {
+                                x_end = fy_m + d;
+                                end = tau;
+                            }
+                        }
+                    }
+                    if self.law(x_end) == law || events_here == EVENTS_PER_STEP {
+                        // No event in the rest of the step: take it (with the tangent).
+                        fy = self.substep(p, i, (a, 1.0), law, z, fy, tangent.as_deref_mut())?;
+                        self.account(law, (1.0 - a) * piece.dt, &mut ev);
+                        let t = piece.start + (i + 1) as f64 * piece.dt;
+                        visit(&Point {
+                            t,
+                            dt: (1.0 - a) * piece.dt,
+                            starts: false,
+                            contact: law,
+                            z,
+                            fy,
+                            k: self.k[p][i + 1],
+                        });
+                        break;
+                    }
+                    let c = self.threshold(law, x_end);
+                    let tau = self.locate(p, i, (a, end), law, z, fy, c, x_end)?;
+                    fy = self.substep(p, i, (a, tau), law, z, fy, tangent.as_deref_mut())?;
+                    self.account(law, (tau - a) * piece.dt, &mut ev);
+                    let k = self.grid.stiffness_at(self.red.lookup(), p, i as f64 + tau);
+                    let next = match law {
+                        Contact::Free if c == 0.0 => Contact::Drive,
+                        Contact::Free => Contact::Back,
+                        _ => Contact::Free,
+                    };
+                    let t = piece.start + (i as f64 + tau) * piece.dt;
+                    visit(&Point {
+                        t,
+                        dt: (tau - a) * piece.dt,
+                        starts: false,
+                        contact: law,
+                        z,
+                        fy,
+                        k,
+                    });
+                    if let Some(tg) = tangent.as_deref_mut() {
+                        self.saltation(law, next, z, fy, k, tg);
+                    }
+                    if next == Contact::Back {
+                        ev.back_impacts += 1;
+                    }
+                    ev.events += 1;
+                    events_here += 1;
+                    law = next;
+                    visit(&Point {
+                        t,
+                        dt: 0.0,
+                        starts: true,
+                        contact: law,
+                        z,
+                        fy,
+                        k,
+                    });
+                    a = tau;
+                }
+            }
+        }
+        if z.iter().any(|x| !x.is_finite()) {
+            return Err(SimError::NonFinite {
+                t: self.grid.period,
+                dof: None,
+            });
+        }
+        Ok(ev)
+    }
+
+    fn account(&self, law: Contact, dt: f64, ev: &mut PeriodEvents) {
+        match law {
+            Contact::Free => ev.free_time += dt,
+            Contact::Back => ev.back_time += dt,
+            Contact::Drive => {}
+        }
+    }
+
+    /// The fraction τ ∈ (a, 1) of step `i` of piece `p` where x = `c`, starting from `z`
+    /// (fᵀy = `fy`) under `law`; x ends at `x_end` at τ = 1.
+    #[allow(clippy::too_many_arguments)]
+    fn locate(
+        &self,
+        p: usize,
+        i: usize,
+        (a, end): (f64, f64),
+        law: Contact,
+        z: &[f64],
+        fy: f64,
+        c: f64,
+        x_end: f64,
+    ) -> Result<f64, SimError> {
+        let d = self.red.basis().d();
+        let (mut lo, mut hi) = (a, end);
+        let (mut f_lo, mut f_hi) = (fy + d - c, x_end - c);
+        let scale = (fy + d).abs() + x_end.abs() + c.abs();
+        let mut trial = vec![0.0; z.len()];
+        let mut side = 0i8;
+        for _ in 0..EVENT_ITERATIONS {
+            let tau = if f_hi != f_lo {
+                (lo - f_lo * (hi - lo) / (f_hi - f_lo)).clamp(lo, hi)
+            } else {
+                0.5 * (lo + hi)
+            };
+            if hi - lo <= 1e-13 {
+                return Ok(tau);
+            }
+            trial.copy_from_slice(z);
+            let f = self.substep(p, i, (a, tau.max(a + 1e-15)), law, &mut trial, fy, None)? + d - c;
+            if f.abs() <= 1e-14 * scale {
+                return Ok(tau);
+            }
+            if f.signum() == f_lo.signum() {
+                lo = tau;
+                f_lo = f;
+                if side == -1 {
+                    f_hi *= 0.5;
+                }
+                side = -1;
+            } else {
+                hi = tau;
+                f_hi = f;
+                if side == 1 {
+                    f_lo *= 0.5;
+                }
+                side = 1;
+            }
+        }
+        Ok(0.5 * (lo + hi))
+    }
+
+    /// ẋ at block state `z` under `law` (fᵀy = `fy`, stiffness `k`).
+    fn rate(&self, law: Contact, z: &[f64], fy: f64, k: f64) -> f64 {
+        let sigma = self.values(law, z, fy, k).sigma;
+        dot(&self.bt_f, z) + self.fe * sigma + self.fb
+    }
+
+    /// Where a sub-step from fraction `a` to 1 (start `z0`, end `z1`, of step size `dt`) that
+    /// ends under its starting `law` may have crossed one of the law's thresholds and come
+    /// back: the fraction of the extreme of the cubic Hermite interpolant of x (its values and
+    /// rates at both ends) when that extreme lies beyond the threshold. The caller checks the
+    /// state there.
+    #[allow(clippy::too_many_arguments)]
+    fn dip(
+        &self,
+        law: Contact,
+        z0: &[f64],
+        fy0: f64,
+        z1: &[f64],
+        fy1: f64,
+        a: f64,
+        dt: f64,
+    ) -> Option<f64> {
+        let d = self.red.basis().d();
+        let (x0, x1) = (fy0 + d, fy1 + d);
+        let k = self
+            .k
+            .first()
+            .and_then(|k| k.first())
+            .copied()
+            .unwrap_or(0.0);
+        // The stiffness's change inside one step hardly moves ẋ; the mean one serves.
+        let k = if k > 0.0 { k } else { self.red.mean_stiffness };
+        let h = (1.0 - a) * dt;
+        let (v0, v1) = (
+            self.rate(law, z0, fy0, k) * h,
+            self.rate(law, z1, fy1, k) * h,
+        );
+        // Hermite cubic x(s), s ∈ [0, 1]: x' = 0 at the roots of a quadratic.
+        let qa = 6.0 * x0 + 3.0 * v0 - 6.0 * x1 + 3.0 * v1;
+        let qb = -6.0 * x0 - 4.0 * v0 + 6.0 * x1 - 2.0 * v1;
+        let qc = v0;
+        let mut roots = Vec::with_capacity(2);
+        if qa.abs() < 1e-300 {
+            if qb != 0.0 {
+                roots.push(-qc / qb);
+            }
+        } else {
+            let disc = qb * qb - 4.0 * qa * qc;
+            if disc >= 0.0 {
+                let r = disc.sqrt();
+                roots.push((-qb - r) / (2.0 * qa));
+                roots.push((-qb + r) / (2.0 * qa));
+            }
+        }
+        let cubic = |s: f64| {
+            let (s2, s3) = (s * s, s * s * s);
+            (2.0 * s3 - 3.0 * s2 + 1.0) * x0
+                + (s3 - 2.0 * s2 + s) * v0
+                + (-2.0 * s3 + 3.0 * s2) * x1
+                + (s3 - s2) * v1
+        };
+        roots
+            .into_iter()
+            .filter(|s| *s > 0.0 && *s < 1.0)
+            .find(|&s| self.law(cubic(s)) != law)
+            .map(|s| a + s * (1.0 - a))
+    }
+
+    /// One forced period from `z` without the tangent; returns the end state.
+    pub fn map(&self, z: &[f64]) -> Result<Vec<f64>, SimError> {
+        let mut y = z.to_vec();
+        self.run(&mut y, None, |_| {})?;
+        Ok(y)
+    }
+}
+
+/// A periodic orbit of the nonlinear mesh.
+#[derive(Debug, Clone)]
+pub struct Orbit {
+    /// Block state at the start of the period.
+    pub z0: Vec<f64>,
+    /// DP at the orbit: its eigenvalues are the Floquet multipliers.
+    pub monodromy: DMatrix<f64>,
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// What one period of it does.
+    pub events: PeriodEvents,
+}
+
+/// Newton's iterations allowed for an orbit.
+pub const NEWTON_ITERATIONS: usize = 40;
+/// Relative residual at which an orbit counts as periodic.
+pub const NEWTON_TOLERANCE: f64 = 1e-10;
+
+/// The periodic orbit of `period` by Newton's method from `start`.
+pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimError> {
+    let n = start.len();
+    let mut z = DVector::from_column_slice(start);
+    let residual_of = |z: &DVector<f64>| -> Result<(f64, DVector<f64>), SimError> {
+        let y = DVector::from_vec(period.map(z.as_slice())?);
+        let scale = z.norm().max(y.norm()).max(f64::MIN_POSITIVE);
+        let r = &y - z;
+        Ok((r.norm() / scale, r))
+    };
+    let mut last = f64::INFINITY;
+    for it in 1..=NEWTON_ITERATIONS {
+        let mut tangent = DMatrix::<f64>::identity(n, n);
+        let mut y = z.as_slice().to_vec();
+        let events = period.run(&mut y, Some(&mut tangent), |_| {})?;
+        let y = DVector::from_vec(y);
+        let scale = z.norm().max(y.norm()).max(f64::MIN_POSITIVE);
+        let r = &y - &z;
+        let res = r.norm() / scale;
+        if !res.is_finite() {
+            return Err(SimError::NonFinite {
+                t: period.grid().period,
+                dof: None,
+            });
+        }
+        if res <= NEWTON_TOLERANCE {
+            return Ok(Orbit {
+                z0: z.as_slice().to_vec(),
+                monodromy: tangent,
+                iterations: it,
+                events,
+            });
+        }
+        let a = DMatrix::<f64>::identity(n, n) - &tangent;
+        let dz = a.lu().solve(&r).ok_or(FloquetError::Resonant)?;
+        // Backtracking: halve the step while the residual grows.
+        let mut lambda = 1.0;
+        let mut next = &z + &dz;
+        for _ in 0..8 {
+            let (rn, _) = residual_of(&next)?;
+            if rn < res.max(last.min(res)) || rn <= NEWTON_TOLERANCE {
+                break;
+            }
+            lambda *= 0.5;
+            next = &z + &dz * lambda;
+        }
+        last = res;
+        z = next;
+    }
+    let (res, _) = residual_of(&z)?;
+    Err(SimError::NoOrbit {
+        iterations: NEWTON_ITERATIONS,
+        residual: res,
+    })
+}
+
+/// The orbit on the finer grid `fine` from the orbit `coarse` of a coarser one, by the chord
+/// iteration z ← z + (I − DP_c)⁻¹ (P_f(z) − z). Returns z₀ on the fine grid.
+pub fn refine(
+    fine: &NonlinearPeriod<'_>,
+    coarse: &Orbit,
+    tol: f64,
+    max_iter: usize,
+) -> Result<Vec<f64>, SimError> {
+    let n = coarse.z0.len();
+    let lu = (DMatrix::<f64>::identity(n, n) - &coarse.monodromy).lu();
+    let mut z = DVector::from_column_slice(&coarse.z0);
+    let mut residual = f64::INFINITY;
+    for _ in 0..max_iter {
+        let y = DVector::from_vec(fine.map(z.as_slice())?);
+        let r = &y - &z;
+        let scale = z.norm().max(y.norm()).max(f64::MIN_POSITIVE);
+        residual = r.norm() / scale;
+        if !residual.is_finite() {
+            break;
+        }
+        if residual <= tol {
+            return Ok(y.as_slice().to_vec());
+        }
+        z += lu.solve(&r).ok_or(FloquetError::Resonant)?;
+    }
+    Err(SimError::NoOrbit {
+        iterations: max_iter,
+        residual,
+    })
+}
+
+/// A nonlinear periodic steady state: the measured state, its recorded period, and the orbit's
+/// start on the Floquet grid (the start for a neighbouring speed).
+#[derive(Debug, Clone)]
+pub struct NonlinearSteady {
+    /// The steady state (its `contact` filled).
+    pub state: SteadyState,
+    /// The recorded period, when asked for.
+    pub history: Option<History>,
+    /// The orbit's block state at the start of the period on the Floquet grid.
+    pub z0: Vec<f64>,
+}
+
+/// The periodic steady state of the nonlinear mesh of `red` at `speed_rpm` with the grids of
+/// `settings` (Newton on the Floquet grid, then the chord iteration on the `refinement` times
+/// finer one), started from `start` (an orbit's block state on the Floquet grid, e.g. the
+/// neighbouring speed's) or, without one, from the linear mesh's periodic solution.
+pub fn nonlinear_steady_state(
+    red: &ReducedModel,
+    modes: &Modes,
+    speed_rpm: f64,
+    settings: &RunSettings,
+    start: Option<&[f64]>,
+    record: bool,
+) -> Result<NonlinearSteady, SimError> {
+    check_speed(speed_rpm)?;
+    let grid = default_grid(red, modes, speed_rpm, settings);
+    let coarse = NonlinearPeriod::new(red, &grid, red.backlash)?;
+    let linear;
+    let start = match start {
+        Some(s) if s.len() == red.len() => s,
+        _ => {
+            linear = red.period_map(&grid)?.periodic_start()?.0;
+            &linear
+        }
+    };
+    let orbit = orbit(&coarse, start)?;
+    let fine_grid = grid.refined(settings.refinement);
+    let fine = NonlinearPeriod::new(red, &fine_grid, red.backlash)?;
+    let mut z = if settings.refinement <= 1 {
+        orbit.z0.clone()
+    } else {
+        refine(&fine, &orbit, FINE_TOLERANCE, FINE_ITERATIONS)?
+    };
+    let mu = multipliers(&orbit.monodromy)?;
+    let margin = margin(
+        red,
+        modes,
+        &orbit.monodromy,
+        &mu,
+        grid.period,
+        1.0 / grid.period,
+    )?;
+    let mut w = Window::new(red.channels());
+    let mut h = record.then(|| History::new(red.channels()));
+    let mut a = vec![0.0; red.channels()];
+    let mut bad = None;
+    let events = fine.run(&mut z, None, |pt| {
+        let v = fine.values(pt.contact, pt.z, pt.fy, pt.k);
+        red.accelerations_sigma(pt.z, v.sigma, &mut a);
+        if !(v.force.is_finite() && a.iter().all(|x| x.is_finite())) {
+            bad.get_or_insert(pt.t);
+        }
+        let sample = Sample {
+            force: v.force,
+            separated: pt.contact != Contact::Drive,
+            channels: &a,
+        };
+        if pt.starts {
+            w.start(&sample);
+        } else {
+            w.step(pt.dt, &sample);
+        }
+        if let Some(h) = h.as_mut() {
+            h.push(pt.t, v.delta, pt.k, v.force, &a);
+        }
+    })?;
+    if let Some(t) = bad {
+        return Err(SimError::NonFinite { t, dof: None });
+    }
+    let status = if margin.max_multiplier > 1.0 {
+        RunStatus::Unstable
+    } else {
+        RunStatus::Converged
+    };
+    let period = fine_grid.period;
+    Ok(NonlinearSteady {
+        state: SteadyState {
+            speed_rpm,
+            status,
+            steps_per_period: fine_grid.steps(),
+            periods: 1,
+            window_periods: 1,
+            mean_force: w.force.mean(),
+            dmf: w.force.amplitude(),
+            accel: w.channel_amplitudes(),
+            separated_steps: w.separated,
+            window_steps: w.steps,
+            floquet: Some(margin),
+            contact: Some(ContactSummary {
+                free_fraction: events.free_time / period,
+                back_fraction: events.back_time / period,
+                back_impacts: events.back_impacts,
+                events: events.events,
+                newton_iterations: orbit.iterations,
+            }),
+        },
+        history: h,
+        z0: orbit.z0,
+    })
+}
+
+/// Relative residual of the orbit on the measuring grid (as for the linear mesh).
+const FINE_TOLERANCE: f64 = 1e-8;
+/// Chord iterations allowed on the measuring grid.
+const FINE_ITERATIONS: usize = 40;

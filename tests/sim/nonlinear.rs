@@ -1,0 +1,224 @@
+//! The nonlinear mesh with backlash on the reduced model: equal to the linear mesh where the
+//! teeth stay in contact, second order through contact loss and regain, a Jacobian (with its
+//! saltation terms) that matches finite differences, and orbits that long runs converge to.
+
+use hcr_explorer::sim::gearbox::nonlinear::{
+    nonlinear_steady_state, orbit, Contact, NonlinearPeriod,
+};
+use hcr_explorer::sim::gearbox::periodic::default_grid;
+use hcr_explorer::sim::gearbox::{periodic_steady_state, ReducedModel, RunSettings};
+use hcr_explorer::sim::geometry::{GearPair, GeometryError};
+use nalgebra::DMatrix;
+
+use super::dynamics::design;
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+}
+
+/// DMF RMS of the orbit of `period` from `start`, measured over its own grid (time averages,
+/// events as nodes).
+fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, usize) {
+    let o = orbit(period, start).unwrap();
+    let mut z = o.z0.clone();
+    let (mut t, mut s1, mut s2, mut last, mut first) = (0.0, 0.0, 0.0, 0.0, true);
+    period
+        .run(&mut z, None, |pt| {
+            let f = period.values(pt.contact, pt.z, pt.fy, pt.k).force;
+            if !first && !pt.starts {
+                t += pt.dt;
+                s1 += 0.5 * pt.dt * (last + f);
+                s2 += 0.5 * pt.dt * (last * last + f * f);
+            }
+            first = false;
+            last = f;
+        })
+        .unwrap();
+    let mean = s1 / t;
+    ((s2 / t - mean * mean).sqrt(), o.events.events)
+}
+
+#[test]
+fn where_the_teeth_stay_in_contact_the_nonlinear_answer_is_the_linear_one() {
+    let s = RunSettings::default();
+    for (i, rpm) in [(0, 1000.0), (0, 6000.0), (1, 3000.0), (1, 12000.0)] {
+        let d = design(i);
+        let red = d.reduced(&s, rpm).unwrap();
+        let (lin, _) = periodic_steady_state(&red, &d.modes, rpm, &s, false).unwrap();
+        let nl = nonlinear_steady_state(&red, &d.modes, rpm, &s, None, false).unwrap();
+        let c = nl.state.contact.unwrap();
+        assert_eq!(c.events, 0, "{rpm} rpm: the teeth stay in contact");
+        assert_eq!(c.free_fraction, 0.0);
+        assert!(
+            rel(nl.state.dmf.rms, lin.dmf.rms) < 1e-12,
+            "{rpm} rpm DMF RMS"
+        );
+        assert!(
+            rel(nl.state.dmf.pp, lin.dmf.pp) < 1e-12,
+            "{rpm} rpm DMF P-P"
+        );
+        for (a, b) in nl.state.accel.iter().zip(&lin.accel) {
+            assert!(rel(a.rms, b.rms) < 1e-10, "{rpm} rpm acceleration");
+        }
+        let (ml, mn) = (
+            lin.floquet.unwrap().max_multiplier,
+            nl.state.floquet.unwrap().max_multiplier,
+        );
+        assert!((ml - mn).abs() < 1e-10, "{rpm} rpm multiplier {ml} vs {mn}");
+    }
+}
+
+#[test]
+fn contact_loss_converges_at_second_order() {
+    // Orbits that lose contact twice per period (Standard and HCR at 4,000 rpm, HCR at 10,000
+    // rpm, an unstable orbit: shooting finds it all the same) on grids 2, 4, 8, 16 times finer
+    // than the Floquet grid (on that grid itself HCR's shallow loss of contact at 4,000 rpm
+    // does not happen: its orbit there is off by the coarse grid's 1.5 %): with the events located inside the steps the differences fall by about 4
+    // per halving.
+    let s = RunSettings::default();
+    for (i, rpm) in [(0, 4000.0), (1, 4000.0), (1, 10000.0)] {
+        let d = design(i);
+        let red: std::sync::Arc<ReducedModel> = d.reduced(&s, rpm).unwrap();
+        let grid = default_grid(&red, &d.modes, rpm, &s);
+        let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+        let x: Vec<(f64, usize)> = [2, 4, 8, 16]
+            .iter()
+            .map(|&r| {
+                let p = NonlinearPeriod::new(&red, &grid.refined(r), red.backlash).unwrap();
+                orbit_rms(&p, &start)
+            })
+            .collect();
+        assert!(
+            x.iter().all(|&(_, e)| e == 2),
+            "{rpm} rpm: two events: {x:?}"
+        );
+        let d1 = (x[1].0 - x[2].0).abs();
+        let d2 = (x[2].0 - x[3].0).abs();
+        let ratio = d1 / d2;
+        assert!(
+            (3.0..6.0).contains(&ratio),
+            "design {i} {rpm} rpm: ratio {ratio:.2} ({x:?})"
+        );
+    }
+}
+
+#[test]
+fn the_jacobian_with_saltation_terms_matches_finite_differences() {
+    let s = RunSettings::default();
+    let d = design(0);
+    let rpm = 4000.0;
+    let red = d.reduced(&s, rpm).unwrap();
+    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
+    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+    let o = orbit(&p, &start).unwrap();
+    assert_eq!(o.events.events, 2);
+    let n = o.z0.len();
+    let scale = o.z0.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let h = 1e-7 * scale;
+    let mut fd = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let (mut a, mut b) = (o.z0.clone(), o.z0.clone());
+        a[j] += h;
+        b[j] -= h;
+        let (ya, yb) = (p.map(&a).unwrap(), p.map(&b).unwrap());
+        for i in 0..n {
+            fd[(i, j)] = (ya[i] - yb[i]) / (2.0 * h);
+        }
+    }
+    // The saltation matrix is the continuous one; the discrete map differs by O(Δt).
+    let diff = (&fd - &o.monodromy).norm() / fd.norm();
+    assert!(diff < 1e-2, "relative difference {diff:.2e}");
+    // The largest multiplier agrees closely.
+    let top = |m: &DMatrix<f64>| {
+        let mut v: Vec<f64> = m.complex_eigenvalues().iter().map(|c| c.norm()).collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v[0]
+    };
+    assert!((top(&fd) - top(&o.monodromy)).abs() < 1e-6);
+}
+
+#[test]
+fn a_long_run_from_the_static_state_settles_on_the_stable_orbit() {
+    // Standard at 4,000 rpm: a stable orbit with contact loss. A transient from the static
+    // state (the same grid, the same events) approaches it at the rate of its least stable
+    // Floquet multiplier (the torsion mode, ζ ≈ 0.002: thousands of periods).
+    let s = RunSettings::default();
+    let d = design(0);
+    let rpm = 4000.0;
+    let red = d.reduced(&s, rpm).unwrap();
+    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
+    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+    let o = orbit(&p, &start).unwrap();
+    let dist = |z: &[f64]| {
+        let d: f64 = z.iter().zip(&o.z0).map(|(a, b)| (a - b).powi(2)).sum();
+        let n: f64 = o.z0.iter().map(|a| a * a).sum();
+        (d / n).sqrt()
+    };
+    let mut z = red.static_z().to_vec();
+    let mut at = Vec::new();
+    for k in 1..=6000 {
+        p.run(&mut z, None, |_| {}).unwrap();
+        if k % 2000 == 0 {
+            at.push(dist(&z));
+        }
+    }
+    assert!(at[2] < 1e-3, "distance to the orbit {at:?}");
+    assert!(at[2] < at[1] && at[1] < at[0], "{at:?}");
+    // The contraction over 2,000 periods against the least stable multiplier's.
+    let mu = {
+        let mut v: Vec<f64> = o
+            .monodromy
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .collect();
+        v.sort_by(|a, b| b.total_cmp(a));
+        v
+    };
+    let seen = at[2] / at[1];
+    // The largest multiplier may be the rigid rotation (not excited); one of the leading few
+    // sets the rate.
+    let predicted: Vec<f64> = mu.iter().take(4).map(|m| m.powi(2000)).collect();
+    assert!(
+        predicted.iter().any(|p| (seen / p).ln().abs() < 0.35),
+        "contraction {seen:.3} against {predicted:?}"
+    );
+    // The law is a function of the state: the orbit starts in drive contact.
+    assert_eq!(p.law_of(&o.z0), Contact::Drive);
+}
+
+#[test]
+fn backlash_follows_from_the_centre_distance() {
+    let pair = super::common::paper_pairs()[0].clone();
+    // The zero-backlash centre distance gives none.
+    let mut spec = pair.spec.clone();
+    spec.center_distance = Some(pair.center_distance);
+    let p = GearPair::new(spec.clone()).unwrap();
+    assert!(p.backlash.abs() < 1e-12, "backlash {}", p.backlash);
+    // 0.1 mm further apart: j_n ≈ 2 Δa sin α_w (first order in Δa).
+    spec.center_distance = Some(pair.center_distance + 1e-4);
+    let p = GearPair::new(spec.clone()).unwrap();
+    let expected = 2.0 * 1e-4 * pair.working_pressure_angle.sin();
+    assert!(
+        rel(p.backlash, expected) < 0.01,
+        "{} vs {expected}",
+        p.backlash
+    );
+    // Closer than zero backlash: the teeth overlap.
+    spec.center_distance = Some(pair.center_distance - 1e-4);
+    assert!(matches!(
+        GearPair::new(spec.clone()),
+        Err(GeometryError::NegativeBacklash { .. })
+    ));
+    // Both given: refused.
+    spec.center_distance = Some(pair.center_distance + 1e-4);
+    spec.backlash = Some(50e-6);
+    assert!(matches!(
+        GearPair::new(spec),
+        Err(GeometryError::BacklashTwice { .. })
+    ));
+    // Neither: the default.
+    assert_eq!(pair.backlash, 100e-6);
+}
