@@ -426,7 +426,10 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
     let header = lines.next().unwrap();
     assert!(header.starts_with("design,speed_rpm,status,periods,steps_per_period,mean_force_n,dmf_rms_n,dmf_pp_n,m1_x_rms_m_s2"));
     assert!(
-        header.ends_with("max_floquet_multiplier,floquet_growth_rate_1_s,floquet_mode,error"),
+        header.ends_with(
+            "max_floquet_multiplier,floquet_growth_rate_1_s,floquet_mode,branch,\
+             free_flight_fraction,back_contact_fraction,back_impacts_per_period,jumped_here,error"
+        ),
         "{header}"
     );
     let rows: Vec<&str> = lines.collect();

@@ -211,6 +211,19 @@ pub struct StudyArgs {
     /// model with Floquet stability (default), or `newmark`, time integration of the full model.
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
+    /// Contact law of the mesh (overrides the file): `nonlinear`, contact loss and back-side
+    /// contact across the backlash, or `linear`, the paper's model (the teeth never separate).
+    #[arg(long, value_enum)]
+    pub contact: Option<ContactArg>,
+}
+
+/// Mesh contact laws on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ContactArg {
+    /// Drive flank, free flight across the backlash, back flank.
+    Nonlinear,
+    /// F = k δ + c δ̇ always (the paper's model).
+    Linear,
 }
 
 /// Steady-state methods on the command line.
@@ -300,6 +313,14 @@ impl StudyArgs {
         }
         if let Some(u) = self.uf {
             study.mesh_stiffness.uf = u.into();
+        }
+        if let Some(c) = self.contact {
+            let law = match c {
+                ContactArg::Nonlinear => crate::sim::gearbox::ContactLaw::Nonlinear,
+                ContactArg::Linear => crate::sim::gearbox::ContactLaw::Linear,
+            };
+            study.gearbox.contact = law;
+            study.gearbox_config.contact = law;
         }
         if let Some(m) = self.method {
             study.run_settings.method = match m {

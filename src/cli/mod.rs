@@ -159,9 +159,23 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     );
     bar.set_message("sweep");
     let started = std::time::Instant::now();
-    let results = sweep(&designs, &speeds, &study.run_settings, &|done, _| {
+    let results = sweep(&designs, &speeds, &study.run_settings, &|done, total| {
+        bar.set_length(total as u64);
         bar.set_position(done as u64)
     });
+    // With the nonlinear mesh, the paper's linear one beside it (dashed in the plots).
+    let linear = results.iter().any(|r| r.branches.is_some()).then(|| {
+        let lin: Vec<_> = designs
+            .iter()
+            .map(|d| {
+                let mut d = d.clone();
+                d.model.spec.contact = crate::sim::gearbox::ContactLaw::Linear;
+                d
+            })
+            .collect();
+        sweep(&lin, &speeds, &study.run_settings, &|_, _| {})
+    });
+    let linear = linear.as_deref();
     bar.finish_and_clear();
     eprintln!(
         "swept {} speeds × {} designs in {:.1} s",
@@ -172,18 +186,18 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
     let csv_path = args.out_dir.join("sweep.csv");
-    write_atomic(&csv_path, sweep_csv(&results, &designs)?.as_bytes())?;
+    write_atomic(&csv_path, sweep_csv(&results, linear, &designs)?.as_bytes())?;
     eprintln!("wrote {}", csv_path.display());
     if !args.no_plots {
-        for (name, plot) in sweep_plots(&results, &designs) {
+        for (name, plot) in sweep_plots(&results, linear, &designs) {
             let path = args.out_dir.join(name);
             write_atomic(&path, &render_png(&plot, 1100, 650)?)?;
             eprintln!("wrote {}", path.display());
         }
     }
     let text = match args.format {
-        ReportFormat::Table => sweep_table(&results, &speeds, &designs, &study),
-        ReportFormat::Json => sweep_json(&results, &designs, &study),
+        ReportFormat::Table => sweep_table(&results, linear, &speeds, &designs, &study),
+        ReportFormat::Json => sweep_json(&results, linear, &designs, &study),
     };
     emit(&text, None)?;
     Ok(ExitCode::SUCCESS)

@@ -9,7 +9,9 @@
 use std::fmt::Write as _;
 
 use crate::output::plot::{LinePlot, Series};
-use crate::sim::gearbox::{Channel, DesignSweep, History, PreparedDesign, RunStatus, SteadyState};
+use crate::sim::gearbox::{
+    Channel, DesignSweep, History, PreparedDesign, RunStatus, SimError, SteadyState,
+};
 use crate::study::designs::critical_speeds;
 use crate::study::paper::{PaperTable, Quantity, TABLES};
 use crate::study::{PaperRole, Study};
@@ -146,6 +148,8 @@ struct Row<'a> {
     sweep: &'a DesignSweep,
     design: &'a PreparedDesign,
     role: Option<PaperRole>,
+    /// The linear mesh's sweep of the same design, beside a nonlinear one.
+    linear: Option<&'a DesignSweep>,
 }
 
 impl Row<'_> {
@@ -166,6 +170,7 @@ impl Row<'_> {
 
 fn rows<'a>(
     sweeps: &'a [DesignSweep],
+    linear: Option<&'a [DesignSweep]>,
     designs: &'a [PreparedDesign],
     study: &Study,
 ) -> Vec<Row<'a>> {
@@ -176,6 +181,7 @@ fn rows<'a>(
             sweep,
             design,
             role: study.design(&sweep.name).and_then(|d| d.role),
+            linear: linear.and_then(|l| l.iter().find(|x| x.name == sweep.name)),
         })
         .collect()
 }
@@ -291,6 +297,22 @@ fn paper_table(out: &mut String, t: &PaperTable, rows: &[Row<'_>], speeds: &[f64
                 red_pp,
                 paper_reduction.1
             );
+            if let Some(l) = r.linear {
+                let i = speeds.iter().position(|x| (x - rpm).abs() < 1e-6);
+                let ls = i.and_then(|i| l.points.get(i)?.as_ref().ok());
+                let (lr, lp) = ls.map_or((f64::NAN, f64::NAN), &f);
+                let _ = writeln!(
+                    out,
+                    "{:>7}  {:<18} {:>10} {:>10} {:>9} {:>9}   {:>10}",
+                    "",
+                    "  linear mesh",
+                    value_cell(ls, lr, d),
+                    "",
+                    "",
+                    "",
+                    value_cell(ls, lp, d),
+                );
+            }
         }
     }
     let _ = writeln!(out);
@@ -300,11 +322,12 @@ fn paper_table(out: &mut String, t: &PaperTable, rows: &[Row<'_>], speeds: &[f64
 /// baseline, and each design's largest peaks and unstable speeds.
 pub fn sweep_table(
     sweeps: &[DesignSweep],
+    linear: Option<&[DesignSweep]>,
     speeds: &[f64],
     designs: &[PreparedDesign],
     study: &Study,
 ) -> String {
-    let rows = rows(sweeps, designs, study);
+    let rows = rows(sweeps, linear, designs, study);
     let base = crate::study::baseline(&rows, |r| r.role);
     let mut out = String::new();
     let _ = writeln!(
@@ -362,13 +385,13 @@ pub fn sweep_table(
         }
     }
     for r in &rows {
-        peaks_and_bands(&mut out, r);
+        peaks_and_bands(&mut out, r, speeds);
     }
     out
 }
 
 /// A design's five largest DMF peaks with the nearest critical speed, and its unstable speeds.
-fn peaks_and_bands(out: &mut String, r: &Row<'_>) {
+fn peaks_and_bands(out: &mut String, r: &Row<'_>, speeds: &[f64]) {
     let mut peaks: Vec<&SteadyState> = r
         .sweep
         .points
@@ -391,7 +414,7 @@ fn peaks_and_bands(out: &mut String, r: &Row<'_>) {
                 c.speed_rpm, c.harmonic, c.mode, c.frequency_hz, pct(c.mesh_strain)
             )
         });
-        let sep = if p.separated_steps > 0 {
+        let sep = if p.separated_steps > 0 && p.contact.is_none() {
             "  [teeth separate: the linear result is not physical]"
         } else {
             ""
@@ -430,7 +453,95 @@ fn peaks_and_bands(out: &mut String, r: &Row<'_>) {
     if failed > 0 {
         let _ = writeln!(out, "  failed at {failed} speed(s)");
     }
+    if let Some(b) = &r.sweep.branches {
+        nonlinear_paragraph(out, r, b, speeds);
+    }
     let _ = writeln!(out);
+}
+
+/// What the nonlinear mesh did over a sweep: contact loss, jumps, hysteresis, no orbit.
+fn nonlinear_paragraph(
+    out: &mut String,
+    r: &Row<'_>,
+    b: &crate::sim::gearbox::Branches,
+    speeds: &[f64],
+) {
+    let speed = |p: &crate::sim::gearbox::continuation::BranchPoint| {
+        p.state.as_ref().ok().map(|s| s.speed_rpm)
+    };
+    let _ = writeln!(
+        out,
+        "  nonlinear mesh, backlash {:.1} µm: periodic orbits followed up and down in speed",
+        m_to_mm(r.design.model.mesh.backlash) * 1e3
+    );
+    for (label, br) in [("up", &b.up), ("down", &b.down)] {
+        let loss: Vec<f64> = br
+            .iter()
+            .filter(|p| {
+                p.state
+                    .as_ref()
+                    .is_ok_and(|s| s.contact.is_some_and(|c| c.free_fraction > 0.0))
+            })
+            .filter_map(speed)
+            .collect();
+        let back: Vec<f64> = br
+            .iter()
+            .filter(|p| {
+                p.state
+                    .as_ref()
+                    .is_ok_and(|s| s.contact.is_some_and(|c| c.back_impacts > 0))
+            })
+            .filter_map(speed)
+            .collect();
+        let jumps: Vec<String> = br
+            .iter()
+            .filter(|p| p.jumped)
+            .filter_map(speed)
+            .map(|s| format!("{s:.0}"))
+            .collect();
+        let none = br.iter().filter(|p| p.state.is_err()).count();
+        let _ = writeln!(
+            out,
+            "    {label:<4} {}; {}; {}{}",
+            if loss.is_empty() {
+                "the teeth stay in contact".into()
+            } else {
+                format!("contact lost at {}", ranges(&loss))
+            },
+            if back.is_empty() {
+                "no back-side impacts".into()
+            } else {
+                format!("back-side impacts at {}", ranges(&back))
+            },
+            if jumps.is_empty() {
+                "no jumps".into()
+            } else {
+                format!("jumps at {} rpm", jumps.join(", "))
+            },
+            if none > 0 {
+                format!("; no periodic orbit found at {none} speed(s) (the response may not be periodic)")
+            } else {
+                String::new()
+            }
+        );
+    }
+    let bands = b.hysteresis_bands();
+    if bands.is_empty() {
+        let _ = writeln!(
+            out,
+            "    one stable steady state at every speed (no hysteresis)"
+        );
+    } else {
+        let list: Vec<String> = bands
+            .iter()
+            .filter_map(|&(a, c)| Some(format!("{:.0}–{:.0}", speeds.get(a)?, speeds.get(c)?)))
+            .collect();
+        let _ = writeln!(
+            out,
+            "    two stable steady states coexist (hysteresis) at {} rpm: the up and down sweeps differ there",
+            list.join(", ")
+        );
+    }
 }
 
 /// Compresses a sorted list of speeds into "a–b, c" ranges (grid step inferred).
@@ -463,7 +574,11 @@ fn ranges(speeds: &[f64]) -> String {
 
 /// Every speed and output of a sweep as CSV, units in the header (the channel columns from the
 /// designs' model).
-pub fn sweep_csv(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Result<String, csv::Error> {
+pub fn sweep_csv(
+    sweeps: &[DesignSweep],
+    linear: Option<&[DesignSweep]>,
+    designs: &[PreparedDesign],
+) -> Result<String, csv::Error> {
     let channels: &[Channel] = designs.first().map_or(&[], |d| &d.model.channels);
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = [
@@ -490,14 +605,42 @@ pub fn sweep_csv(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Result<S
             "max_floquet_multiplier",
             "floquet_growth_rate_1_s",
             "floquet_mode",
+            "branch",
+            "free_flight_fraction",
+            "back_contact_fraction",
+            "back_impacts_per_period",
+            "jumped_here",
             "error",
         ]
         .map(String::from),
     );
     w.write_record(&header)?;
+    // Rows: each design's points (with the nonlinear mesh its up branch, then its down
+    // branch), then the linear mesh's comparison points where there are any.
+    let mut rows: Vec<(&str, &str, &Result<SteadyState, SimError>, bool)> = Vec::new();
     for s in sweeps {
-        for p in &s.points {
-            let mut rec: Vec<String> = vec![s.name.clone()];
+        match &s.branches {
+            Some(b) => {
+                for (label, br) in [("up", &b.up), ("down", &b.down)] {
+                    rows.extend(
+                        br.iter()
+                            .map(|p| (s.name.as_str(), label, &p.state, p.jumped)),
+                    );
+                }
+            }
+            None => rows.extend(s.points.iter().map(|p| (s.name.as_str(), "", p, false))),
+        }
+    }
+    for s in linear.unwrap_or_default() {
+        rows.extend(
+            s.points
+                .iter()
+                .map(|p| (s.name.as_str(), "linear", p, false)),
+        );
+    }
+    for (name, branch, p, jumped) in rows {
+        {
+            let mut rec: Vec<String> = vec![name.to_string()];
             match p {
                 Ok(p) => {
                     rec.extend([
@@ -523,10 +666,22 @@ pub fn sweep_csv(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Result<S
                         ]),
                         None => rec.extend([String::new(), String::new(), String::new()]),
                     }
+                    rec.push(branch.to_string());
+                    match &p.contact {
+                        Some(c) => rec.extend([
+                            format!("{:.5}", c.free_fraction),
+                            format!("{:.5}", c.back_fraction),
+                            c.back_impacts.to_string(),
+                        ]),
+                        None => rec.extend([String::new(), String::new(), String::new()]),
+                    }
+                    rec.push(if jumped { "yes".into() } else { String::new() });
                     rec.push(String::new());
                 }
                 Err(e) => {
-                    rec.extend(std::iter::repeat_n(String::new(), header.len() - 2));
+                    rec.extend(std::iter::repeat_n(String::new(), header.len() - 7));
+                    rec.push(branch.to_string());
+                    rec.extend(std::iter::repeat_n(String::new(), 4));
                     rec.push(e.to_string());
                 }
             }
@@ -537,24 +692,74 @@ pub fn sweep_csv(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Result<S
 }
 
 /// JSON of a sweep: a list of designs, each with its critical speeds and its points.
-pub fn sweep_json(sweeps: &[DesignSweep], designs: &[PreparedDesign], study: &Study) -> String {
+pub fn sweep_json(
+    sweeps: &[DesignSweep],
+    linear: Option<&[DesignSweep]>,
+    designs: &[PreparedDesign],
+    study: &Study,
+) -> String {
     let doc: Vec<serde_json::Value> = sweeps
         .iter()
         .zip(designs)
         .map(|(s, d)| {
-            serde_json::json!({
+            let points = |list: &mut dyn Iterator<Item = &Result<SteadyState, SimError>>| {
+                list.map(|p| match p {
+                    Ok(p) => steady_json(p, &d.model.channels),
+                    Err(e) => serde_json::json!({ "error": e.to_string() }),
+                })
+                .collect::<Vec<_>>()
+            };
+            let mut v = serde_json::json!({
                 "name": s.name,
                 "paper_design": study.design(&s.name).and_then(|x| x.role),
+                "contact_law": d.model.spec.contact,
+                "backlash_um": d.model.mesh.backlash * 1e6,
                 "critical_speeds": critical_speeds(d),
-                "points": s
+                "points": points(&mut s.points.iter()),
+            });
+            if let (Some(b), Some(o)) = (&s.branches, v.as_object_mut()) {
+                let speeds: Vec<f64> = s
                     .points
                     .iter()
-                    .map(|p| match p {
-                        Ok(p) => steady_json(p, &d.model.channels),
-                        Err(e) => serde_json::json!({ "error": e.to_string() }),
+                    .zip(&b.down)
+                    .map(|(p, q)| {
+                        p.as_ref()
+                            .or(q.state.as_ref())
+                            .map_or(f64::NAN, |x| x.speed_rpm)
                     })
-                    .collect::<Vec<_>>(),
-            })
+                    .collect();
+                o.insert(
+                    "down_points".into(),
+                    serde_json::json!(points(&mut b.down.iter().map(|p| &p.state))),
+                );
+                let jumps = |br: &[crate::sim::gearbox::continuation::BranchPoint]| {
+                    br.iter()
+                        .enumerate()
+                        .filter(|(_, p)| p.jumped)
+                        .map(|(i, _)| speeds[i])
+                        .collect::<Vec<_>>()
+                };
+                o.insert("jumps_up_rpm".into(), serde_json::json!(jumps(&b.up)));
+                o.insert("jumps_down_rpm".into(), serde_json::json!(jumps(&b.down)));
+                o.insert(
+                    "hysteresis_bands_rpm".into(),
+                    serde_json::json!(b
+                        .hysteresis_bands()
+                        .iter()
+                        .map(|&(a, c)| [speeds[a], speeds[c]])
+                        .collect::<Vec<_>>()),
+                );
+            }
+            if let (Some(l), Some(o)) = (
+                linear.and_then(|l| l.iter().find(|x| x.name == s.name)),
+                v.as_object_mut(),
+            ) {
+                o.insert(
+                    "linear_points".into(),
+                    serde_json::json!(points(&mut l.points.iter())),
+                );
+            }
+            v
         })
         .collect();
     serde_json::to_string_pretty(&doc).unwrap_or_default() + "\n"
@@ -562,28 +767,64 @@ pub fn sweep_json(sweeps: &[DesignSweep], designs: &[PreparedDesign], study: &St
 
 /// The sweep plots: DMF RMS and P-P, and the RMS of the channels the paper's tables report
 /// (M1 x, M4 y) where the gearbox has them: (file name, plot).
-pub fn sweep_plots(sweeps: &[DesignSweep], designs: &[PreparedDesign]) -> Vec<(String, LinePlot)> {
+pub fn sweep_plots(
+    sweeps: &[DesignSweep],
+    linear: Option<&[DesignSweep]>,
+    designs: &[PreparedDesign],
+) -> Vec<(String, LinePlot)> {
     let colors = [(200, 60, 40), (30, 100, 200), (40, 150, 60), (150, 60, 160)];
+    let lighter = |(r, g, b): (u8, u8, u8)| {
+        let mix = |c: u8| (f64::from(c) + 0.55 * (255.0 - f64::from(c))) as u8;
+        (mix(r), mix(g), mix(b))
+    };
     let series = |f: &dyn Fn(&SteadyState) -> f64| -> Vec<Series> {
-        sweeps
-            .iter()
-            .enumerate()
-            .map(|(i, s)| Series {
-                name: s.name.clone(),
-                points: s
-                    .points
-                    .iter()
-                    .filter_map(|p| p.as_ref().ok())
-                    .map(|p| {
-                        (
-                            p.speed_rpm,
-                            (p.status == RunStatus::Converged).then(|| f(p)),
-                        )
-                    })
-                    .collect(),
-                color: colors[i % colors.len()],
-            })
-            .collect()
+        let line = |name: String,
+                    points: &mut dyn Iterator<Item = &Result<SteadyState, SimError>>,
+                    color,
+                    dashed| Series {
+            name,
+            points: points
+                .filter_map(|p| p.as_ref().ok())
+                .map(|p| {
+                    (
+                        p.speed_rpm,
+                        (p.status == RunStatus::Converged).then(|| f(p)),
+                    )
+                })
+                .collect(),
+            color,
+            dashed,
+        };
+        let mut out = Vec::new();
+        for (i, s) in sweeps.iter().enumerate() {
+            let color = colors[i % colors.len()];
+            match &s.branches {
+                Some(b) => {
+                    out.push(line(
+                        format!("{} (up)", s.name),
+                        &mut b.up.iter().map(|p| &p.state),
+                        color,
+                        false,
+                    ));
+                    out.push(line(
+                        format!("{} (down)", s.name),
+                        &mut b.down.iter().map(|p| &p.state),
+                        lighter(color),
+                        false,
+                    ));
+                }
+                None => out.push(line(s.name.clone(), &mut s.points.iter(), color, false)),
+            }
+            if let Some(l) = linear.and_then(|l| l.iter().find(|x| x.name == s.name)) {
+                out.push(line(
+                    format!("{} (linear mesh)", s.name),
+                    &mut l.points.iter(),
+                    color,
+                    true,
+                ));
+            }
+        }
+        out
     };
     // Critical speeds of the first-harmonic and higher, from every design (labelled).
     let mut markers = Vec::new();

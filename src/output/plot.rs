@@ -29,6 +29,8 @@ pub struct Series {
     pub points: Vec<(f64, Option<f64>)>,
     /// Colour (r, g, b).
     pub color: (u8, u8, u8),
+    /// Drawn dashed (a comparison curve: the linear mesh beside the nonlinear one).
+    pub dashed: bool,
 }
 
 /// A line plot with vertical markers.
@@ -160,12 +162,26 @@ pub fn render_png(plot: &LinePlot, width: u32, height: u32) -> anyhow::Result<Ve
                     }
                     let mut first = true;
                     for seg in segments.into_iter().filter(|s| !s.is_empty()) {
-                        let series = chart
-                            .draw_series(LineSeries::new(seg, color.stroke_width(2)))
-                            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+                        let series = if s.dashed {
+                            chart.draw_series(DashedLineSeries::new(
+                                seg,
+                                7,
+                                5,
+                                color.stroke_width(2),
+                            ))
+                        } else {
+                            chart.draw_series(LineSeries::new(seg, color.stroke_width(2)))
+                        }
+                        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
                         if first {
+                            let dashed = s.dashed;
                             series.label(s.name.clone()).legend(move |(x, y)| {
-                                PathElement::new(vec![(x, y), (x + 24, y)], color.stroke_width(3))
+                                let style = color.stroke_width(3);
+                                if dashed {
+                                    PathElement::new(vec![(x, y), (x + 9, y)], style)
+                                } else {
+                                    PathElement::new(vec![(x, y), (x + 24, y)], style)
+                                }
                             });
                             first = false;
                         }

@@ -11,9 +11,11 @@
 //! - [`periodic`]: the periodic steady state by shooting, and the Floquet multipliers;
 //! - [`nonlinear`]: the mesh with backlash (contact loss): events, nonlinear periodic orbits;
 //! - [`sweep`]: the speed sweep, parallel over speeds;
+//! - [`continuation`]: the nonlinear mesh's orbits followed over speed, up and down;
 //! - [`stability`]: the stability chart over speed and mesh damping.
 
 pub mod beam;
+pub mod continuation;
 pub mod grid;
 pub mod model;
 pub mod modes;
@@ -43,4 +45,6 @@ pub use spec::{
     BearingSpec, ContactLaw, GearboxSpec, Housing, MeasurementPointSpec, PointOn, SegmentSpec,
     ShaftSpec,
 };
-pub use sweep::{speed_grid, sweep, DesignSweep, PreparedDesign, ReducedModels, SweepObserver};
+pub use sweep::{
+    speed_grid, sweep, Branches, DesignSweep, PreparedDesign, ReducedModels, SweepObserver,
+};

@@ -314,6 +314,32 @@ impl ReducedModel {
         })
     }
 
+    /// The block state of this model closest to block state `z` of `other` (a model of the same
+    /// design with another set of kept modes): each mode both keep carries its coordinates
+    /// over, a mode only this one keeps starts at rest, the rigid velocity is kept.
+    pub fn transfer_from(&self, other: &ReducedModel, z: &[f64]) -> Vec<f64> {
+        if std::ptr::eq(self, other) || self.mode_numbers == other.mode_numbers {
+            return z.to_vec();
+        }
+        let y = other.basis.from_block(z);
+        let (mo, m) = (other.modes_kept, self.modes_kept);
+        let mut out = vec![0.0; self.len()];
+        let rest = self.basis.from_block(&self.static_z);
+        for (j, n) in self.mode_numbers.iter().enumerate() {
+            if let Some(i) = other.mode_numbers.iter().position(|k| k == n) {
+                out[j] = y[i];
+                out[m + j] = y[mo + i];
+            } else {
+                // At rest at its static deflection.
+                out[j] = rest[j];
+            }
+        }
+        for r in 0..self.rigid_kept.min(other.rigid_kept) {
+            out[2 * m + r] = y[2 * mo + r];
+        }
+        self.basis.to_block(&out)
+    }
+
     /// First-order state size.
     pub fn len(&self) -> usize {
         self.basis.len()

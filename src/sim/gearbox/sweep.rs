@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex};
 
 use rayon::prelude::*;
 
+use super::continuation::{Branch, BranchPoint};
 use super::model::GearboxModel;
 use super::modes::Modes;
 use super::newmark::SimError;
@@ -157,8 +158,27 @@ pub struct DesignSweep {
     /// Design name.
     pub name: String,
     /// One result per speed, in order; a failed run carries its error (a cancelled sweep leaves
-    /// [`SimError::Cancelled`] where it did not run).
+    /// [`SimError::Cancelled`] where it did not run). With the nonlinear mesh: the up branch.
     pub points: Vec<Result<SteadyState, SimError>>,
+    /// With the nonlinear mesh on the periodic solver: the branches followed up and down
+    /// ([`super::continuation`]); `None` for the linear mesh (one answer per speed).
+    pub branches: Option<Branches>,
+}
+
+/// The two branches of a nonlinear sweep.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branches {
+    /// Up from the lowest speed.
+    pub up: Vec<BranchPoint>,
+    /// Down from the highest.
+    pub down: Vec<BranchPoint>,
+}
+
+impl Branches {
+    /// The hysteresis bands: speed index ranges where the two branches differ.
+    pub fn hysteresis_bands(&self) -> Vec<(usize, usize)> {
+        super::continuation::hysteresis_bands(&self.up, &self.down)
+    }
 }
 
 /// What a sweep tells as it runs: each point as it lands, and whether to go on. Progress
@@ -175,6 +195,30 @@ pub trait SweepObserver: Sync {
         done: usize,
         total: usize,
     );
+
+    /// A point of a nonlinear design's branch landed (`branch` up or down; the up branch is
+    /// also the design's `points`). By default it is told as [`SweepObserver::point`] for the
+    /// up branch and counted only for the down branch.
+    fn branch_point(
+        &self,
+        design: usize,
+        speed_index: usize,
+        branch: Branch,
+        result: &Result<SteadyState, SimError>,
+        done: usize,
+        total: usize,
+    ) {
+        if branch == Branch::Up {
+            self.point(design, speed_index, result, done, total);
+        } else {
+            self.progress(done, total);
+        }
+    }
+
+    /// Progress only (`done` of `total` points).
+    fn progress(&self, done: usize, total: usize) {
+        let _ = (done, total);
+    }
 
     /// True to stop: points not yet started are left out (as [`SimError::Cancelled`]).
     fn cancelled(&self) -> bool {
@@ -193,6 +237,10 @@ impl<F: Fn(usize, usize) + Sync> SweepObserver for F {
     ) {
         self(done, total)
     }
+
+    fn progress(&self, done: usize, total: usize) {
+        self(done, total)
+    }
 }
 
 /// Runs every design at every speed, in parallel; `observer` sees each point as it lands and
@@ -203,12 +251,44 @@ pub fn sweep(
     settings: &RunSettings,
     observer: &dyn SweepObserver,
 ) -> Vec<DesignSweep> {
+    let nonlinear: Vec<bool> = designs
+        .iter()
+        .map(|d| d.uses_periodic(settings) && d.model.spec.contact == ContactLaw::Nonlinear)
+        .collect();
     let jobs: Vec<(usize, usize)> = (0..designs.len())
+        .filter(|&d| !nonlinear[d])
         .flat_map(|d| (0..speeds.len()).map(move |s| (d, s)))
         .collect();
-    let total = jobs.len();
+    let branch_jobs: Vec<(usize, Branch)> = (0..designs.len())
+        .filter(|&d| nonlinear[d])
+        .flat_map(|d| [(d, Branch::Up), (d, Branch::Down)])
+        .collect();
+    let total = jobs.len() + branch_jobs.len() * speeds.len();
     let done = AtomicUsize::new(0);
     let reduced = ReducedModels::build(designs, speeds, settings);
+    // The nonlinear designs' branches (each sequential in speed; the branches in parallel,
+    // beside the linear designs' points).
+    let followed: Vec<((usize, Branch), Vec<BranchPoint>)> = branch_jobs
+        .par_iter()
+        .map(|&(d, b)| {
+            let cancelled = || observer.cancelled();
+            let mut visit = |i: usize, p: &BranchPoint| {
+                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
+                observer.branch_point(d, i, b, &p.state, n, total);
+            };
+            (
+                (d, b),
+                super::continuation::follow(
+                    &designs[d],
+                    speeds,
+                    settings,
+                    b,
+                    &cancelled,
+                    &mut visit,
+                ),
+            )
+        })
+        .collect();
     let results: Vec<Result<SteadyState, SimError>> = jobs
         .par_iter()
         .map(|&(d, i)| {
@@ -221,11 +301,32 @@ pub fn sweep(
         })
         .collect();
     let mut it = results.into_iter();
+    let mut followed = followed;
     designs
         .iter()
-        .map(|d| DesignSweep {
-            name: d.name.clone(),
-            points: it.by_ref().take(speeds.len()).collect(),
+        .enumerate()
+        .map(|(i, d)| {
+            if nonlinear[i] {
+                let mut take = |b: Branch| {
+                    followed
+                        .iter()
+                        .position(|(k, _)| *k == (i, b))
+                        .map(|j| followed.swap_remove(j).1)
+                        .unwrap_or_default()
+                };
+                let (up, down) = (take(Branch::Up), take(Branch::Down));
+                DesignSweep {
+                    name: d.name.clone(),
+                    points: up.iter().map(|p| p.state.clone()).collect(),
+                    branches: Some(Branches { up, down }),
+                }
+            } else {
+                DesignSweep {
+                    name: d.name.clone(),
+                    points: it.by_ref().take(speeds.len()).collect(),
+                    branches: None,
+                }
+            }
         })
         .collect()
 }
