@@ -428,7 +428,9 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
     assert!(
         header.ends_with(
             "max_floquet_multiplier,floquet_growth_rate_1_s,floquet_mode,branch,\
-             free_flight_fraction,back_contact_fraction,back_impacts_per_period,jumped_here,error"
+             free_flight_fraction,back_contact_fraction,back_impacts_per_period,jumped_here,\
+             periodicity,long_run_periods,long_run_dmf_rms_n,long_run_dmf_rms_error_n,\
+             long_run_dmf_pp_n,error"
         ),
         "{header}"
     );

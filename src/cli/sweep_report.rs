@@ -9,6 +9,7 @@
 use std::fmt::Write as _;
 
 use crate::output::plot::{LinePlot, Series};
+use crate::sim::gearbox::nonlinear::{LongRun, Periodicity};
 use crate::sim::gearbox::{
     Channel, DesignSweep, History, PreparedDesign, RunStatus, SimError, SteadyState,
 };
@@ -525,6 +526,31 @@ fn nonlinear_paragraph(
             }
         );
     }
+    let unsettled: Vec<(f64, LongRun)> =
+        b.up.iter()
+            .zip(&b.down)
+            .zip(speeds)
+            .filter_map(|((u, d), &rpm)| Some((rpm, u.long_run.or(d.long_run)?)))
+            .collect();
+    if !unsettled.is_empty() {
+        let _ = writeln!(
+            out,
+            "    no stable periodic orbit at {}; long runs from rest ({} mesh periods, the second half measured):",
+            ranges(&unsettled.iter().map(|u| u.0).collect::<Vec<_>>()),
+            unsettled[0].1.periods
+        );
+        for (rpm, l) in &unsettled {
+            let _ = writeln!(
+                out,
+                "      {rpm:>7.0} rpm  {:<13} DMF RMS {:>9.1} ± {:.1} N  P-P {:>9.1} N  free flight {}",
+                periodicity_text(l.periodicity),
+                l.dmf_rms,
+                l.dmf_rms_error,
+                l.dmf_pp,
+                pct(l.free_fraction)
+            );
+        }
+    }
     let bands = b.hysteresis_bands();
     if bands.is_empty() {
         let _ = writeln!(
@@ -572,6 +598,16 @@ fn ranges(speeds: &[f64]) -> String {
     parts.join(", ")
 }
 
+/// "period-2", "not periodic".
+fn periodicity_text(p: Periodicity) -> String {
+    match p {
+        Periodicity::Period(n) => format!("period-{n}"),
+        Periodicity::Settling(n) => format!("settling (period-{n})"),
+        Periodicity::Growing => "growing".into(),
+        Periodicity::NotPeriodic => "not periodic".into(),
+    }
+}
+
 /// Every speed and output of a sweep as CSV, units in the header (the channel columns from the
 /// designs' model).
 pub fn sweep_csv(
@@ -610,6 +646,11 @@ pub fn sweep_csv(
             "back_contact_fraction",
             "back_impacts_per_period",
             "jumped_here",
+            "periodicity",
+            "long_run_periods",
+            "long_run_dmf_rms_n",
+            "long_run_dmf_rms_error_n",
+            "long_run_dmf_pp_n",
             "error",
         ]
         .map(String::from),
@@ -617,28 +658,51 @@ pub fn sweep_csv(
     w.write_record(&header)?;
     // Rows: each design's points (with the nonlinear mesh its up branch, then its down
     // branch), then the linear mesh's comparison points where there are any.
-    let mut rows: Vec<(&str, &str, &Result<SteadyState, SimError>, bool)> = Vec::new();
+    type CsvRow<'a> = (
+        &'a str,
+        &'a str,
+        &'a Result<SteadyState, SimError>,
+        bool,
+        Option<LongRun>,
+    );
+    let mut rows: Vec<CsvRow<'_>> = Vec::new();
     for s in sweeps {
         match &s.branches {
             Some(b) => {
                 for (label, br) in [("up", &b.up), ("down", &b.down)] {
                     rows.extend(
                         br.iter()
-                            .map(|p| (s.name.as_str(), label, &p.state, p.jumped)),
+                            .map(|p| (s.name.as_str(), label, &p.state, p.jumped, p.long_run)),
                     );
                 }
             }
-            None => rows.extend(s.points.iter().map(|p| (s.name.as_str(), "", p, false))),
+            None => rows.extend(
+                s.points
+                    .iter()
+                    .map(|p| (s.name.as_str(), "", p, false, None)),
+            ),
         }
     }
     for s in linear.unwrap_or_default() {
         rows.extend(
             s.points
                 .iter()
-                .map(|p| (s.name.as_str(), "linear", p, false)),
+                .map(|p| (s.name.as_str(), "linear", p, false, None)),
         );
     }
-    for (name, branch, p, jumped) in rows {
+    let long_cells = |l: Option<LongRun>| -> [String; 5] {
+        match l {
+            Some(l) => [
+                periodicity_text(l.periodicity),
+                l.periods.to_string(),
+                format!("{:.4}", l.dmf_rms),
+                format!("{:.4}", l.dmf_rms_error),
+                format!("{:.4}", l.dmf_pp),
+            ],
+            None => Default::default(),
+        }
+    };
+    for (name, branch, p, jumped, long) in rows {
         {
             let mut rec: Vec<String> = vec![name.to_string()];
             match p {
@@ -676,12 +740,14 @@ pub fn sweep_csv(
                         None => rec.extend([String::new(), String::new(), String::new()]),
                     }
                     rec.push(if jumped { "yes".into() } else { String::new() });
+                    rec.extend(long_cells(long));
                     rec.push(String::new());
                 }
                 Err(e) => {
-                    rec.extend(std::iter::repeat_n(String::new(), header.len() - 7));
+                    rec.extend(std::iter::repeat_n(String::new(), header.len() - 12));
                     rec.push(branch.to_string());
                     rec.extend(std::iter::repeat_n(String::new(), 4));
+                    rec.extend(long_cells(long));
                     rec.push(e.to_string());
                 }
             }
@@ -732,6 +798,21 @@ pub fn sweep_json(
                     "down_points".into(),
                     serde_json::json!(points(&mut b.down.iter().map(|p| &p.state))),
                 );
+                // Where no stable periodic orbit exists: the long run's classification and
+                // statistics (the same for both branches: it starts from rest).
+                o.insert(
+                    "long_runs".into(),
+                    serde_json::json!(b
+                        .up
+                        .iter()
+                        .zip(&b.down)
+                        .enumerate()
+                        .filter_map(|(i, (u, d))| {
+                            let l = u.long_run.or(d.long_run)?;
+                            Some(serde_json::json!({ "speed_rpm": speeds[i], "long_run": l }))
+                        })
+                        .collect::<Vec<_>>()),
+                );
                 let jumps = |br: &[crate::sim::gearbox::continuation::BranchPoint]| {
                     br.iter()
                         .enumerate()
@@ -777,55 +858,85 @@ pub fn sweep_plots(
         let mix = |c: u8| (f64::from(c) + 0.55 * (255.0 - f64::from(c))) as u8;
         (mix(r), mix(g), mix(b))
     };
-    let series = |f: &dyn Fn(&SteadyState) -> f64| -> Vec<Series> {
-        let line = |name: String,
-                    points: &mut dyn Iterator<Item = &Result<SteadyState, SimError>>,
-                    color,
-                    dashed| Series {
-            name,
-            points: points
-                .filter_map(|p| p.as_ref().ok())
-                .map(|p| {
-                    (
-                        p.speed_rpm,
-                        (p.status == RunStatus::Converged).then(|| f(p)),
-                    )
-                })
-                .collect(),
-            color,
-            dashed,
-        };
-        let mut out = Vec::new();
-        for (i, s) in sweeps.iter().enumerate() {
-            let color = colors[i % colors.len()];
-            match &s.branches {
-                Some(b) => {
-                    out.push(line(
-                        format!("{} (up)", s.name),
-                        &mut b.up.iter().map(|p| &p.state),
+    // The speeds of a nonlinear design's branches (from either branch's points).
+    let speeds_of = |s: &DesignSweep, b: &crate::sim::gearbox::Branches| -> Vec<f64> {
+        s.points
+            .iter()
+            .zip(&b.down)
+            .map(|(p, q)| {
+                p.as_ref()
+                    .or(q.state.as_ref())
+                    .map_or(f64::NAN, |x| x.speed_rpm)
+            })
+            .collect()
+    };
+    let series =
+        |f: &dyn Fn(&SteadyState) -> f64, long_value: Option<fn(LongRun) -> f64>| -> Vec<Series> {
+            let line = |name: String,
+                        points: &mut dyn Iterator<Item = &Result<SteadyState, SimError>>,
                         color,
-                        false,
-                    ));
+                        dashed| Series {
+                name,
+                points: points
+                    .filter_map(|p| p.as_ref().ok())
+                    .map(|p| {
+                        (
+                            p.speed_rpm,
+                            (p.status == RunStatus::Converged).then(|| f(p)),
+                        )
+                    })
+                    .collect(),
+                color,
+                dashed,
+            };
+            let mut out = Vec::new();
+            for (i, s) in sweeps.iter().enumerate() {
+                let color = colors[i % colors.len()];
+                match &s.branches {
+                    Some(b) => {
+                        out.push(line(
+                            format!("{} (up)", s.name),
+                            &mut b.up.iter().map(|p| &p.state),
+                            color,
+                            false,
+                        ));
+                        out.push(line(
+                            format!("{} (down)", s.name),
+                            &mut b.down.iter().map(|p| &p.state),
+                            lighter(color),
+                            false,
+                        ));
+                        // DMF RMS only: where no stable orbit exists, the long run's.
+                        if let Some(g) = long_value {
+                            let points: Vec<(f64, Option<f64>)> =
+                                b.up.iter()
+                                    .zip(&b.down)
+                                    .zip(&speeds_of(s, b))
+                                    .map(|((u, d), &x)| (x, u.long_run.or(d.long_run).map(g)))
+                                    .collect();
+                            if points.iter().any(|p| p.1.is_some()) {
+                                out.push(Series {
+                                    name: format!("{} (no stable orbit: long run)", s.name),
+                                    points,
+                                    color: lighter(color),
+                                    dashed: true,
+                                });
+                            }
+                        }
+                    }
+                    None => out.push(line(s.name.clone(), &mut s.points.iter(), color, false)),
+                }
+                if let Some(l) = linear.and_then(|l| l.iter().find(|x| x.name == s.name)) {
                     out.push(line(
-                        format!("{} (down)", s.name),
-                        &mut b.down.iter().map(|p| &p.state),
-                        lighter(color),
-                        false,
+                        format!("{} (linear mesh)", s.name),
+                        &mut l.points.iter(),
+                        color,
+                        true,
                     ));
                 }
-                None => out.push(line(s.name.clone(), &mut s.points.iter(), color, false)),
             }
-            if let Some(l) = linear.and_then(|l| l.iter().find(|x| x.name == s.name)) {
-                out.push(line(
-                    format!("{} (linear mesh)", s.name),
-                    &mut l.points.iter(),
-                    color,
-                    true,
-                ));
-            }
-        }
-        out
-    };
+            out
+        };
     // Critical speeds of the first-harmonic and higher, from every design (labelled).
     let mut markers = Vec::new();
     for d in designs {
@@ -849,11 +960,14 @@ pub fn sweep_plots(
             }
         }
     }
-    let plot = |title: String, y: &str, f: &dyn Fn(&SteadyState) -> f64| LinePlot {
+    let plot = |title: String,
+                y: &str,
+                f: &dyn Fn(&SteadyState) -> f64,
+                long: Option<fn(LongRun) -> f64>| LinePlot {
         title,
         x_label: "pinion speed (rpm)".into(),
         y_label: y.to_string(),
-        series: series(f),
+        series: series(f, long),
         markers: markers.clone(),
         shaded: shaded.clone(),
         log_y: true,
@@ -865,6 +979,7 @@ pub fn sweep_plots(
                 "Dynamic mesh force, RMS (grey: critical speeds, red: unstable)".into(),
                 "DMF RMS (N)",
                 &|s| s.dmf.rms,
+                Some(|l: LongRun| l.dmf_rms),
             ),
         ),
         (
@@ -873,6 +988,7 @@ pub fn sweep_plots(
                 "Dynamic mesh force, peak-to-peak".into(),
                 "DMF P-P (N)",
                 &|s| s.dmf.pp,
+                Some(|l: LongRun| l.dmf_pp),
             ),
         ),
     ];
@@ -894,6 +1010,7 @@ pub fn sweep_plots(
                         ),
                         "acceleration RMS (m/s²)",
                         &move |s| s.accel.get(i).map_or(f64::NAN, |a| a.rms),
+                        None,
                     ),
                 ));
             }

@@ -53,6 +53,16 @@ pub struct BranchPoint {
     /// True where the sweep jumped here: the previous speed's branch was lost and a different
     /// stable orbit was found.
     pub jumped: bool,
+    /// Where no stable periodic orbit was found: the long run from the static state that
+    /// classifies the response (period-n or not periodic) and measures it.
+    pub long_run: Option<super::nonlinear::LongRun>,
+}
+
+impl BranchPoint {
+    /// True where the point is a stable periodic orbit.
+    pub fn is_stable(&self) -> bool {
+        self.state.as_ref().is_ok_and(stable)
+    }
 }
 
 /// Relative difference of DMF RMS above which two stable orbits at one speed are different
@@ -74,8 +84,8 @@ pub fn follow(
         Branch::Down => (0..speeds.len()).rev().collect(),
     };
     let mut out: Vec<Option<BranchPoint>> = vec![None; speeds.len()];
-    // The last stable orbit: its model, block state and DMF RMS.
-    let mut last: Option<(std::sync::Arc<ReducedModel>, Vec<f64>, f64)> = None;
+    // The last orbit found (stable or not) and the DMF RMS of the last stable one.
+    let mut last: Option<Last> = None;
     for i in order {
         let rpm = speeds[i];
         let point = if cancelled() {
@@ -83,6 +93,7 @@ pub fn follow(
                 state: Err(SimError::Cancelled),
                 continued: false,
                 jumped: false,
+                long_run: None,
             }
         } else {
             match design.reduced(settings, rpm) {
@@ -90,14 +101,9 @@ pub fn follow(
                     state: Err(e),
                     continued: false,
                     jumped: false,
+                    long_run: None,
                 },
-                Ok(red) => {
-                    let (p, next) = step(design, &red, rpm, settings, last.as_ref());
-                    if let Some(n) = next {
-                        last = Some(n);
-                    }
-                    p
-                }
+                Ok(red) => step(design, &red, rpm, settings, &mut last),
             }
         };
         visit(i, &point);
@@ -109,15 +115,24 @@ pub fn follow(
                 state: Err(SimError::Cancelled),
                 continued: false,
                 jumped: false,
+                long_run: None,
             })
         })
         .collect()
 }
 
-type Stable = (std::sync::Arc<ReducedModel>, Vec<f64>, f64);
+/// What a branch carries from one speed to the next.
+struct Last {
+    /// The reduced model of the last orbit found.
+    model: std::sync::Arc<ReducedModel>,
+    /// Its block state at the start of the period.
+    z0: Vec<f64>,
+    /// DMF RMS of the last stable orbit, N.
+    stable_rms: Option<f64>,
+}
 
 /// Mesh periods a lost branch's state is integrated before Newton starts again from it.
-pub const SETTLE_PERIODS: usize = 400;
+pub const SETTLE_PERIODS: usize = 150;
 
 /// `SETTLE_PERIODS` forced periods of the nonlinear mesh on the Floquet grid from `z`.
 fn settle(
@@ -140,92 +155,126 @@ fn stable(s: &SteadyState) -> bool {
     s.max_multiplier().is_some_and(|m| m <= 1.0)
 }
 
-/// One speed: continue from `last`, or leave the branch. Returns the point and the new last
-/// stable orbit (if one was found).
+fn differs(a: f64, b: f64) -> bool {
+    (a - b).abs() > DIFFERENT * a.abs().max(b.abs())
+}
+
+/// One speed. The orbit of the previous speed is continued; where that orbit is stable, the
+/// branch holds. Where it is not (or Newton found none near it), the transient from it is
+/// followed for [`SETTLE_PERIODS`] periods and Newton starts again from there, then from the
+/// linear solution. A stable orbit found that differs
+/// from the last stable one is a jump. None found: the unstable orbit is reported (and
+/// followed to the next speed).
 fn step(
     design: &PreparedDesign,
     red: &std::sync::Arc<ReducedModel>,
     rpm: f64,
     settings: &RunSettings,
-    last: Option<&Stable>,
-) -> (BranchPoint, Option<Stable>) {
-    let keep =
-        |s: &super::nonlinear::NonlinearSteady| Some((red.clone(), s.z0.clone(), s.state.dmf.rms));
-    let continued = last.map(|(m, z, _)| {
-        let start = red.transfer_from(m, z);
-        nonlinear_steady_state(red, &design.modes, rpm, settings, Some(&start), false)
+    last: &mut Option<Last>,
+) -> BranchPoint {
+    let modes = &design.modes;
+    let stable_rms = last.as_ref().and_then(|l| l.stable_rms);
+    let remember = |s: &super::nonlinear::NonlinearSteady, last: &mut Option<Last>| {
+        let st = stable(&s.state);
+        *last = Some(Last {
+            model: red.clone(),
+            z0: s.z0.clone(),
+            stable_rms: if st {
+                Some(s.state.dmf.rms)
+            } else {
+                stable_rms
+            },
+        });
+    };
+    let continued = last.as_ref().map(|l| {
+        let start = red.transfer_from(&l.model, &l.z0);
+        nonlinear_steady_state(red, modes, rpm, settings, Some(&start), false)
     });
-    if let Some(Ok(s)) = &continued {
-        if stable(&s.state) {
-            return (
-                BranchPoint {
-                    state: Ok(s.state.clone()),
-                    continued: true,
-                    jumped: false,
-                },
-                keep(s),
-            );
+    match &continued {
+        Some(Ok(s)) if stable(&s.state) => {
+            remember(s, last);
+            return BranchPoint {
+                state: Ok(s.state.clone()),
+                continued: true,
+                jumped: false,
+                long_run: None,
+            };
+        }
+        _ => {}
+    }
+    // The branch is lost here (or this is the first speed, or Newton lost the orbit): where
+    // the gearbox goes from the last orbit, then the linear solution.
+    let mut tried = Vec::new();
+    // The transient starts from this speed's (unstable) orbit where Newton found it, else from
+    // the last orbit.
+    let from = match &continued {
+        Some(Ok(c)) => Some(c.z0.clone()),
+        _ => last.as_ref().map(|l| red.transfer_from(&l.model, &l.z0)),
+    };
+    if let Some(z) = from {
+        if let Ok(settled) = settle(red, modes, rpm, settings, &z) {
+            tried.push(nonlinear_steady_state(
+                red,
+                modes,
+                rpm,
+                settings,
+                Some(&settled),
+                false,
+            ));
         }
     }
-    // The branch is lost: where the gearbox goes from the last orbit, a transient of
-    // `SETTLE_PERIODS` periods at this speed, then Newton from there.
-    if let Some((m, z, rms)) = last {
-        if let Ok(settled) = settle(red, &design.modes, rpm, settings, &red.transfer_from(m, z)) {
-            if let Ok(s) =
-                nonlinear_steady_state(red, &design.modes, rpm, settings, Some(&settled), false)
-            {
-                if stable(&s.state) {
-                    let jumped = (s.state.dmf.rms - rms).abs()
-                        > DIFFERENT * rms.abs().max(s.state.dmf.rms.abs());
-                    return (
-                        BranchPoint {
-                            state: Ok(s.state.clone()),
-                            continued: false,
-                            jumped,
-                        },
-                        keep(&s),
-                    );
-                }
+    // The linear solution where the branch was stable until here or there is none yet (inside
+    // a range without a stable orbit the transients above look for one).
+    let searched = tried
+        .iter()
+        .any(|t| t.as_ref().is_ok_and(|s| stable(&s.state)));
+    if !searched {
+        tried.push(nonlinear_steady_state(
+            red, modes, rpm, settings, None, false,
+        ));
+    }
+    if let Some(Ok(s)) = tried
+        .iter()
+        .find(|t| t.as_ref().is_ok_and(|s| stable(&s.state)))
+    {
+        let jumped = stable_rms.is_some_and(|r| differs(r, s.state.dmf.rms));
+        remember(s, last);
+        return BranchPoint {
+            state: Ok(s.state.clone()),
+            continued: false,
+            jumped,
+            long_run: None,
+        };
+    }
+    // No stable orbit: the continued one (unstable) where Newton found it, else any orbit
+    // found, else the reason.
+    let found = match continued {
+        Some(Ok(c)) => Ok(c),
+        other => tried
+            .into_iter()
+            .find(|t| t.is_ok())
+            .or(other)
+            .unwrap_or(Err(SimError::NoOrbit {
+                iterations: 0,
+                residual: f64::NAN,
+            })),
+    };
+    match found {
+        Ok(s) => {
+            remember(&s, last);
+            BranchPoint {
+                state: Ok(s.state),
+                continued: true,
+                jumped: false,
+                long_run: None,
             }
         }
-    }
-    // The first speed, or nothing stable near the last orbit: from the linear mesh's solution.
-    let fresh = nonlinear_steady_state(red, &design.modes, rpm, settings, None, false);
-    match (fresh, continued) {
-        (Ok(s), _) if stable(&s.state) => {
-            let jumped = last.is_some_and(|(_, _, rms)| {
-                (s.state.dmf.rms - rms).abs() > DIFFERENT * rms.abs().max(s.state.dmf.rms.abs())
-            });
-            (
-                BranchPoint {
-                    state: Ok(s.state.clone()),
-                    continued: false,
-                    jumped,
-                },
-                keep(&s),
-            )
-        }
-        // No stable orbit: report the continued one where it converged (unstable), else the
-        // fresh one, else the error.
-        (fresh, Some(Ok(c))) => {
-            let _ = fresh;
-            (
-                BranchPoint {
-                    state: Ok(c.state),
-                    continued: true,
-                    jumped: false,
-                },
-                None,
-            )
-        }
-        (fresh, _) => (
-            BranchPoint {
-                state: fresh.map(|s| s.state),
-                continued: false,
-                jumped: false,
-            },
-            None,
-        ),
+        Err(e) => BranchPoint {
+            state: Err(e),
+            continued: false,
+            jumped: false,
+            long_run: None,
+        },
     }
 }
 
@@ -236,9 +285,7 @@ pub fn hysteresis_bands(up: &[BranchPoint], down: &[BranchPoint]) -> Vec<(usize,
         .iter()
         .zip(down)
         .map(|(u, d)| match (&u.state, &d.state) {
-            (Ok(a), Ok(b)) if stable(a) && stable(b) => {
-                (a.dmf.rms - b.dmf.rms).abs() > DIFFERENT * a.dmf.rms.abs().max(b.dmf.rms.abs())
-            }
+            (Ok(a), Ok(b)) if stable(a) && stable(b) => differs(a.dmf.rms, b.dmf.rms),
             _ => false,
         })
         .collect();

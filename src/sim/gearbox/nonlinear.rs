@@ -113,6 +113,14 @@ pub struct MeshValues {
     pub sigma: f64,
 }
 
+/// The columns of DP carried through a period, with each column's read-out under the law it
+/// was last stepped with (so a step costs one pass over the column, as for the monodromy).
+struct Tangent<'m> {
+    m: &'m mut DMatrix<f64>,
+    readouts: Vec<f64>,
+    law: Option<Contact>,
+}
+
 /// One period of the nonlinear mesh of a reduced model on one grid.
 #[derive(Debug, Clone)]
 pub struct NonlinearPeriod<'r> {
@@ -283,7 +291,7 @@ impl<'r> NonlinearPeriod<'r> {
         law: Contact,
         z: &mut [f64],
         fy: f64,
-        tangent: Option<&mut DMatrix<f64>>,
+        tangent: Option<&mut Tangent<'_>>,
     ) -> Result<f64, FloquetError> {
         let piece = &self.grid.pieces[p];
         let full = a == 0.0 && b == 1.0;
@@ -315,14 +323,23 @@ impl<'r> NonlinearPeriod<'r> {
         let r0 = self.readout(law, z, fy);
         let r1 = stepper.step_affine(z, r0, [kap0, kap1], [g0, g1], true)?;
         if let Some(t) = tangent {
-            let n = t.nrows();
-            let f = self.red.basis().f();
-            for col in t.as_mut_slice().chunks_exact_mut(n) {
-                let r = match law {
-                    Contact::Free => dot(&self.f_free, col),
-                    _ => dot(f, col),
-                };
-                stepper.step_affine(col, r, [kap0, kap1], [0.0, 0.0], false)?;
+            let n = t.m.nrows();
+            let out = match law {
+                Contact::Free => &self.f_free[..],
+                _ => self.red.basis().f(),
+            };
+            if t.law != Some(law) {
+                for (r, col) in t.readouts.iter_mut().zip(t.m.as_slice().chunks_exact(n)) {
+                    *r = dot(out, col);
+                }
+                t.law = Some(law);
+            }
+            for (r, col) in t
+                .readouts
+                .iter_mut()
+                .zip(t.m.as_mut_slice().chunks_exact_mut(n))
+            {
+                *r = stepper.step_affine(col, *r, [kap0, kap1], [0.0, 0.0], false)?;
             }
         }
         Ok(match law {
@@ -340,8 +357,10 @@ impl<'r> NonlinearPeriod<'r> {
         z: &[f64],
         fy: f64,
         k: f64,
-        tangent: &mut DMatrix<f64>,
+        tangent: &mut Tangent<'_>,
     ) {
+        tangent.law = None;
+        let tangent = &mut *tangent.m;
         let before = self.values(from, z, fy, k).sigma;
         let after = self.values(to, z, fy, k).sigma;
         let rate = dot(&self.bt_f, z) + self.fe * before + self.fb;
@@ -383,9 +402,14 @@ impl<'r> NonlinearPeriod<'r> {
     pub fn run(
         &self,
         z: &mut [f64],
-        mut tangent: Option<&mut DMatrix<f64>>,
+        tangent: Option<&mut DMatrix<f64>>,
         mut visit: impl FnMut(&Point<'_>),
     ) -> Result<PeriodEvents, SimError> {
+        let mut tangent = tangent.map(|m| Tangent {
+            readouts: vec![0.0; m.ncols()],
+            m,
+            law: None,
+        });
         let d = self.red.basis().d();
         let mut fy = self.red.modal_deflection(z);
         let mut law = self.law(fy + d);
@@ -423,7 +447,7 @@ impl<'r> NonlinearPeriod<'r> {
                     }
                     if self.law(x_end) == law || events_here == EVENTS_PER_STEP {
                         // No event in the rest of the step: take it (with the tangent).
-                        fy = self.substep(p, i, (a, 1.0), law, z, fy, tangent.as_deref_mut())?;
+                        fy = self.substep(p, i, (a, 1.0), law, z, fy, tangent.as_mut())?;
                         self.account(law, (1.0 - a) * piece.dt, &mut ev);
                         let t = piece.start + (i + 1) as f64 * piece.dt;
                         visit(&Point {
@@ -439,7 +463,7 @@ impl<'r> NonlinearPeriod<'r> {
                     }
                     let c = self.threshold(law, x_end);
                     let tau = self.locate(p, i, (a, end), law, z, fy, c, x_end)?;
-                    fy = self.substep(p, i, (a, tau), law, z, fy, tangent.as_deref_mut())?;
+                    fy = self.substep(p, i, (a, tau), law, z, fy, tangent.as_mut())?;
                     self.account(law, (tau - a) * piece.dt, &mut ev);
                     let k = self.grid.stiffness_at(self.red.lookup(), p, i as f64 + tau);
                     let next = match law {
@@ -457,7 +481,7 @@ impl<'r> NonlinearPeriod<'r> {
                         fy,
                         k,
                     });
-                    if let Some(tg) = tangent.as_deref_mut() {
+                    if let Some(tg) = tangent.as_mut() {
                         self.saltation(law, next, z, fy, k, tg);
                     }
                     if next == Contact::Back {
@@ -845,3 +869,164 @@ pub fn nonlinear_steady_state(
 const FINE_TOLERANCE: f64 = 1e-8;
 /// Chord iterations allowed on the measuring grid.
 const FINE_ITERATIONS: usize = 40;
+
+/// What a long run found where no stable periodic orbit is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind", content = "periods")]
+pub enum Periodicity {
+    /// The Poincaré samples repeat every n mesh periods (n = 1: period-1, n = 2: a period
+    /// doubling, …).
+    Period(usize),
+    /// Still settling at the end of the run: the samples n periods apart approach each other
+    /// (their distance over the last quarter is below a fifth of that over the first quarter)
+    /// but do not repeat yet: a period-n response with a slowly decaying transient.
+    Settling(usize),
+    /// Growing at the end of the run: the period-1 samples move apart (their distance over the
+    /// last quarter is above five times that over the first): an instability still developing.
+    Growing,
+    /// No repetition up to [`MAX_PERIODICITY`] periods: quasi-periodic (a torus) or chaotic.
+    NotPeriodic,
+}
+
+/// The longest period a long run looks for, mesh periods.
+pub const MAX_PERIODICITY: usize = 16;
+
+/// The response of a long run of the nonlinear mesh, measured after its transient.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LongRun {
+    /// What the Poincaré samples (one per mesh period) show.
+    pub periodicity: Periodicity,
+    /// Mesh periods integrated in all.
+    pub periods: usize,
+    /// Mesh periods measured (the second half).
+    pub measured_periods: usize,
+    /// DMF RMS over the measured periods, N.
+    pub dmf_rms: f64,
+    /// Its statistical error: the standard error of the RMS of ten blocks, N.
+    pub dmf_rms_error: f64,
+    /// DMF max − min over the measured periods, N.
+    pub dmf_pp: f64,
+    /// Share of the measured time in free flight.
+    pub free_fraction: f64,
+    /// Share on the back flanks.
+    pub back_fraction: f64,
+}
+
+/// Mesh periods of a long run (half transient, half measured).
+pub const LONG_RUN_PERIODS: usize = 800;
+/// The long run's grid: the Floquet grid refined this many times.
+pub const LONG_RUN_REFINEMENT: usize = 4;
+
+/// A long run of the nonlinear mesh of `red` at `speed_rpm` from block state `start` (on any
+/// grid: the state at the start of a period), `periods` mesh periods on the Floquet grid refined
+/// [`LONG_RUN_REFINEMENT`] times; one Poincaré sample (the state at the start of each period)
+/// per period classifies the response, the second half is measured.
+pub fn long_run(
+    red: &ReducedModel,
+    modes: &Modes,
+    speed_rpm: f64,
+    settings: &RunSettings,
+    start: &[f64],
+    periods: usize,
+) -> Result<LongRun, SimError> {
+    check_speed(speed_rpm)?;
+    let grid = default_grid(red, modes, speed_rpm, settings).refined(LONG_RUN_REFINEMENT);
+    let p = NonlinearPeriod::new(red, &grid, red.backlash)?;
+    let periods = periods.max(40);
+    let skip = periods / 2;
+    let mut z = start.to_vec();
+    let mut samples: Vec<Vec<f64>> = Vec::new();
+    let mut per_period: Vec<(f64, f64, f64)> = Vec::new(); // (time, ∫F, ∫F²)
+    let (mut fmin, mut fmax) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut free, mut back) = (0.0, 0.0);
+    for k in 0..periods {
+        let measure = k >= skip;
+        if measure {
+            samples.push(z.clone());
+        }
+        let (mut t, mut s1, mut s2, mut last) = (0.0, 0.0, 0.0, 0.0);
+        let ev = p.run(&mut z, None, |pt| {
+            if !measure {
+                return;
+            }
+            let f = p.values(pt.contact, pt.z, pt.fy, pt.k).force;
+            fmin = fmin.min(f);
+            fmax = fmax.max(f);
+            if !pt.starts {
+                t += pt.dt;
+                s1 += 0.5 * pt.dt * (last + f);
+                s2 += 0.5 * pt.dt * (last * last + f * f);
+            }
+            last = f;
+        })?;
+        if measure {
+            per_period.push((t, s1, s2));
+            free += ev.free_time;
+            back += ev.back_time;
+        }
+    }
+    let scale = samples
+        .iter()
+        .flat_map(|s| s.iter())
+        .fold(0.0_f64, |a, x| a.max(x.abs()))
+        .max(f64::MIN_POSITIVE);
+    // Distance of the Poincaré samples n periods apart, relative to the state's scale.
+    let gaps = |n: usize| -> Vec<f64> {
+        samples
+            .windows(n + 1)
+            .map(|w| {
+                w[0].iter()
+                    .zip(&w[n])
+                    .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()))
+                    / scale
+            })
+            .collect()
+    };
+    let max_n = MAX_PERIODICITY.min(samples.len() / 3);
+    let mut periodicity = Periodicity::NotPeriodic;
+    for n in 1..=max_n {
+        let g = gaps(n);
+        if g.iter().all(|&x| x <= 1e-6) {
+            periodicity = Periodicity::Period(n);
+            break;
+        }
+        let q = (g.len() / 4).max(1);
+        let first = g[..q].iter().sum::<f64>() / q as f64;
+        let last = g[g.len() - q..].iter().sum::<f64>() / q as f64;
+        if last < 0.2 * first && periodicity == Periodicity::NotPeriodic {
+            periodicity = Periodicity::Settling(n);
+        }
+        if n == 1 && last > 5.0 * first {
+            periodicity = Periodicity::Growing;
+            break;
+        }
+    }
+    // RMS about the measured mean, and the standard error of ten block RMS values.
+    let total = |v: &[(f64, f64, f64)]| {
+        v.iter()
+            .fold((0.0, 0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1, a.2 + b.2))
+    };
+    let (t, s1, s2) = total(&per_period);
+    let mean = s1 / t;
+    let rms = (s2 / t - mean * mean).max(0.0).sqrt();
+    let blocks: Vec<f64> = per_period
+        .chunks((per_period.len() / 10).max(1))
+        .map(|c| {
+            let (t, a, b) = total(c);
+            (b / t - 2.0 * mean * a / t + mean * mean).max(0.0).sqrt()
+        })
+        .collect();
+    let nb = blocks.len() as f64;
+    let bm = blocks.iter().sum::<f64>() / nb;
+    let var = blocks.iter().map(|b| (b - bm).powi(2)).sum::<f64>() / (nb - 1.0).max(1.0);
+    Ok(LongRun {
+        periodicity,
+        periods,
+        measured_periods: per_period.len(),
+        dmf_rms: rms,
+        dmf_rms_error: (var / nb).sqrt(),
+        dmf_pp: fmax - fmin,
+        free_fraction: free / t,
+        back_fraction: back / t,
+    })
+}

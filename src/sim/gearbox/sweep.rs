@@ -300,8 +300,50 @@ pub fn sweep(
             r
         })
         .collect();
-    let mut it = results.into_iter();
+    // Where neither branch has a stable periodic orbit: the long run from the static state (one
+    // per design and speed, shared by both branches).
+    let unsettled: Vec<(usize, usize)> = (0..designs.len())
+        .filter(|&d| nonlinear[d])
+        .flat_map(|d| (0..speeds.len()).map(move |i| (d, i)))
+        .filter(|&(d, i)| {
+            followed
+                .iter()
+                .filter(|((k, _), _)| *k == d)
+                .all(|(_, br)| br.get(i).is_some_and(|p| !p.is_stable()))
+        })
+        .collect();
+    let long_total = total + unsettled.len();
+    let long: Vec<((usize, usize), Option<super::nonlinear::LongRun>)> = unsettled
+        .par_iter()
+        .map(|&(d, i)| {
+            if observer.cancelled() {
+                return ((d, i), None);
+            }
+            let design = &designs[d];
+            let run = design.reduced(settings, speeds[i]).ok().and_then(|red| {
+                super::nonlinear::long_run(
+                    &red,
+                    &design.modes,
+                    speeds[i],
+                    settings,
+                    red.static_z(),
+                    super::nonlinear::LONG_RUN_PERIODS,
+                )
+                .ok()
+            });
+            observer.progress(done.fetch_add(1, Ordering::Relaxed) + 1, long_total);
+            ((d, i), run)
+        })
+        .collect();
     let mut followed = followed;
+    for ((d, _), br) in &mut followed {
+        for ((k, i), run) in &long {
+            if k == d && !br[*i].is_stable() {
+                br[*i].long_run = *run;
+            }
+        }
+    }
+    let mut it = results.into_iter();
     designs
         .iter()
         .enumerate()
