@@ -416,6 +416,31 @@ impl MeshStiffnessLookup {
         }
     }
 
+    /// A rectangular stiffness: `k_high` over the first `high_fraction` of the cycle (two pairs
+    /// in contact), `k_low` over the rest, with a cycle of one base pitch: the mesh of the
+    /// single-degree-of-freedom models of the literature (Kahraman and Singh), for tests.
+    pub fn rectangular(
+        k_high: f64,
+        k_low: f64,
+        high_fraction: f64,
+        base_pitch: f64,
+        pinion_base_radius: f64,
+    ) -> Self {
+        let split = high_fraction.clamp(1e-6, 1.0 - 1e-6) * base_pitch;
+        let region = |a: f64, b: f64, k: f64| LookupRegion {
+            sigma_start: a,
+            sigma_end: b,
+            inv_step: 1.0 / (b - a),
+            values: vec![k, k],
+        };
+        Self {
+            regions: vec![region(0.0, split, k_high), region(split, base_pitch, k_low)],
+            base_pitch,
+            pinion_base_radius,
+            mean: (k_high * split + k_low * (base_pitch - split)) / base_pitch,
+        }
+    }
+
     /// k at pinion angle `theta`, N/m.
     ///
     /// k jumps where a pair enters or leaves contact; a sample within 1e-9 of a base pitch of a

@@ -6,8 +6,9 @@ use hcr_explorer::sim::gearbox::nonlinear::{
     nonlinear_steady_state, orbit, Contact, NonlinearPeriod,
 };
 use hcr_explorer::sim::gearbox::periodic::default_grid;
-use hcr_explorer::sim::gearbox::{periodic_steady_state, ReducedModel, RunSettings};
+use hcr_explorer::sim::gearbox::{periodic_steady_state, PeriodGrid, ReducedModel, RunSettings};
 use hcr_explorer::sim::geometry::{GearPair, GeometryError};
+use hcr_explorer::sim::tvms::MeshStiffnessLookup;
 use nalgebra::DMatrix;
 
 use super::dynamics::design;
@@ -221,4 +222,171 @@ fn backlash_follows_from_the_centre_distance() {
     ));
     // Neither: the default.
     assert_eq!(pair.backlash, 100e-6);
+}
+
+/// The single-degree-of-freedom gear pair with backlash of the literature (Kahraman and Singh):
+/// m δ̈ + F_m(δ, δ̇, t) = F, a rectangular mesh stiffness k̄ (1 ± 5 %) (two pairs over the first
+/// half of the mesh period, one over the second), ζ = 0.02, static deflection 10 µm, backlash
+/// 20 µm. Near the primary resonance it softens: a no-impact and a contact-loss orbit coexist.
+struct Sdof {
+    m: f64,
+    kbar: f64,
+    c: f64,
+    f: f64,
+    b: f64,
+    red: ReducedModel,
+    lookup: MeshStiffnessLookup,
+}
+
+impl Sdof {
+    fn new() -> Self {
+        let (m, kbar, zeta, f, b) = (0.1, 1e8, 0.02, 1000.0, 20e-6);
+        let c = 2.0 * zeta * f64::sqrt(kbar * m);
+        let pb = 0.01;
+        let rb = pb * 20.0 / (2.0 * std::f64::consts::PI);
+        let lookup = MeshStiffnessLookup::rectangular(1.05 * kbar, 0.95 * kbar, 0.5, pb, rb);
+        let red = ReducedModel::single_dof(m, lookup.clone(), c, f, b, 20).unwrap();
+        Self {
+            m,
+            kbar,
+            c,
+            f,
+            b,
+            red,
+            lookup,
+        }
+    }
+
+    /// The period at mesh frequency r ω_n, on `steps` steps.
+    fn period(&self, r: f64, steps: usize) -> NonlinearPeriod<'_> {
+        let wn = (self.kbar / self.m).sqrt();
+        let omega = self.lookup.cycle_angle() * r * wn / (2.0 * std::f64::consts::PI);
+        NonlinearPeriod::new(
+            &self.red,
+            &PeriodGrid::new(&self.lookup, omega, steps),
+            self.b,
+        )
+        .unwrap()
+    }
+
+    /// (δ, δ̇) of block state `z`.
+    fn physical(&self, z: &[f64]) -> (f64, f64) {
+        let y = self.red.basis().from_block(z);
+        let w = (self.kbar / self.m).sqrt();
+        (y[0] / (w * self.m.sqrt()), y[1] / self.m.sqrt())
+    }
+
+    /// The mesh force of the pinned law.
+    fn force(&self, k: f64, d: f64, v: f64) -> f64 {
+        if d > 0.0 {
+            k * d + self.c * v
+        } else if d < -self.b {
+            k * (d + self.b) + self.c * v
+        } else {
+            0.0
+        }
+    }
+
+    /// An independent reference: classical RK4 at 4,000 steps per mesh period (the stiffness
+    /// jumps on step boundaries, contact events not located) from (δ, δ̇) for `periods` mesh
+    /// periods; the RMS of the mesh force over the last `measured` periods and the number of
+    /// contact losses in them.
+    fn rk4(&self, r: f64, start: (f64, f64), periods: usize, measured: usize) -> (f64, usize) {
+        let wn = (self.kbar / self.m).sqrt();
+        let t_mesh = 2.0 * std::f64::consts::PI / (r * wn);
+        let n = 4000;
+        let h = t_mesh / n as f64;
+        let (mut d, mut v) = start;
+        let (mut s1, mut s2, mut t, mut losses) = (0.0, 0.0, 0.0, 0);
+        let kbar = self.kbar;
+        for p in 0..periods {
+            for i in 0..n {
+                let k = if i < n / 2 { 1.05 * kbar } else { 0.95 * kbar };
+                let acc = |d: f64, v: f64| (self.f - self.force(k, d, v)) / self.m;
+                let (k1d, k1v) = (v, acc(d, v));
+                let (k2d, k2v) = (v + 0.5 * h * k1v, acc(d + 0.5 * h * k1d, v + 0.5 * h * k1v));
+                let (k3d, k3v) = (v + 0.5 * h * k2v, acc(d + 0.5 * h * k2d, v + 0.5 * h * k2v));
+                let (k4d, k4v) = (v + h * k3v, acc(d + h * k3d, v + h * k3v));
+                let f0 = self.force(k, d, v);
+                let was = d > 0.0;
+                d += h / 6.0 * (k1d + 2.0 * k2d + 2.0 * k3d + k4d);
+                v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+                if p >= periods - measured {
+                    let f1 = self.force(k, d, v);
+                    s1 += 0.5 * h * (f0 + f1);
+                    s2 += 0.5 * h * (f0 * f0 + f1 * f1);
+                    t += h;
+                    losses += usize::from(was && d <= 0.0);
+                }
+            }
+        }
+        let mean = s1 / t;
+        ((s2 / t - mean * mean).sqrt(), losses / measured)
+    }
+}
+
+#[test]
+fn a_single_degree_of_freedom_pair_with_backlash_has_two_stable_orbits_that_long_runs_reach() {
+    let sys = Sdof::new();
+    let r = 0.9;
+    let stable = |o: &hcr_explorer::sim::gearbox::nonlinear::Orbit| {
+        o.monodromy
+            .complex_eigenvalues()
+            .iter()
+            .map(|c| c.norm())
+            .fold(0.0, f64::max)
+            < 1.0
+    };
+    // The no-impact orbit: from the linear solution.
+    let p = sys.period(r, 2000);
+    let grid_lin = sys
+        .red
+        .period_map(p.grid())
+        .unwrap()
+        .periodic_start()
+        .unwrap()
+        .0;
+    let low = orbit(&p, &grid_lin).unwrap();
+    // The contact-loss orbit: followed down from r = 1.02, where it is the only one.
+    let mut z = None;
+    let mut rr = 1.02;
+    while rr > r + 1e-9 {
+        let q = sys.period(rr, 2000);
+        let start = z.unwrap_or_else(|| {
+            sys.red
+                .period_map(q.grid())
+                .unwrap()
+                .periodic_start()
+                .unwrap()
+                .0
+        });
+        let o = orbit(&q, &start).unwrap();
+        assert!(stable(&o), "r = {rr}: the branch is stable");
+        z = Some(o.z0);
+        rr -= 0.012;
+    }
+    let high = orbit(&p, &z.unwrap()).unwrap();
+    assert!(stable(&low) && stable(&high));
+    assert_eq!(low.events.events, 0, "the low orbit keeps contact");
+    assert_eq!(
+        high.events.events, 2,
+        "the high orbit loses and regains contact"
+    );
+    let (rms_low, _) = orbit_rms(&p, &low.z0);
+    let (rms_high, _) = orbit_rms(&p, &high.z0);
+    assert!(rms_high > 1.5 * rms_low, "{rms_low} vs {rms_high}");
+    // Independent long runs: from rest at the static deflection the pair settles on the low
+    // orbit; from (near) the high orbit's state it stays on the high one. Each within 0.1 % (measured: 1e-5).
+    let (ref_low, loss_low) = sys.rk4(r, (sys.f / sys.kbar, 0.0), 600, 200);
+    let (d, v) = sys.physical(&high.z0);
+    let (ref_high, loss_high) = sys.rk4(r, (d * 1.01, v), 600, 200);
+    assert!(
+        rel(rms_low, ref_low) < 1e-3,
+        "low {rms_low} vs RK4 {ref_low}"
+    );
+    assert!(
+        rel(rms_high, ref_high) < 1e-3,
+        "high {rms_high} vs RK4 {ref_high}"
+    );
+    assert_eq!((loss_low, loss_high), (0, 1), "contact losses per period");
 }

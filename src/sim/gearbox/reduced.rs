@@ -314,6 +314,58 @@ impl ReducedModel {
         })
     }
 
+    /// A single-degree-of-freedom mesh, m δ̈ + F_m = F with the mesh force F_m of the contact
+    /// law (the reference system of the gear dynamics literature, Kahraman and Singh): mass
+    /// `mass` (kg), stiffness `lookup` (its mean is the mode's), damping `damping` (N·s/m, the
+    /// mesh's: none in free flight), load `force` (N), backlash `backlash` (m). One mode, no
+    /// truncated ones, no rigid motion, no output channels; the static state is δ = F / k̄.
+    pub fn single_dof(
+        mass: f64,
+        lookup: MeshStiffnessLookup,
+        damping: f64,
+        force: f64,
+        backlash: f64,
+        teeth_pinion: u32,
+    ) -> Result<Self, SimError> {
+        let kbar = lookup.mean();
+        let w = (kbar / mass).sqrt();
+        let wt = 1.0 / mass.sqrt();
+        let ft = force / mass.sqrt();
+        let a0 = DMatrix::from_row_slice(2, 2, &[0.0, w, -w, -damping / mass]);
+        let sys = RankOneSystem {
+            a0,
+            e: DVector::from_vec(vec![0.0, -wt]),
+            f: DVector::from_vec(vec![wt / w, 0.0]),
+            b0: DVector::from_vec(vec![0.0, ft]),
+            d: 0.0,
+        };
+        let basis = BlockBasis::new(&sys)?;
+        let vel_row = basis.row(&[0.0, wt]);
+        let static_z = basis.to_block(&[ft / w, 0.0]);
+        Ok(Self {
+            cutoff_hz: f64::INFINITY,
+            modes_kept: 1,
+            modes_decoupled: 0,
+            modes_total: 1,
+            rigid_kept: 0,
+            rigid_decay: Vec::new(),
+            residual_compliance: 0.0,
+            residual_deflection: 0.0,
+            mean_stiffness: kbar,
+            mesh_damping: damping,
+            backlash,
+            teeth_pinion,
+            lookup,
+            basis,
+            vel_row,
+            acc_rows: Vec::new(),
+            acc_e: Vec::new(),
+            acc_b: Vec::new(),
+            static_z,
+            mode_numbers: vec![1],
+        })
+    }
+
     /// The block state of this model closest to block state `z` of `other` (a model of the same
     /// design with another set of kept modes): each mode both keep carries its coordinates
     /// over, a mode only this one keeps starts at rest, the rigid velocity is kept.
