@@ -348,10 +348,19 @@ pub fn build(
             Vec4::new(0.2, 0.2, 0.2, 1.0),
         );
     }
+    use crate::sim::gearbox::nonlinear::Contact;
     for &(pos, share) in &frame.contacts {
         let p = t1 + n * pos as f32 + front;
-        let color = load_color(share as f32);
-        let r = 0.0015 + 0.003 * share as f32;
+        // Drive flanks: coloured by the load share. Teeth apart (free flight): small grey
+        // markers where the pairs would touch. Back flanks: violet.
+        let (color, r) = match frame.contact {
+            Contact::Drive => (load_color(share as f32), 0.0015 + 0.003 * share as f32),
+            Contact::Free => (Vec4::new(0.6, 0.6, 0.6, 1.0), 0.0008),
+            Contact::Back => (
+                Vec4::new(0.55, 0.2, 0.8, 1.0),
+                0.0015 + 0.003 * share as f32,
+            ),
+        };
         s.cuboid(p + Vec3::Z * 0.001, Vec3::new(r, r, 0.0015), color);
     }
     // Frame the mesh: the pitch point at the gears' front face.

@@ -398,6 +398,7 @@ fn each_gear_face_covers_its_outline_exactly_once() {
         gear_twist: [0.0, 0.0],
         mesh_force: 0.0,
         contacts: vec![],
+        contact: Default::default(),
     };
     let layout = hcr_explorer::runner::ModelLayout {
         gear_node: [6, 6],

@@ -214,10 +214,16 @@ impl FrameRenderer {
                 };
                 painter.text(rect.left_top() + egui::vec2(10.0, 8.0), egui::Align2::LEFT_TOP, info, egui::FontId::proportional(16.0), Color32::from_gray(20));
                 let pairs = app.live.frame.as_ref().map_or(0, |f| f.contacts.len());
+                let state = app.live.frame.as_ref().map_or(crate::sim::gearbox::nonlinear::Contact::Drive, |f| f.contact);
+                let text = match state {
+                    crate::sim::gearbox::nonlinear::Contact::Drive => format!("line of action (black): {pairs} tooth pair(s) in contact, coloured by their share of the load"),
+                    crate::sim::gearbox::nonlinear::Contact::Free => format!("line of action (black): the teeth are APART (free flight across the backlash); {pairs} pair(s) in mesh, grey"),
+                    crate::sim::gearbox::nonlinear::Contact::Back => format!("line of action (black): BACK-SIDE contact (the back flanks hit, violet); {pairs} pair(s)"),
+                };
                 painter.text(
                     rect.left_top() + egui::vec2(10.0, 30.0),
                     egui::Align2::LEFT_TOP,
-                    format!("line of action (black): {pairs} tooth pair(s) in contact, coloured by their share of the load"),
+                    text,
                     egui::FontId::proportional(14.0),
                     Color32::from_gray(40),
                 );

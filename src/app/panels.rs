@@ -7,7 +7,7 @@ use egui_plot::{Legend, Line, Plot, PlotPoints, VLine};
 use super::{
     Comparison, DesignChoice, DesignEditor, ExportState, Intent, LiveRun, SweepView, ViewState,
 };
-use crate::sim::gearbox::{Channel, GearboxSpec, RunStatus, SteadyState};
+use crate::sim::gearbox::{Channel, ContactLaw, GearboxSpec, RunStatus, SteadyState};
 use crate::sim::geometry::GeometryWarning;
 use crate::study::fields::{self, Field};
 use crate::units::{m_to_mm, n_per_m_to_n_per_mm, rad_to_deg};
@@ -231,6 +231,52 @@ pub fn editor_ui(
                 out.push(Intent::DesignEdited {
                     restart: released(&r),
                 });
+            }
+        }
+        // The mesh's contact law, and the backlash the nonlinear one needs.
+        let mut nonlinear = gearbox.contact == ContactLaw::Nonlinear;
+        if ui
+            .checkbox(
+                &mut nonlinear,
+                "teeth may separate (nonlinear mesh with backlash)",
+            )
+            .on_hover_text(
+                "Off: the paper's linear mesh, F = k δ + c δ̇ whatever the sign of δ. On: free \
+                 flight across the backlash and back-side contact beyond it (docs/nonlinear.md).",
+            )
+            .changed()
+        {
+            gearbox.contact = if nonlinear {
+                ContactLaw::Nonlinear
+            } else {
+                ContactLaw::Linear
+            };
+            out.push(Intent::RunEdited { restart: true });
+        }
+        if nonlinear {
+            match editor.params.center_distance_mm {
+                None => {
+                    let mut b = editor
+                        .params
+                        .backlash_um
+                        .unwrap_or(crate::sim::geometry::DEFAULT_BACKLASH * 1e6);
+                    let r = field_slider(ui, &mut b, fields::BACKLASH, "backlash");
+                    if r.changed() || released(&r) {
+                        editor.params.backlash_um = Some(b);
+                        out.push(Intent::DesignEdited {
+                            restart: released(&r),
+                        });
+                    }
+                }
+                Some(_) => {
+                    let derived = editor
+                        .geometry
+                        .as_ref()
+                        .map_or(f64::NAN, |g| g.backlash * 1e6);
+                    ui.label(format!(
+                        "backlash {derived:.1} µm (from the centre distance of the study file)"
+                    ));
+                }
             }
         }
         for (value, field, label) in [

@@ -305,9 +305,11 @@ pub struct Frame {
     pub gear_twist: [f64; 2],
     /// Mesh force, N.
     pub mesh_force: f64,
-    /// The pairs in contact: position along the line of action from T₁ (m) and the share of the
+    /// The pairs in mesh: position along the line of action from T₁ (m) and the share of the
     /// mesh force each carries.
     pub contacts: Vec<(f64, f64)>,
+    /// Which flanks touch (drive always for the linear mesh; free flight: none).
+    pub contact: crate::sim::gearbox::nonlinear::Contact,
 }
 
 /// Sizes of the channels.

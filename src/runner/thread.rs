@@ -341,7 +341,14 @@ fn live(
             send(tx, shared, Event::Samples { run_id, batch });
         }
         if let Ok(mut f) = shared.frame.lock() {
-            *f = Some(frame(run_id, &built, omega, &state, last_force));
+            *f = Some(frame(
+                run_id,
+                &built,
+                omega,
+                &state,
+                last_force,
+                nm.contact(),
+            ));
         }
         waker();
         let used = slice_start.elapsed();
@@ -393,7 +400,14 @@ fn wait_for_restart(
 
 /// The scene frame of a state whose last step gave the mesh force `mesh_force` (the contact law
 /// applied: zero while the teeth are apart).
-fn frame(run_id: RunId, built: &Built, omega: f64, state: &State, mesh_force: f64) -> Frame {
+fn frame(
+    run_id: RunId,
+    built: &Built,
+    omega: f64,
+    state: &State,
+    mesh_force: f64,
+    contact: crate::sim::gearbox::nonlinear::Contact,
+) -> Frame {
     let m = &built.design().model;
     let mut shaft_xy: [Vec<[f64; 2]>; 2] = [vec![], vec![]];
     for (s, xy) in shaft_xy.iter_mut().enumerate() {
@@ -430,6 +444,7 @@ fn frame(run_id: RunId, built: &Built, omega: f64, state: &State, mesh_force: f6
         ],
         mesh_force,
         contacts,
+        contact,
     }
 }
 

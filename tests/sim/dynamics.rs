@@ -511,8 +511,9 @@ fn sweeps_are_bit_identical_from_run_to_run() {
 
 #[test]
 fn nonlinear_contact_has_no_mesh_force_while_the_teeth_are_apart() {
-    // gearbox.md: with `contact = nonlinear` the mesh force is zero while δ < 0. Near the main
-    // mesh resonance δ does go negative; the linear model then pulls the teeth together.
+    // docs/nonlinear.md: with `contact = nonlinear` the mesh force is zero in free flight,
+    // −b ≤ δ ≤ 0. Near the main mesh resonance δ does go negative; the linear model then pulls
+    // the teeth together.
     let pair = paper_pairs()[0].clone();
     let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
     let mut spec = GearboxSpec::reference();
@@ -531,11 +532,13 @@ fn nonlinear_contact_has_no_mesh_force_while_the_teeth_are_apart() {
         let mut s = nm.initial_state(d.static_state.u.clone()).unwrap();
         for _ in 0..64 * 3000 {
             let out = nm.step(&mut s).unwrap();
-            if out.delta < -tol {
+            // Free flight: −b < δ < 0 (away from both thresholds by the tolerance).
+            let b = d.model.mesh.backlash;
+            if out.delta < -tol && out.delta > -b + tol {
                 apart[k] += 1;
                 pulling[k] += usize::from(out.force != 0.0);
             }
-            if k == 1 && out.separated {
+            if k == 1 && out.separated && out.delta > -b + tol {
                 assert_eq!(out.force, 0.0);
                 // Separated while δ < 0, or grazing (δ = 0 to within 0.1 % of the static δ).
                 assert!(out.delta < tol, "δ = {}", out.delta);

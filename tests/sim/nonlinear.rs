@@ -390,3 +390,46 @@ fn a_single_degree_of_freedom_pair_with_backlash_has_two_stable_orbits_that_long
     );
     assert_eq!((loss_low, loss_high), (0, 1), "contact losses per period");
 }
+
+#[test]
+fn the_full_model_nonlinear_newmark_path_converges_at_second_order_through_contact_loss() {
+    // Standard at 4,000 rpm loses contact twice per period. The full model from the static
+    // state for 60 mesh periods on grids 4, 8, 16, 32 times finer than the Floquet grid: the
+    // mesh deflection at the end (the same physical time) changes by about 4 times less per
+    // halving, with the contact events located inside the steps.
+    use hcr_explorer::sim::gearbox::{
+        ContactLaw, GearboxModel, GearboxSpec, Newmark, NewmarkParams,
+    };
+    use hcr_explorer::sim::stiffness::StiffnessOptions;
+    use hcr_explorer::sim::tvms::Tvms;
+    let pair = super::common::paper_pairs()[0].clone();
+    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+    let mut spec = GearboxSpec::reference();
+    spec.contact = ContactLaw::Nonlinear;
+    let model = GearboxModel::new(&spec, &pair, t.lookup()).unwrap();
+    let d = hcr_explorer::sim::gearbox::PreparedDesign::new("Standard", model).unwrap();
+    let s = RunSettings::default();
+    let rpm = 4000.0;
+    let base = s.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
+    let periods = 60;
+    let run = |r: usize| {
+        let grid = base.refined(r);
+        let steps = grid.steps() * periods;
+        let mut nm = Newmark::new(d.model.system(), grid, NewmarkParams::default()).unwrap();
+        let mut st = nm.initial_state(d.static_state.u.clone()).unwrap();
+        let mut apart = 0;
+        let mut last = None;
+        for _ in 0..steps {
+            let out = nm.step(&mut st).unwrap();
+            apart += usize::from(out.separated);
+            last = Some(out.delta);
+        }
+        (last.unwrap(), apart)
+    };
+    let x: Vec<(f64, usize)> = [4, 8, 16, 32].iter().map(|&r| run(r)).collect();
+    assert!(x.iter().all(|&(_, a)| a > 0), "the teeth separate: {x:?}");
+    let e1 = (x[1].0 - x[2].0).abs();
+    let e2 = (x[2].0 - x[3].0).abs();
+    let ratio = e1 / e2;
+    assert!((3.0..6.0).contains(&ratio), "ratio {ratio:.2}: {x:?}");
+}

@@ -25,6 +25,7 @@ use faer::{Conj, MatMut, Par, Side};
 
 use super::grid::PeriodGrid;
 use super::model::{spmv_add, LinearSystem};
+use super::nonlinear::Contact;
 use super::spec::ContactLaw;
 use crate::sim::tvms::MeshStiffnessLookup;
 
@@ -254,6 +255,41 @@ struct PieceSolver {
     vtw: f64,
 }
 
+impl PieceSolver {
+    /// The constant part of steps of `dt` (s) of `sys` with `params`.
+    fn new(sys: &LinearSystem<'_>, dt: f64, params: NewmarkParams) -> Result<Self, SimError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(SimError::OutOfRange {
+                field: "time step",
+                value: dt,
+                min: f64::MIN_POSITIVE,
+                max: f64::INFINITY,
+            });
+        }
+        let (g, b) = (params.gamma, params.beta);
+        let c = [
+            1.0 / (b * dt * dt),
+            g / (b * dt),
+            1.0 / (b * dt),
+            1.0 / (2.0 * b) - 1.0,
+            g / b - 1.0,
+            dt * (g / (2.0 * b) - 1.0),
+        ];
+        let a = sparse_sum(&[(1.0, sys.stiffness), (c[0], sys.mass), (c[1], sys.damping)]);
+        let mut a_chol = SparseCholesky::new(&a, "the effective stiffness K₀ + a₀M + a₁C₀")?;
+        let mut w = sys.mesh.dense_v(sys.force.len());
+        a_chol.solve_in_place(&mut w);
+        let vtw = sys.mesh.deflection(&w);
+        Ok(Self {
+            dt,
+            c,
+            a_chol,
+            w,
+            vtw,
+        })
+    }
+}
+
 /// The integrator and its workspace for one model and speed, on a [`PeriodGrid`] (a node at
 /// every stiffness jump; one factorization per piece).
 ///
@@ -272,7 +308,10 @@ pub struct Newmark<'m> {
     tmp_m: Vec<f64>,
     tmp_c: Vec<f64>,
     u_new: Vec<f64>,
-    in_contact: bool,
+    /// The contact state the next step starts in.
+    law: Contact,
+    /// Where a step was split at a contact event: the state at its start, to redo it.
+    saved: State,
 }
 
 impl<'m> Newmark<'m> {
@@ -299,39 +338,11 @@ impl<'m> Newmark<'m> {
             });
         }
         let n = sys.force.len();
-        let (g, b) = (params.gamma, params.beta);
-        let mut pieces = Vec::with_capacity(grid.pieces.len());
-        for piece in &grid.pieces {
-            let dt = piece.dt;
-            if !(dt.is_finite() && dt > 0.0) {
-                return Err(SimError::OutOfRange {
-                    field: "time step",
-                    value: dt,
-                    min: f64::MIN_POSITIVE,
-                    max: f64::INFINITY,
-                });
-            }
-            let c = [
-                1.0 / (b * dt * dt),
-                g / (b * dt),
-                1.0 / (b * dt),
-                1.0 / (2.0 * b) - 1.0,
-                g / b - 1.0,
-                dt * (g / (2.0 * b) - 1.0),
-            ];
-            let a = sparse_sum(&[(1.0, sys.stiffness), (c[0], sys.mass), (c[1], sys.damping)]);
-            let mut a_chol = SparseCholesky::new(&a, "the effective stiffness K₀ + a₀M + a₁C₀")?;
-            let mut w = sys.mesh.dense_v(n);
-            a_chol.solve_in_place(&mut w);
-            let vtw = sys.mesh.deflection(&w);
-            pieces.push(PieceSolver {
-                dt,
-                c,
-                a_chol,
-                w,
-                vtw,
-            });
-        }
+        let pieces = grid
+            .pieces
+            .iter()
+            .map(|piece| PieceSolver::new(&sys, piece.dt, params))
+            .collect::<Result<Vec<_>, _>>()?;
         let mut minv_v = sys.mesh.dense_v(n);
         SparseCholesky::new(sys.mass, "the mass matrix")?.solve_in_place(&mut minv_v);
         Ok(Self {
@@ -344,8 +355,22 @@ impl<'m> Newmark<'m> {
             tmp_m: vec![0.0; n],
             tmp_c: vec![0.0; n],
             u_new: vec![0.0; n],
-            in_contact: true,
+            law: Contact::Drive,
+            saved: State {
+                t: 0.0,
+                u: vec![0.0; n],
+                v: vec![0.0; n],
+                a: vec![0.0; n],
+                steps: 0,
+                stiffness: 0.0,
+            },
         })
+    }
+
+    /// The contact state the next step starts in (always drive-side contact for the linear
+    /// law).
+    pub fn contact(&self) -> Contact {
+        self.law
     }
 
     /// The time grid.
@@ -413,18 +438,13 @@ impl<'m> Newmark<'m> {
         let mesh = self.sys.mesh;
         let delta = mesh.deflection(&s.u);
         let k = s.stiffness;
-        let on = self.sys.contact == ContactLaw::Linear || self.in_contact;
-        let force = if on {
-            k * delta + mesh.damping * mesh.deflection(&s.v)
-        } else {
-            0.0
-        };
+        let force = self.force_of(self.law, k, delta, mesh.deflection(&s.v));
         StepOutput {
             delta,
             stiffness: k,
             force,
             separated: if self.sys.contact == ContactLaw::Nonlinear {
-                !on
+                self.law != Contact::Drive
             } else {
                 force < 0.0
             },
@@ -439,9 +459,14 @@ impl<'m> Newmark<'m> {
         let (_, p, i) = self.position(s);
         let k0 = self.grid.stiffness(&self.sys.mesh.stiffness, p, i);
         if k0 != s.stiffness {
-            let on = self.sys.contact == ContactLaw::Linear || self.in_contact;
-            if on {
-                let jump = (k0 - s.stiffness) * self.sys.mesh.deflection(&s.u);
+            if self.law != Contact::Free {
+                let delta = self.sys.mesh.deflection(&s.u);
+                let offset = if self.law == Contact::Back {
+                    self.sys.mesh.backlash
+                } else {
+                    0.0
+                };
+                let jump = (k0 - s.stiffness) * (delta + offset);
                 for (a, m) in s.a.iter_mut().zip(&self.minv_v) {
                     *a -= m * jump;
                 }
@@ -457,7 +482,10 @@ impl<'m> Newmark<'m> {
     }
 
     /// Advances `s` by one step with `extra_force` (the value at the step's end time) added to
-    /// the constant load.
+    /// the constant load. With the nonlinear law a contact event inside the step (δ crossing 0
+    /// or −b) is located on the cubic through δ and δ̇ at the step's two ends and the step is
+    /// split there (docs/nonlinear.md): each part integrates one law, and the scheme stays
+    /// second order.
     pub fn step_forced(
         &mut self,
         s: &mut State,
@@ -467,13 +495,103 @@ impl<'m> Newmark<'m> {
         if i == 0 {
             self.node_output(s);
         }
+        let nonlinear = self.sys.contact == ContactLaw::Nonlinear;
+        if !nonlinear {
+            self.law = Contact::Drive;
+        }
+        let law = self.law;
+        if nonlinear {
+            self.saved.clone_from(s);
+        }
+        let t1 = self.grid.time(period, p, i + 1);
+        let k1 = self.grid.stiffness(&self.sys.mesh.stiffness, p, i + 1);
+        let mut out = self.advance(s, Part::Whole(p), k1, law, extra_force)?;
+        if nonlinear {
+            let b = self.sys.mesh.backlash;
+            let side = |d: f64| {
+                if d > 0.0 {
+                    Contact::Drive
+                } else if d < -b {
+                    Contact::Back
+                } else {
+                    Contact::Free
+                }
+            };
+            let h = self.pieces[p].dt;
+            let mesh = self.sys.mesh;
+            let (d0, v0) = (
+                mesh.deflection(&self.saved.u),
+                mesh.deflection(&self.saved.v),
+            );
+            let (d1, v1) = (out.delta, mesh.deflection(&s.v));
+            if let Some((tau, next)) = event_in_step(law, [d0, v0 * h], [d1, v1 * h], b, side) {
+                // Redo the step in two parts: up to the event under the old law, then on.
+                std::mem::swap(s, &mut self.saved);
+                let lookup = &self.sys.mesh.stiffness;
+                let k_e = self.grid.stiffness_at(lookup, p, i as f64 + tau);
+                let mut first = PieceSolver::new(&self.sys, tau * h, self.params)?;
+                self.advance(s, Part::Own(&mut first), k_e, law, extra_force)?;
+                // The force jumps at the event (the mesh damping force switches): so does ü.
+                let (d_e, v_e) = (mesh.deflection(&s.u), mesh.deflection(&s.v));
+                let jump = self.force_of(next, k_e, d_e, v_e) - self.force_of(law, k_e, d_e, v_e);
+                for (a, m) in s.a.iter_mut().zip(&self.minv_v) {
+                    *a -= m * jump;
+                }
+                s.stiffness = k_e;
+                self.law = next;
+                let mut second = PieceSolver::new(&self.sys, (1.0 - tau) * h, self.params)?;
+                out = self.advance(s, Part::Own(&mut second), k1, next, extra_force)?;
+                // Rarely a second event in the rest of the step: taken as it is, the law set
+                // by where it ended.
+                self.law = side(out.delta);
+            } else {
+                self.law = side(out.delta);
+            }
+            out.force = self.force_of(self.law, k1, out.delta, mesh.deflection(&s.v));
+            out.separated = self.law != Contact::Drive;
+        }
+        s.t = t1;
+        s.steps += 1;
+        s.stiffness = k1;
+        if !out.force.is_finite() || !s.a[self.sys.mesh.dofs[0]].is_finite() {
+            let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(SimError::NonFinite {
+                t: t1,
+                dof: Some(dof),
+            });
+        }
+        Ok(out)
+    }
+
+    /// The mesh force of `law` at stiffness `k`, deflection `delta`, rate `rate`.
+    #[inline]
+    fn force_of(&self, law: Contact, k: f64, delta: f64, rate: f64) -> f64 {
+        let c = self.sys.mesh.damping;
+        match law {
+            Contact::Drive => k * delta + c * rate,
+            Contact::Back => k * (delta + self.sys.mesh.backlash) + c * rate,
+            Contact::Free => 0.0,
+        }
+    }
+
+    /// One Newmark step (or part of one) of `s` under `law`, ending at stiffness `k1`; leaves
+    /// `s.t`, `s.steps` and `s.stiffness` to the caller.
+    fn advance(
+        &mut self,
+        s: &mut State,
+        part: Part<'_>,
+        k1: f64,
+        law: Contact,
+        extra_force: Option<&[f64]>,
+    ) -> Result<StepOutput, SimError> {
         let sys = self.sys;
         let mesh = sys.mesh;
-        let piece = &mut self.pieces[p];
-        let c = piece.c;
         let n = s.u.len();
-        let t1 = self.grid.time(period, p, i + 1);
-        let k1 = self.grid.stiffness(&mesh.stiffness, p, i + 1);
+        let piece: &mut PieceSolver = match part {
+            Part::Whole(p) => &mut self.pieces[p],
+            Part::Own(solver) => solver,
+        };
+        let c = piece.c;
         for i in 0..n {
             self.tmp_m[i] = c[0] * s.u[i] + c[2] * s.v[i] + c[3] * s.a[i];
             self.tmp_c[i] = c[1] * s.u[i] + c[4] * s.v[i] + c[5] * s.a[i];
@@ -487,37 +605,21 @@ impl<'m> Newmark<'m> {
         spmv_add(sys.mass, &self.tmp_m, 1.0, &mut self.rhs);
         spmv_add(sys.damping, &self.tmp_c, 1.0, &mut self.rhs);
         piece.a_chol.solve_in_place(&mut self.rhs);
-        // x = A⁻¹ r₀ (+ c_m (vᵀ tmp_c) w while in contact).
+        // u₊ = A⁻¹ (r₀ + extra v) − κ w δ₊ with κ and extra of the law: (A + κ v vᵀ) u₊ =
+        // r₀ + extra v. Drive and back contact: κ = k₁ + a₁ c_m, extra = c_m vᵀ(history)
+        // (less k₁ b on the back flanks); free flight: neither.
         let damp_term = mesh.damping * mesh.deflection(&self.tmp_c);
         let x_v = mesh.deflection(&self.rhs);
         let vtw = piece.vtw;
-        let solve = |on: bool| -> (f64, f64) {
-            // Returns (scale of w in u₊ = rhs + scale w, δ₊).
-            let (kappa, extra) = if on {
-                (k1 + c[1] * mesh.damping, damp_term)
-            } else {
-                (0.0, 0.0)
-            };
-            let xv = x_v + extra * vtw;
-            let corr = kappa * xv / (1.0 + kappa * vtw);
-            let scale = extra - corr;
-            (scale, x_v + scale * vtw)
+        let (kappa, extra) = match law {
+            Contact::Drive => (k1 + c[1] * mesh.damping, damp_term),
+            Contact::Back => (k1 + c[1] * mesh.damping, damp_term - k1 * mesh.backlash),
+            Contact::Free => (0.0, 0.0),
         };
-        let mut on = true;
-        let (mut scale, mut delta) = solve(on);
-        if sys.contact == ContactLaw::Nonlinear {
-            on = self.in_contact;
-            (scale, delta) = solve(on);
-            for _ in 0..4 {
-                let want = delta >= 0.0;
-                if want == on {
-                    break;
-                }
-                on = want;
-                (scale, delta) = solve(on);
-            }
-            self.in_contact = on;
-        }
+        let xv = x_v + extra * vtw;
+        let corr = kappa * xv / (1.0 + kappa * vtw);
+        let scale = extra - corr;
+        let delta = x_v + scale * vtw;
         for i in 0..n {
             self.u_new[i] = self.rhs[i] + scale * piece.w[i];
         }
@@ -528,31 +630,70 @@ impl<'m> Newmark<'m> {
             s.a[i] = a_new;
         }
         std::mem::swap(&mut s.u, &mut self.u_new);
-        s.t = t1;
-        s.steps += 1;
-        s.stiffness = k1;
-        let ddelta = mesh.deflection(&s.v);
-        let force = if on {
-            k1 * delta + mesh.damping * ddelta
-        } else {
-            0.0
-        };
-        if !force.is_finite() || !s.a[mesh.dofs[0]].is_finite() {
-            let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(SimError::NonFinite {
-                t: t1,
-                dof: Some(dof),
-            });
-        }
+        let force = self.force_of(law, k1, delta, mesh.deflection(&s.v));
         Ok(StepOutput {
             delta,
             stiffness: k1,
             force,
-            separated: if sys.contact == ContactLaw::Nonlinear {
-                !on
-            } else {
-                force < 0.0
-            },
+            separated: force < 0.0,
         })
     }
+}
+
+/// Which solver a step (or part of one) uses: a piece's own, or one made for a split step.
+enum Part<'a> {
+    Whole(usize),
+    Own(&'a mut PieceSolver),
+}
+
+/// Where in a step (fraction τ ∈ (0, 1)) a state under `law` first leaves it, from the cubic
+/// Hermite interpolant of δ through its values and scaled rates (δ̇ Δt) at both ends, and the
+/// law after the crossing. `None` when the cubic stays under `law`.
+fn event_in_step(
+    law: Contact,
+    [d0, r0]: [f64; 2],
+    [d1, r1]: [f64; 2],
+    b: f64,
+    side: impl Fn(f64) -> Contact,
+) -> Option<(f64, Contact)> {
+    let cubic = |s: f64| {
+        let (s2, s3) = (s * s, s * s * s);
+        (2.0 * s3 - 3.0 * s2 + 1.0) * d0
+            + (s3 - 2.0 * s2 + s) * r0
+            + (-2.0 * s3 + 3.0 * s2) * d1
+            + (s3 - s2) * r1
+    };
+    // The first sample of the cubic off the law (a fine scan catches a dip), then bisection on
+    // the threshold it crossed.
+    const SCAN: usize = 16;
+    let mut lo = 0.0;
+    for k in 1..=SCAN {
+        let s = k as f64 / SCAN as f64;
+        let here = side(cubic(s));
+        if here != law {
+            let threshold = match (law, here) {
+                (Contact::Drive, _) | (Contact::Free, Contact::Drive) => 0.0,
+                _ => -b,
+            };
+            let next = match law {
+                Contact::Free => here,
+                _ => Contact::Free,
+            };
+            let f = |x: f64| cubic(x) - threshold;
+            let (mut a, mut c) = (lo, s);
+            let fa = f(a);
+            for _ in 0..60 {
+                let m = 0.5 * (a + c);
+                if (f(m) > 0.0) == (fa > 0.0) {
+                    a = m;
+                } else {
+                    c = m;
+                }
+            }
+            let tau = (0.5 * (a + c)).clamp(1e-9, 1.0 - 1e-9);
+            return Some((tau, next));
+        }
+        lo = s;
+    }
+    None
 }

@@ -58,10 +58,11 @@ use super::response::{
 use crate::sim::floquet::{dot, multipliers, FloquetError, Stepper};
 
 /// Which flanks are in contact.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Contact {
     /// Drive flanks, δ > 0.
+    #[default]
     Drive,
     /// No contact, −b ≤ δ ≤ 0.
     Free,
