@@ -776,3 +776,57 @@ fn a_fifth_measurement_point_in_the_study_file_is_an_output_everywhere() {
     let m1 = v["accel"]["m1_y"]["rms"].as_f64().unwrap();
     assert!(m5 > m1 && m1 > 0.0, "M5 {m5}, M1 {m1}");
 }
+
+#[test]
+fn run_with_the_nonlinear_mesh_follows_a_branch_and_says_when_two_steady_states_coexist() {
+    // Standard at 6,000 rpm: the run-up stays on the small orbit with the teeth in contact, the
+    // run-down comes down on the large orbit of the leaning resonance (contact loss and
+    // back-side impacts). Both are stable; each run names the other.
+    let mut got = Vec::new();
+    for branch in ["up", "down"] {
+        let out = bin()
+            .args([
+                "run",
+                "--contact",
+                "nonlinear",
+                "--pair",
+                "Standard",
+                "--speed",
+                "6000",
+                "--branch",
+                branch,
+                "--format",
+                "json",
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(
+            err.contains("two stable steady states coexist at 6000 rpm"),
+            "{err}"
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let rms = v["dmf"]["rms"].as_f64().unwrap();
+        let free = v["contact"]["free_fraction"].as_f64().unwrap();
+        assert!(v["floquet"]["max_multiplier"].as_f64().unwrap() < 1.0);
+        got.push((rms, free));
+    }
+    assert_eq!(got[0].1, 0.0, "run-up: the teeth stay in contact");
+    assert!(got[1].1 > 0.1, "run-down: contact lost");
+    assert!(got[1].0 > 5.0 * got[0].0, "{got:?}");
+    // --branch without the nonlinear mesh is refused in one line.
+    let out = bin()
+        .args([
+            "run", "--pair", "Standard", "--speed", "6000", "--branch", "up",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--contact nonlinear"), "{err}");
+}

@@ -694,7 +694,7 @@ pub fn stats_ui(compare: &Comparison, channels: &[Channel], channel: usize, ui: 
                 for (i, d) in compare.designs.iter().enumerate() {
                     match (value(d), &d.stats) {
                         (Some(v), _) => ui.label(format!("{v:.2}")),
-                        (None, Some(s)) => ui.label(s.status.text()),
+                        (None, Some(s)) => ui.label(s.status_text()),
                         (None, None) => ui.spinner(),
                     };
                     if i != base {

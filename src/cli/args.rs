@@ -112,9 +112,24 @@ pub struct RunArgs {
     /// `csv`: the time history of the recorded window; `json`: the measured steady state.
     #[arg(long, value_enum, default_value_t = RunFormat::Csv)]
     pub format: RunFormat,
+    /// With the nonlinear mesh: the steady state reached by a run-up to this speed (`up`, from
+    /// the study's lowest sweep speed) or a run-down (`down`, from its highest), and whether the
+    /// other one differs (two coexisting steady states). Without it: the orbit found from the
+    /// linear mesh's solution.
+    #[arg(long, value_enum)]
+    pub branch: Option<BranchArg>,
     /// Write to this file instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+}
+
+/// A branch of the nonlinear mesh's steady states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum BranchArg {
+    /// Reached by a run-up in speed.
+    Up,
+    /// Reached by a run-down.
+    Down,
 }
 
 /// The pairs and the speed range of `sweep` and `stability`.

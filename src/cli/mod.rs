@@ -122,12 +122,20 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
     } else {
         None
     };
-    let (ss, history) = d.steady_state(
-        reduced.as_deref(),
-        speed,
-        settings,
-        args.format == RunFormat::Csv,
-    )?;
+    let record = args.format == RunFormat::Csv;
+    let nonlinear = d.uses_periodic(settings)
+        && d.model.spec.contact == crate::sim::gearbox::ContactLaw::Nonlinear;
+    let (ss, history) = match (args.branch, nonlinear, &reduced) {
+        (Some(b), true, Some(red)) => {
+            let (state, note) = branch_run(&study, d, red, speed, b, record)?;
+            eprintln!("{note}");
+            state
+        }
+        (Some(_), _, _) => anyhow::bail!(
+            "--branch needs the nonlinear mesh on the periodic solver (--contact nonlinear)"
+        ),
+        _ => d.steady_state(reduced.as_deref(), speed, settings, record)?,
+    };
     let channels = &d.model.channels;
     eprint!(
         "{}",
@@ -139,6 +147,97 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
     };
     emit(&text, args.out.as_ref())?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The steady state at `speed` on branch `b` of the nonlinear mesh (the run-up from the study's
+/// lowest sweep speed, or the run-down from its highest, at the study's step), with a line that
+/// says whether the other branch ends on a different stable steady state.
+fn branch_run(
+    study: &Study,
+    d: &crate::sim::gearbox::PreparedDesign,
+    red: &crate::sim::gearbox::ReducedModel,
+    speed: f64,
+    b: args::BranchArg,
+    record: bool,
+) -> anyhow::Result<(
+    (
+        crate::sim::gearbox::SteadyState,
+        Option<crate::sim::gearbox::History>,
+    ),
+    String,
+)> {
+    use crate::sim::gearbox::continuation::{follow, Branch, BranchPoint};
+    let settings = &study.run_settings;
+    let step = study.sweep.speed_step_rpm;
+    let mut up: Vec<f64> = speed_grid(study.sweep.speed_min_rpm.min(speed), speed, step)
+        .into_iter()
+        .filter(|s| *s < speed - 1e-6)
+        .collect();
+    up.push(speed);
+    let mut down = vec![speed];
+    down.extend(
+        speed_grid(speed, study.sweep.speed_max_rpm.max(speed), step)
+            .into_iter()
+            .filter(|s| *s > speed + 1e-6),
+    );
+    eprintln!(
+        "following the run-up ({} speeds from {:.0} rpm) and the run-down ({} speeds from {:.0} rpm) to {speed:.0} rpm",
+        up.len(),
+        up[0],
+        down.len(),
+        down[down.len() - 1]
+    );
+    let never = || false;
+    let mut quiet = |_: usize, _: &BranchPoint| {};
+    let up_end = follow(d, &up, settings, Branch::Up, &never, &mut quiet).pop();
+    let down_end = follow(d, &down, settings, Branch::Down, &never, &mut quiet)
+        .into_iter()
+        .next();
+    let (chosen, other) = match b {
+        args::BranchArg::Up => (up_end, down_end),
+        args::BranchArg::Down => (down_end, up_end),
+    };
+    let chosen = chosen.ok_or_else(|| anyhow::anyhow!("no speed to follow"))?;
+    let state = chosen.state.clone()?;
+    let stable = |p: &BranchPoint| p.is_stable();
+    let note = match &other {
+        Some(o) if stable(&chosen) && stable(o) => {
+            let (a, c) = (
+                state.dmf.rms,
+                o.state.as_ref().map_or(f64::NAN, |s| s.dmf.rms),
+            );
+            if crate::sim::gearbox::continuation::DIFFERENT * a.abs().max(c.abs()) < (a - c).abs() {
+                format!(
+                    "two stable steady states coexist at {speed:.0} rpm: DMF RMS {a:.1} N on this branch, {c:.1} N on the other (--branch {})",
+                    match b {
+                        args::BranchArg::Up => "down",
+                        args::BranchArg::Down => "up",
+                    }
+                )
+            } else {
+                format!("the run-up and the run-down reach the same steady state at {speed:.0} rpm")
+            }
+        }
+        _ if !stable(&chosen) => format!(
+            "no stable periodic orbit on this branch at {speed:.0} rpm: the numbers describe an orbit the gearbox leaves"
+        ),
+        _ => "the other branch has no stable periodic orbit here".to_string(),
+    };
+    // The recorded period: the orbit again from its start (one Newton iteration).
+    let out = if record && !chosen.z0.is_empty() {
+        let s = crate::sim::gearbox::nonlinear::nonlinear_steady_state(
+            red,
+            &d.modes,
+            speed,
+            settings,
+            Some(&chosen.z0),
+            true,
+        )?;
+        (s.state, s.history)
+    } else {
+        (state, None)
+    };
+    Ok((out, note))
 }
 
 fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {

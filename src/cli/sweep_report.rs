@@ -35,7 +35,7 @@ pub fn run_summary(
                 "{design} at {:.0} rpm: {}; periodic steady state by shooting ({} steps per mesh \
                  period)",
                 s.speed_rpm,
-                s.status.text(),
+                s.status_text(),
                 s.steps_per_period,
             );
             let _ = writeln!(
@@ -50,6 +50,16 @@ pub fn run_summary(
                     ""
                 }
             );
+            if let Some(c) = &s.contact {
+                let _ = writeln!(
+                    out,
+                    "  nonlinear mesh: free flight {} of the period, back-side contact {}, {} back-side impact(s) per period ({} Newton iterations)",
+                    pct(c.free_fraction),
+                    pct(c.back_fraction),
+                    c.back_impacts,
+                    c.newton_iterations
+                );
+            }
         }
         None => {
             let _ = writeln!(
@@ -57,7 +67,7 @@ pub fn run_summary(
                 "{design} at {:.0} rpm: {} after {} mesh periods of Newmark ({} steps per \
                  period); window {} periods",
                 s.speed_rpm,
-                s.status.text(),
+                s.status_text(),
                 s.periods,
                 s.steps_per_period,
                 s.window_periods
@@ -79,7 +89,7 @@ pub fn run_summary(
             Channel::UNIT
         );
     }
-    if s.separated_steps > 0 {
+    if s.separated_steps > 0 && s.contact.is_none() {
         let _ = writeln!(
             out,
             "  tooth separation (F_m < 0) in {} of {} steps of the window: the linear result is not physical there",

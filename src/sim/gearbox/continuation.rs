@@ -56,6 +56,9 @@ pub struct BranchPoint {
     /// Where no stable periodic orbit was found: the long run from the static state that
     /// classifies the response (period-n or not periodic) and measures it.
     pub long_run: Option<super::nonlinear::LongRun>,
+    /// The orbit's block state at the start of the period (on the Floquet grid of this
+    /// speed's reduced model); empty where none was found.
+    pub z0: Vec<f64>,
 }
 
 impl BranchPoint {
@@ -94,6 +97,7 @@ pub fn follow(
                 continued: false,
                 jumped: false,
                 long_run: None,
+                z0: Vec::new(),
             }
         } else {
             match design.reduced(settings, rpm) {
@@ -102,8 +106,15 @@ pub fn follow(
                     continued: false,
                     jumped: false,
                     long_run: None,
+                    z0: Vec::new(),
                 },
-                Ok(red) => step(design, &red, rpm, settings, &mut last),
+                Ok(red) => {
+                    let mut p = step(design, &red, rpm, settings, &mut last);
+                    if let (Ok(_), Some(l)) = (&p.state, &last) {
+                        p.z0.clone_from(&l.z0);
+                    }
+                    p
+                }
             }
         };
         visit(i, &point);
@@ -116,6 +127,7 @@ pub fn follow(
                 continued: false,
                 jumped: false,
                 long_run: None,
+                z0: Vec::new(),
             })
         })
         .collect()
@@ -198,6 +210,7 @@ fn step(
                 continued: true,
                 jumped: false,
                 long_run: None,
+                z0: Vec::new(),
             };
         }
         _ => {}
@@ -244,6 +257,7 @@ fn step(
             continued: false,
             jumped,
             long_run: None,
+            z0: Vec::new(),
         };
     }
     // No stable orbit: the continued one (unstable) where Newton found it, else any orbit
@@ -267,6 +281,7 @@ fn step(
                 continued: true,
                 jumped: false,
                 long_run: None,
+                z0: Vec::new(),
             }
         }
         Err(e) => BranchPoint {
@@ -274,6 +289,7 @@ fn step(
             continued: false,
             jumped: false,
             long_run: None,
+            z0: Vec::new(),
         },
     }
 }

@@ -518,6 +518,19 @@ pub struct ContactSummary {
 }
 
 impl SteadyState {
+    /// What its status means, in words: for the nonlinear mesh an unstable orbit is one the
+    /// gearbox does not stay on (its response is another orbit, period-doubled or not
+    /// periodic), not a growing one.
+    pub fn status_text(&self) -> &'static str {
+        match (self.status, self.contact.is_some()) {
+            (RunStatus::Unstable, true) => {
+                "UNSTABLE periodic orbit (the response leaves it: another orbit, a period \
+                 doubling or no periodic response)"
+            }
+            (status, _) => status.text(),
+        }
+    }
+
     /// The largest Floquet multiplier without the rigid-body rotation (periodic solver only).
     pub fn max_multiplier(&self) -> Option<f64> {
         self.floquet.as_ref().map(|f| f.max_multiplier)
