@@ -210,6 +210,23 @@ fn bench_steady(c: &mut Criterion) {
             })
         });
     }
+    // The nonlinear mesh (backlash): a speed where the teeth stay in contact and one where they
+    // separate twice per period, Standard, beside the linear mesh at the same speeds.
+    let st = &ds[0];
+    for rpm in [3000.0, 4000.0] {
+        let red = st.reduced(&s, rpm).expect("reduced");
+        group.bench_function(format!("standard_linear_{rpm:.0}rpm"), |b| {
+            b.iter(|| periodic_steady_state(&red, &st.modes, rpm, &s, false).expect("periodic"))
+        });
+        group.bench_function(format!("standard_nonlinear_{rpm:.0}rpm"), |b| {
+            b.iter(|| {
+                hcr_explorer::sim::gearbox::nonlinear::nonlinear_steady_state(
+                    &red, &st.modes, rpm, &s, None, false,
+                )
+                .expect("nonlinear")
+            })
+        });
+    }
     // Built anew each time (`PreparedDesign::reduced` builds once and shares).
     let cutoff = s.cutoff_hz(&d.modes, d.model.teeth[0], 15000.0);
     group.bench_function("reduced_model_build", |b| {
