@@ -33,7 +33,8 @@ fn main() -> anyhow::Result<()> {
                 .iter()
                 .map(|d| {
                     let b = d.branches.as_ref();
-                    let long = b.map_or(0, |b| b.up.iter().filter(|p| p.long_run.is_some()).count());
+                    let long =
+                        b.map_or(0, |b| b.up.iter().filter(|p| p.long_run.is_some()).count());
                     let jumps = b.map_or(0, |b| {
                         b.up.iter().chain(&b.down).filter(|p| p.jumped).count()
                     });

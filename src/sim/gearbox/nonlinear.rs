@@ -667,25 +667,26 @@ pub struct Orbit {
 pub const NEWTON_ITERATIONS: usize = 40;
 /// Relative residual at which an orbit counts as periodic.
 pub const NEWTON_TOLERANCE: f64 = 1e-10;
+/// Newton gives up when its residual fell by less than 10 over this many iterations.
+pub const STAGNATION: usize = 8;
 
 /// The periodic orbit of `period` by Newton's method from `start`.
+///
+/// The Jacobian DP (the tangent run: O(N n²) per period, against O(N n) for the map) is
+/// recomputed only where it must be: at the first iteration, where the number of events
+/// changed, or where the last step contracted the residual by less than 10 (a chord
+/// iteration otherwise: DP depends on the state only through the events' positions, so a
+/// Jacobian from a nearby iterate serves). Without events the map is affine and one Newton step
+/// lands on the orbit. The returned monodromy is at the orbit (recomputed there unless the last
+/// one was taken at a state within 1e-8 of it, or the map is affine with the same laws).
 pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimError> {
     let n = start.len();
-    let mut z = DVector::from_column_slice(start);
-    let residual_of = |z: &DVector<f64>| -> Result<(f64, DVector<f64>), SimError> {
-        let y = DVector::from_vec(period.map(z.as_slice())?);
-        let scale = z.norm().max(y.norm()).max(f64::MIN_POSITIVE);
-        let r = &y - z;
-        Ok((r.norm() / scale, r))
-    };
-    let mut last = f64::INFINITY;
-    for it in 1..=NEWTON_ITERATIONS {
-        let mut tangent = DMatrix::<f64>::identity(n, n);
+    let eval = |z: &DVector<f64>| -> Result<(f64, DVector<f64>, PeriodEvents), SimError> {
         let mut y = z.as_slice().to_vec();
-        let events = period.run(&mut y, Some(&mut tangent), |_| {})?;
+        let events = period.run(&mut y, None, |_| {})?;
         let y = DVector::from_vec(y);
         let scale = z.norm().max(y.norm()).max(f64::MIN_POSITIVE);
-        let r = &y - &z;
+        let r = &y - z;
         let res = r.norm() / scale;
         if !res.is_finite() {
             return Err(SimError::NonFinite {
@@ -693,31 +694,85 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
                 dof: None,
             });
         }
+        Ok((res, r, events))
+    };
+    let tangent_at = |z: &DVector<f64>| -> Result<(DMatrix<f64>, PeriodEvents), SimError> {
+        let mut t = DMatrix::<f64>::identity(n, n);
+        let mut y = z.as_slice().to_vec();
+        let events = period.run(&mut y, Some(&mut t), |_| {})?;
+        Ok((t, events))
+    };
+    struct Jac {
+        monodromy: DMatrix<f64>,
+        lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+        events: PeriodEvents,
+        z: DVector<f64>,
+    }
+    let mut z = DVector::from_column_slice(start);
+    let (mut res, mut r, mut events) = eval(&z)?;
+    let mut jac: Option<Jac> = None;
+    let mut last = f64::INFINITY;
+    let mut history = Vec::with_capacity(NEWTON_ITERATIONS);
+    for it in 1..=NEWTON_ITERATIONS {
         if res <= NEWTON_TOLERANCE {
+            let reuse = jac.take().filter(|j| {
+                let near = (&j.z - &z).norm() <= 1e-8 * z.norm().max(f64::MIN_POSITIVE);
+                near || (j.events.events == 0 && events.events == 0)
+            });
+            let monodromy = match reuse {
+                Some(j) => j.monodromy,
+                None => tangent_at(&z)?.0,
+            };
             return Ok(Orbit {
                 z0: z.as_slice().to_vec(),
-                monodromy: tangent,
-                iterations: it,
+                monodromy,
+                iterations: it - 1,
                 events,
             });
         }
-        let a = DMatrix::<f64>::identity(n, n) - &tangent;
-        let dz = a.lu().solve(&r).ok_or(FloquetError::Resonant)?;
+        // Stagnation: Newton near an orbit gains orders of magnitude in a few iterations;
+        // less than a factor 10 over the last `STAGNATION` ones means there is none near.
+        history.push(res);
+        if it > STAGNATION && res > 0.1 * history[it - 1 - STAGNATION] {
+            return Err(SimError::NoOrbit {
+                iterations: it,
+                residual: res,
+            });
+        }
+        let stale = match &jac {
+            None => true,
+            Some(j) => j.events.events != events.events || res > 0.1 * last,
+        };
+        if stale {
+            let (t, ev) = tangent_at(&z)?;
+            let lu = (DMatrix::<f64>::identity(n, n) - &t).lu();
+            jac = Some(Jac {
+                monodromy: t,
+                lu,
+                events: ev,
+                z: z.clone(),
+            });
+        }
+        let Some(j) = &jac else {
+            unreachable!("set above")
+        };
+        let dz = j.lu.solve(&r).ok_or(FloquetError::Resonant)?;
         // Backtracking: halve the step while the residual grows.
         let mut lambda = 1.0;
         let mut next = &z + &dz;
+        let mut found = eval(&next)?;
         for _ in 0..8 {
-            let (rn, _) = residual_of(&next)?;
-            if rn < res.max(last.min(res)) || rn <= NEWTON_TOLERANCE {
+            if found.0 < res || found.0 <= NEWTON_TOLERANCE {
                 break;
             }
             lambda *= 0.5;
             next = &z + &dz * lambda;
+            found = eval(&next)?;
         }
         last = res;
         z = next;
+        (res, r, events) = found;
     }
-    let (res, _) = residual_of(&z)?;
     Err(SimError::NoOrbit {
         iterations: NEWTON_ITERATIONS,
         residual: res,
