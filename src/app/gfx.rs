@@ -178,11 +178,13 @@ impl FrameRenderer {
                     live_ui(&app.live, &mut app.view, &mut cols[1], 130.0);
                     let channels: &[crate::sim::gearbox::Channel] =
                         app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
-                    stats_ui(&app.compare, channels, app.view.channel, &mut cols[2]);
+                    stats_ui(&app.compare, &app.sweep, channels, app.view.channel, &mut cols[2]);
                     cols[2].separator();
                     let s = &app.study.sweep;
                     let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
-                    intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], 132.0));
+                    // The plot takes what the table and its notes leave of the column.
+                    let h = (cols[2].available_height() - 28.0).clamp(60.0, 132.0);
+                    intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], h));
                 });
             });
             egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {

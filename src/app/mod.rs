@@ -192,6 +192,30 @@ pub struct SweepView {
     /// Speeds where the linear steady state separates the teeth (F_m < 0: not physical), per
     /// design; left out of the curve.
     pub separated: Vec<Vec<f64>>,
+    /// With the nonlinear mesh: the down branch's (speed, DMF RMS) per design (the up branch is
+    /// `points`); None where it has no stable periodic orbit.
+    pub down: Vec<Vec<(f64, Option<f64>)>>,
+}
+
+impl SweepView {
+    /// Speeds where the up and down branches hold two different stable steady states (by more
+    /// than 1 % in DMF RMS), per design.
+    pub fn coexisting(&self) -> Vec<Vec<f64>> {
+        self.points
+            .iter()
+            .zip(&self.down)
+            .map(|(up, down)| {
+                up.iter()
+                    .filter_map(|&(s, u)| {
+                        let d = down.iter().find(|x| x.0 == s)?.1?;
+                        let u = u?;
+                        ((u - d).abs() > crate::sim::gearbox::continuation::DIFFERENT * u.max(d))
+                            .then_some(s)
+                    })
+                    .collect()
+            })
+            .collect()
+    }
 }
 
 /// The run of the design in the editor: what the runner streams.
@@ -334,6 +358,7 @@ impl App {
                 points: vec![Vec::new(); n],
                 unstable: vec![Vec::new(); n],
                 separated: vec![Vec::new(); n],
+                down: vec![Vec::new(); n],
                 ..SweepView::default()
             },
             live: LiveRun::default(),
@@ -504,6 +529,7 @@ impl App {
             points: vec![Vec::new(); n],
             unstable: vec![Vec::new(); n],
             separated: vec![Vec::new(); n],
+            down: vec![Vec::new(); n],
             ..SweepView::default()
         };
     }
@@ -695,16 +721,24 @@ impl SweepView {
             return;
         }
         let s = point.result.as_ref().ok();
+        let converged = s.filter(|s| s.status == RunStatus::Converged);
+        if point.down {
+            // The down branch: its stable orbits (contact loss is physical there).
+            if let Some(pts) = self.down.get_mut(d) {
+                pts.push((point.speed_rpm, converged.map(|s| s.dmf.rms)));
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            }
+            return;
+        }
         if s.is_some_and(|s| s.status == RunStatus::Unstable) {
             self.unstable[d].push(point.speed_rpm);
         }
-        let converged = s.filter(|s| s.status == RunStatus::Converged);
-        if converged.is_some_and(|s| s.separated_steps > 0) {
+        // The linear mesh's separated states are not physical; the nonlinear mesh's are.
+        let linear_apart = |s: &SteadyState| s.separated_steps > 0 && s.contact.is_none();
+        if converged.is_some_and(linear_apart) {
             self.separated[d].push(point.speed_rpm);
         }
-        let v = converged
-            .filter(|s| s.separated_steps == 0)
-            .map(|s| s.dmf.rms);
+        let v = converged.filter(|s| !linear_apart(s)).map(|s| s.dmf.rms);
         let pts = &mut self.points[d];
         pts.push((point.speed_rpm, v));
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));

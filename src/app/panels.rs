@@ -639,7 +639,13 @@ type Measure = dyn Fn(&SteadyState) -> f64;
 
 /// The steady-state table: RMS and P-P of every compared design at the current speed, with the
 /// reduction of the others against the baseline.
-pub fn stats_ui(compare: &Comparison, channels: &[Channel], channel: usize, ui: &mut egui::Ui) {
+pub fn stats_ui(
+    compare: &Comparison,
+    sweep: &SweepView,
+    channels: &[Channel],
+    channel: usize,
+    ui: &mut egui::Ui,
+) {
     let base = compare.baseline;
     let base_name = compare
         .designs
@@ -709,6 +715,40 @@ pub fn stats_ui(compare: &Comparison, channels: &[Channel], channel: usize, ui: 
                 ui.end_row();
             }
         });
+    // With the nonlinear mesh the sweep knows where two steady states coexist: say so at this
+    // speed (the table shows the one found from the linear solution).
+    let coexisting = sweep.coexisting();
+    for (i, d) in compare.designs.iter().enumerate() {
+        let here = coexisting
+            .get(i)
+            .is_some_and(|l| l.iter().any(|&s| (s - compare.speed_rpm).abs() < 1e-6));
+        if here {
+            let value = |list: &[(f64, Option<f64>)]| {
+                list.iter()
+                    .find(|x| (x.0 - compare.speed_rpm).abs() < 1e-6)
+                    .and_then(|x| x.1)
+            };
+            let (up, down) = (
+                sweep.points.get(i).and_then(|l| value(l)),
+                sweep.down.get(i).and_then(|l| value(l)),
+            );
+            ui.label(
+                RichText::new(format!(
+                    "{}: 2 steady states (hysteresis): up {:.0} N, down {:.0} N",
+                    d.name,
+                    up.unwrap_or(f64::NAN),
+                    down.unwrap_or(f64::NAN)
+                ))
+                .small()
+                .color(Color32::from_rgb(170, 90, 0)),
+            )
+            .on_hover_text(
+                "DMF RMS of the two stable steady states at this speed: reached by a run-up \
+                 (the sweep's up branch) and by a run-down. The table shows the one found from \
+                 the linear solution.",
+            );
+        }
+    }
 }
 
 /// The sweep panel: start/cancel, progress, DMF RMS against speed with critical speeds.
@@ -747,7 +787,12 @@ pub fn sweep_ui(
     if let Some(e) = &sweep.error {
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
     }
-    ui.small("grey: critical speeds · ×: unstable (Floquet) · ○: teeth separate");
+    let coexisting = sweep.coexisting();
+    ui.small(if sweep.down.iter().any(|d| !d.is_empty()) {
+        "grey: critical speeds · crosses: no stable orbit · diamonds: hysteresis"
+    } else {
+        "grey: critical speeds · crosses: unstable (Floquet) · circles: teeth separate"
+    });
     let shown = plot("sweep")
         .height(height)
         .legend(Legend::default().position(egui_plot::Corner::LeftTop))
@@ -763,7 +808,29 @@ pub fn sweep_ui(
                         .width(2.0),
                 );
             }
+            for (i, (d, pts)) in compare.designs.iter().zip(&sweep.down).enumerate() {
+                let pts: Vec<[f64; 2]> =
+                    pts.iter().filter_map(|(s, v)| v.map(|v| [*s, v])).collect();
+                if !pts.is_empty() {
+                    plot.line(
+                        Line::new(format!("{} (run-down)", d.name), PlotPoints::from(pts))
+                            .color(design_color(i).gamma_multiply(0.45))
+                            .width(2.0),
+                    );
+                }
+            }
             // Unnamed items stay out of the legend; the caption above explains them.
+            for (i, list) in coexisting.iter().enumerate() {
+                let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, 0.0]).collect();
+                if !pts.is_empty() {
+                    plot.points(
+                        egui_plot::Points::new("", pts)
+                            .shape(egui_plot::MarkerShape::Diamond)
+                            .radius(5.0)
+                            .color(design_color(i)),
+                    );
+                }
+            }
             for (s, _) in &sweep.critical {
                 plot.vline(VLine::new("", *s).color(Color32::GRAY));
             }

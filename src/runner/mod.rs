@@ -220,6 +220,9 @@ pub struct SweepPoint {
     pub speed_rpm: f64,
     /// The result or the error.
     pub result: Result<SteadyState, RunError>,
+    /// With the nonlinear mesh: a point of the down branch (the run-down); the up branch and
+    /// the linear mesh's points are not.
+    pub down: bool,
 }
 
 /// Events from the sim thread.

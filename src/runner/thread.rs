@@ -592,14 +592,14 @@ struct Streamer<'a> {
     total: usize,
 }
 
-impl SweepObserver for Streamer<'_> {
-    fn point(
+impl Streamer<'_> {
+    fn send_point(
         &self,
         design: usize,
         speed_index: usize,
         result: &Result<SteadyState, SimError>,
-        _done: usize,
-        _total: usize,
+        total: usize,
+        down: bool,
     ) {
         let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         send(
@@ -611,11 +611,38 @@ impl SweepObserver for Streamer<'_> {
                     design: self.index[design],
                     speed_rpm: self.speeds[speed_index],
                     result: result.clone().map_err(RunError::from),
+                    down,
                 },
                 done,
-                total: self.total,
+                total: self.total.max(total),
             },
         );
+    }
+}
+
+impl SweepObserver for Streamer<'_> {
+    fn point(
+        &self,
+        design: usize,
+        speed_index: usize,
+        result: &Result<SteadyState, SimError>,
+        _done: usize,
+        total: usize,
+    ) {
+        self.send_point(design, speed_index, result, total, false);
+    }
+
+    fn branch_point(
+        &self,
+        design: usize,
+        speed_index: usize,
+        branch: crate::sim::gearbox::continuation::Branch,
+        result: &Result<SteadyState, SimError>,
+        _done: usize,
+        total: usize,
+    ) {
+        let down = branch == crate::sim::gearbox::continuation::Branch::Down;
+        self.send_point(design, speed_index, result, total, down);
     }
 
     fn cancelled(&self) -> bool {
@@ -654,6 +681,7 @@ fn run_sweep(
                             design: i,
                             speed_rpm: speed,
                             result: Err(e.clone()),
+                            down: false,
                         },
                         done: n,
                         total,
