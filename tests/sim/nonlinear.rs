@@ -13,6 +13,25 @@ use nalgebra::DMatrix;
 
 use super::dynamics::design;
 
+/// Design `i` at `rpm`: the design, its reduced model, the Floquet grid and the linear mesh's
+/// periodic solution on it (a start for Newton).
+fn setup(
+    i: usize,
+    rpm: f64,
+) -> (
+    hcr_explorer::sim::gearbox::PreparedDesign,
+    std::sync::Arc<ReducedModel>,
+    PeriodGrid,
+    Vec<f64>,
+) {
+    let s = RunSettings::default();
+    let d = design(i);
+    let red = d.reduced(&s, rpm).unwrap();
+    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+    (d, red, grid, start)
+}
+
 fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
 }
@@ -74,14 +93,10 @@ fn contact_loss_converges_at_second_order() {
     // Orbits that lose contact twice per period (Standard and HCR at 4,000 rpm, HCR at 10,000
     // rpm, an unstable orbit: shooting finds it all the same) on grids 2, 4, 8, 16 times finer
     // than the Floquet grid (on that grid itself HCR's shallow loss of contact at 4,000 rpm
-    // does not happen: its orbit there is off by the coarse grid's 1.5 %): with the events located inside the steps the differences fall by about 4
-    // per halving.
-    let s = RunSettings::default();
+    // does not happen: its orbit there is off by the coarse grid's 1.5 %): with the events
+    // located inside the steps the differences fall by about 4 per halving.
     for (i, rpm) in [(0, 4000.0), (1, 4000.0), (1, 10000.0)] {
-        let d = design(i);
-        let red: std::sync::Arc<ReducedModel> = d.reduced(&s, rpm).unwrap();
-        let grid = default_grid(&red, &d.modes, rpm, &s);
-        let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+        let (_d, red, grid, start) = setup(i, rpm);
         let x: Vec<(f64, usize)> = [2, 4, 8, 16]
             .iter()
             .map(|&r| {
@@ -105,13 +120,8 @@ fn contact_loss_converges_at_second_order() {
 
 #[test]
 fn the_jacobian_with_saltation_terms_matches_finite_differences() {
-    let s = RunSettings::default();
-    let d = design(0);
-    let rpm = 4000.0;
-    let red = d.reduced(&s, rpm).unwrap();
-    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let (_d, red, grid, start) = setup(0, 4000.0);
     let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
-    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
     let o = orbit(&p, &start).unwrap();
     assert_eq!(o.events.events, 2);
     let n = o.z0.len();
@@ -144,13 +154,8 @@ fn a_long_run_from_the_static_state_settles_on_the_stable_orbit() {
     // Standard at 4,000 rpm: a stable orbit with contact loss. A transient from the static
     // state (the same grid, the same events) approaches it at the rate of its least stable
     // Floquet multiplier (the torsion mode, ζ ≈ 0.002: thousands of periods).
-    let s = RunSettings::default();
-    let d = design(0);
-    let rpm = 4000.0;
-    let red = d.reduced(&s, rpm).unwrap();
-    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let (_d, red, grid, start) = setup(0, 4000.0);
     let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
-    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
     let o = orbit(&p, &start).unwrap();
     let dist = |z: &[f64]| {
         let d: f64 = z.iter().zip(&o.z0).map(|(a, b)| (a - b).powi(2)).sum();

@@ -62,6 +62,17 @@ pub struct BranchPoint {
 }
 
 impl BranchPoint {
+    /// A point without a steady state: `e` says why.
+    fn failed(e: SimError) -> Self {
+        Self {
+            state: Err(e),
+            continued: false,
+            jumped: false,
+            long_run: None,
+            z0: Vec::new(),
+        }
+    }
+
     /// True where the point is a stable periodic orbit.
     pub fn is_stable(&self) -> bool {
         self.state.as_ref().is_ok_and(stable)
@@ -92,22 +103,10 @@ pub fn follow(
     for i in order {
         let rpm = speeds[i];
         let point = if cancelled() {
-            BranchPoint {
-                state: Err(SimError::Cancelled),
-                continued: false,
-                jumped: false,
-                long_run: None,
-                z0: Vec::new(),
-            }
+            BranchPoint::failed(SimError::Cancelled)
         } else {
             match design.reduced(settings, rpm) {
-                Err(e) => BranchPoint {
-                    state: Err(e),
-                    continued: false,
-                    jumped: false,
-                    long_run: None,
-                    z0: Vec::new(),
-                },
+                Err(e) => BranchPoint::failed(e),
                 Ok(red) => {
                     let mut p = step(design, &red, rpm, settings, &mut last);
                     if let (Ok(_), Some(l)) = (&p.state, &last) {
@@ -121,15 +120,7 @@ pub fn follow(
         out[i] = Some(point);
     }
     out.into_iter()
-        .map(|p| {
-            p.unwrap_or(BranchPoint {
-                state: Err(SimError::Cancelled),
-                continued: false,
-                jumped: false,
-                long_run: None,
-                z0: Vec::new(),
-            })
-        })
+        .map(|p| p.unwrap_or_else(|| BranchPoint::failed(SimError::Cancelled)))
         .collect()
 }
 
@@ -284,13 +275,7 @@ fn step(
                 z0: Vec::new(),
             }
         }
-        Err(e) => BranchPoint {
-            state: Err(e),
-            continued: false,
-            jumped: false,
-            long_run: None,
-            z0: Vec::new(),
-        },
+        Err(e) => BranchPoint::failed(e),
     }
 }
 

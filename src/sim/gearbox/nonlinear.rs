@@ -50,10 +50,10 @@ use nalgebra::{DMatrix, DVector};
 use super::grid::PeriodGrid;
 use super::modes::Modes;
 use super::newmark::SimError;
-use super::periodic::{default_grid, margin};
+use super::periodic::{default_grid, margin, orbit_state};
 use super::reduced::ReducedModel;
 use super::response::{
-    check_speed, ContactSummary, History, RunSettings, RunStatus, Sample, SteadyState, Window,
+    check_speed, ContactSummary, History, RunSettings, Sample, SteadyState, Window,
 };
 use crate::sim::floquet::{dot, multipliers, FloquetError, Stepper};
 
@@ -889,33 +889,16 @@ pub fn nonlinear_steady_state(
     if let Some(t) = bad {
         return Err(SimError::NonFinite { t, dof: None });
     }
-    let status = if margin.max_multiplier > 1.0 {
-        RunStatus::Unstable
-    } else {
-        RunStatus::Converged
-    };
     let period = fine_grid.period;
+    let contact = ContactSummary {
+        free_fraction: events.free_time / period,
+        back_fraction: events.back_time / period,
+        back_impacts: events.back_impacts,
+        events: events.events,
+        newton_iterations: orbit.iterations,
+    };
     Ok(NonlinearSteady {
-        state: SteadyState {
-            speed_rpm,
-            status,
-            steps_per_period: fine_grid.steps(),
-            periods: 1,
-            window_periods: 1,
-            mean_force: w.force.mean(),
-            dmf: w.force.amplitude(),
-            accel: w.channel_amplitudes(),
-            separated_steps: w.separated,
-            window_steps: w.steps,
-            floquet: Some(margin),
-            contact: Some(ContactSummary {
-                free_fraction: events.free_time / period,
-                back_fraction: events.back_time / period,
-                back_impacts: events.back_impacts,
-                events: events.events,
-                newton_iterations: orbit.iterations,
-            }),
-        },
+        state: orbit_state(speed_rpm, &fine_grid, &w, margin, Some(contact)),
         history: h,
         z0: orbit.z0,
     })

@@ -275,28 +275,36 @@ pub fn periodic_steady_state_on(
     let map = red.period_map(&fine_grid)?;
     let mut h = record.then(|| History::new(red.channels()));
     let w = measure_period(red, &fine_grid, &map, &mut z, 0, h.as_mut())?;
-    let status = if margin.max_multiplier > 1.0 {
-        RunStatus::Unstable
-    } else {
-        RunStatus::Converged
-    };
-    Ok((
-        SteadyState {
-            speed_rpm,
-            status,
-            steps_per_period: fine_grid.steps(),
-            periods: 1,
-            window_periods: 1,
-            mean_force: w.force.mean(),
-            dmf: w.force.amplitude(),
-            accel: w.channel_amplitudes(),
-            separated_steps: w.separated,
-            window_steps: w.steps,
-            floquet: Some(margin),
-            contact: None,
+    Ok((orbit_state(speed_rpm, &fine_grid, &w, margin, None), h))
+}
+
+/// The steady state of a periodic orbit measured over one period `w` of `grid`, stable or not
+/// by its Floquet `margin` (`contact`: the nonlinear mesh's summary).
+pub(crate) fn orbit_state(
+    speed_rpm: f64,
+    grid: &PeriodGrid,
+    w: &Window,
+    margin: FloquetMargin,
+    contact: Option<super::response::ContactSummary>,
+) -> SteadyState {
+    SteadyState {
+        speed_rpm,
+        status: if margin.max_multiplier > 1.0 {
+            RunStatus::Unstable
+        } else {
+            RunStatus::Converged
         },
-        h,
-    ))
+        steps_per_period: grid.steps(),
+        periods: 1,
+        window_periods: 1,
+        mean_force: w.force.mean(),
+        dmf: w.force.amplitude(),
+        accel: w.channel_amplitudes(),
+        separated_steps: w.separated,
+        window_steps: w.steps,
+        floquet: Some(margin),
+        contact,
+    }
 }
 
 /// Relative residual at which the fine orbit counts as periodic: against 1e-11, no output of
