@@ -92,6 +92,7 @@ fn cases() -> Vec<Case> {
             &[K("pair"), I(1), K("center_distance_mm")],
             f::CENTER_DISTANCE,
         ),
+        pair(&[K("pair"), I(1), K("backlash_um")], f::BACKLASH),
         pair(&[K("pair"), I(1), K("helix_angle_deg")], f::HELIX_ANGLE),
         pair(
             &[K("pair"), I(1), K("paper"), K("contact_ratio")],
