@@ -628,16 +628,18 @@ fn the_sweep_view_finds_the_speeds_where_two_steady_states_coexist() {
     // Up and down branches of one design: they agree at 1,000 rpm (within 1 %), differ at
     // 2,000 rpm (two stable states: hysteresis), and at 3,000 rpm the down branch has no stable
     // orbit (nothing to compare).
-    let mut v = hcr_explorer::app::SweepView::default();
-    v.points = vec![vec![
-        (1000.0, Some(100.0)),
-        (2000.0, Some(100.0)),
-        (3000.0, Some(50.0)),
-    ]];
-    v.down = vec![vec![
-        (1000.0, Some(100.5)),
-        (2000.0, Some(900.0)),
-        (3000.0, None),
-    ]];
+    let v = hcr_explorer::app::SweepView {
+        points: vec![vec![
+            (1000.0, Some(100.0)),
+            (2000.0, Some(100.0)),
+            (3000.0, Some(50.0)),
+        ]],
+        down: vec![vec![
+            (1000.0, Some(100.5)),
+            (2000.0, Some(900.0)),
+            (3000.0, None),
+        ]],
+        ..Default::default()
+    };
     assert_eq!(v.coexisting(), vec![vec![2000.0]]);
 }
