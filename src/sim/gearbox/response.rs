@@ -26,6 +26,8 @@ use super::model::Channel;
 use super::model::GearboxModel;
 use super::modes::Modes;
 use super::newmark::{Newmark, NewmarkParams, SimError, State};
+use super::nonlinear::Contact;
+use super::spec::ContactLaw;
 use crate::sim::tvms::MeshStiffnessLookup;
 
 /// The static solution under the load torque at mean mesh stiffness.
@@ -325,6 +327,18 @@ pub(crate) struct Window {
     pub(crate) channels: Vec<Acc>,
     pub(crate) separated: usize,
     pub(crate) steps: usize,
+    /// The nonlinear mesh on the Newmark path: time in free flight and on the back flanks
+    /// (by the law each step ended in), s, and the back-side impacts and contact events seen.
+    pub(crate) contact: ContactTally,
+}
+
+/// What the nonlinear mesh did over a Newmark window, step by step.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct ContactTally {
+    pub(crate) free_time: f64,
+    pub(crate) back_time: f64,
+    pub(crate) back_impacts: usize,
+    pub(crate) events: usize,
 }
 
 impl Window {
@@ -334,6 +348,7 @@ impl Window {
             channels: vec![Acc::new(); channels],
             separated: 0,
             steps: 0,
+            contact: ContactTally::default(),
         }
     }
 
@@ -604,7 +619,16 @@ pub fn steady_state(
             separated_steps: w.separated,
             window_steps: w.steps,
             floquet: None,
-            contact: None,
+            contact: (model.spec.contact == ContactLaw::Nonlinear).then(|| {
+                let time = block as f64 * period;
+                ContactSummary {
+                    free_fraction: w.contact.free_time / time,
+                    back_fraction: w.contact.back_time / time,
+                    back_impacts: w.contact.back_impacts / block.max(1),
+                    events: w.contact.events / block.max(1),
+                    newton_iterations: 0,
+                }
+            }),
         });
         history = h;
         // Growth: the RMS rising block after block past many times the static load.
@@ -671,7 +695,18 @@ fn measure_block(
             }
         }
         let dt = nm.next_dt(state);
+        let before = nm.contact();
         let out = nm.step(state)?;
+        let after = nm.contact();
+        match after {
+            Contact::Free => w.contact.free_time += dt,
+            Contact::Back => w.contact.back_time += dt,
+            Contact::Drive => {}
+        }
+        if after != before {
+            w.contact.events += 1;
+            w.contact.back_impacts += usize::from(after == Contact::Back);
+        }
         measured(channels, &state.a, &mut values);
         w.step(
             dt,
