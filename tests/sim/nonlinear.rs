@@ -438,3 +438,48 @@ fn the_full_model_nonlinear_newmark_path_converges_at_second_order_through_conta
     let ratio = e1 / e2;
     assert!((3.0..6.0).contains(&ratio), "ratio {ratio:.2}: {x:?}");
 }
+
+#[test]
+fn without_backlash_the_nonlinear_mesh_is_the_linear_one() {
+    // b = 0: the back flanks take over where the drive flanks let go, with the same stiffness
+    // and damping, so F = k δ + c δ̇ on both sides. At 4,000 rpm, where 100 µm of backlash lets
+    // the teeth separate, both paths give the linear answer.
+    use hcr_explorer::sim::gearbox::{
+        ContactLaw, GearboxModel, GearboxSpec, Newmark, NewmarkParams,
+    };
+    use hcr_explorer::sim::stiffness::StiffnessOptions;
+    use hcr_explorer::sim::tvms::Tvms;
+    let pair = super::common::paper_pairs()[0].clone();
+    let mut spec = pair.spec.clone();
+    spec.backlash = Some(0.0);
+    let pair = GearPair::new(spec).unwrap();
+    assert_eq!(pair.backlash, 0.0);
+    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+    let mut gb = GearboxSpec::reference();
+    let linear = GearboxModel::new(&gb, &pair, t.lookup()).unwrap();
+    gb.contact = ContactLaw::Nonlinear;
+    let nonlinear = GearboxModel::new(&gb, &pair, t.lookup()).unwrap();
+    let d = hcr_explorer::sim::gearbox::PreparedDesign::new("b0", nonlinear).unwrap();
+    let s = RunSettings::default();
+    let rpm = 4000.0;
+    let red = d.reduced(&s, rpm).unwrap();
+    let (lin, _) = periodic_steady_state(&red, &d.modes, rpm, &s, false).unwrap();
+    let nl = nonlinear_steady_state(&red, &d.modes, rpm, &s, None, false).unwrap();
+    assert_eq!(nl.state.contact.unwrap().events, 0);
+    assert!(rel(nl.state.dmf.rms, lin.dmf.rms) < 1e-12);
+    assert!(rel(nl.state.dmf.pp, lin.dmf.pp) < 1e-12);
+    // The full model, 20 mesh periods from the static state: the same deflections.
+    let grid = s.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
+    let steps = 20 * grid.steps();
+    let mut a = Newmark::new(linear.system(), grid.clone(), NewmarkParams::default()).unwrap();
+    let mut b = Newmark::new(d.model.system(), grid, NewmarkParams::default()).unwrap();
+    let mut sa = a.initial_state(d.static_state.u.clone()).unwrap();
+    let mut sb = b.initial_state(d.static_state.u.clone()).unwrap();
+    let mut apart = 0;
+    for _ in 0..steps {
+        let (oa, ob) = (a.step(&mut sa).unwrap(), b.step(&mut sb).unwrap());
+        apart += usize::from(oa.delta < 0.0);
+        assert!((oa.delta - ob.delta).abs() <= 1e-12 * oa.delta.abs().max(1e-9));
+    }
+    assert!(apart > 0, "δ does go negative at this speed");
+}

@@ -8,10 +8,10 @@
 //! converges to the unstable orbit past the fold) or where the orbit turns unstable (period
 //! doubling, a torus), the sweep does what the gearbox does: it leaves the branch. It integrates
 //! the last orbit's state for [`SETTLE_PERIODS`] periods at the new speed and starts Newton from
-//! where that lands (then, failing that, from the linear mesh's solution); a stable orbit found,
-//! and different from the last one, the response has jumped between these two speeds. Neither found, no stable period-1 orbit exists
-//! here: the point is reported with the unstable orbit (or the reason none was found) and the
-//! next speed starts again from the last stable orbit.
+//! where that lands (then, failing that, from the linear mesh's solution); a stable orbit found
+//! that differs from the branch's, the response has jumped between these two speeds. Neither
+//! found, no stable period-1 orbit exists here: the point is reported with the unstable orbit
+//! (or the reason none was found), and the next speed continues from that unstable orbit.
 //!
 //! Where the up and down branches give two different stable orbits at one speed, both coexist:
 //! the hysteresis band is the set of such speeds, bounded by the jump-up and jump-down speeds.
@@ -82,6 +82,10 @@ impl BranchPoint {
 /// Relative difference of DMF RMS above which two stable orbits at one speed are different
 /// steady states (coexisting, or the two sides of a jump).
 pub const DIFFERENT: f64 = 0.01;
+
+/// The relative change of DMF RMS from the last stable orbit (another speed) above which a new
+/// orbit found past a turning point counts as a jump.
+pub const JUMP_ACROSS_SPEEDS: f64 = 0.1;
 
 /// Follows the stable periodic orbits of `design` over `speeds` (ascending) in the direction
 /// `branch`, calling `visit(speed_index, point)` as each lands; `cancelled` stops it.
@@ -209,12 +213,10 @@ fn step(
     // The branch is lost here (or this is the first speed, or Newton lost the orbit): where
     // the gearbox goes from the last orbit, then the linear solution.
     let mut tried = Vec::new();
-    // The transient starts from this speed's (unstable) orbit where Newton found it, else from
-    // the last orbit.
-    let from = match &continued {
-        Some(Ok(c)) => Some(c.z0.clone()),
-        _ => last.as_ref().map(|l| red.transfer_from(&l.model, &l.z0)),
-    };
+    // The transient starts from the previous speed's orbit: off this speed's unstable orbit by
+    // the speed step, so it leaves it (started on it, the growth from round-off would take
+    // thousands of periods).
+    let from = last.as_ref().map(|l| red.transfer_from(&l.model, &l.z0));
     if let Some(z) = from {
         if let Ok(settled) = settle(red, modes, rpm, settings, &z) {
             tried.push(nonlinear_steady_state(
@@ -241,7 +243,17 @@ fn step(
         .iter()
         .find(|t| t.as_ref().is_ok_and(|s| stable(&s.state)))
     {
-        let jumped = stable_rms.is_some_and(|r| differs(r, s.state.dmf.rms));
+        // A jump: another orbit than the branch's. Against this speed's continued orbit where
+        // Newton found it (same speed); past a turning point (none found) against the last
+        // stable one, a speed step or more away, with a wider margin for the change between
+        // neighbouring speeds.
+        let jumped = match &continued {
+            Some(Ok(c)) => differs(c.state.dmf.rms, s.state.dmf.rms),
+            _ => stable_rms.is_some_and(|r| {
+                (r - s.state.dmf.rms).abs()
+                    > JUMP_ACROSS_SPEEDS * r.abs().max(s.state.dmf.rms.abs())
+            }),
+        };
         remember(s, last);
         return BranchPoint {
             state: Ok(s.state.clone()),
@@ -253,23 +265,26 @@ fn step(
     }
     // No stable orbit: the continued one (unstable) where Newton found it, else any orbit
     // found, else the reason.
-    let found = match continued {
-        Some(Ok(c)) => Ok(c),
-        other => tried
-            .into_iter()
-            .find(|t| t.is_ok())
-            .or(other)
-            .unwrap_or(Err(SimError::NoOrbit {
-                iterations: 0,
-                residual: f64::NAN,
-            })),
+    let (found, from_branch) = match continued {
+        Some(Ok(c)) => (Ok(c), true),
+        other => (
+            tried
+                .into_iter()
+                .find(|t| t.is_ok())
+                .or(other)
+                .unwrap_or(Err(SimError::NoOrbit {
+                    iterations: 0,
+                    residual: f64::NAN,
+                })),
+            false,
+        ),
     };
     match found {
         Ok(s) => {
             remember(&s, last);
             BranchPoint {
                 state: Ok(s.state),
-                continued: true,
+                continued: from_branch,
                 jumped: false,
                 long_run: None,
                 z0: Vec::new(),

@@ -509,7 +509,9 @@ impl<'m> Newmark<'m> {
         if nonlinear {
             let b = self.sys.mesh.backlash;
             let side = |d: f64| {
-                if d > 0.0 {
+                // No backlash: the back flanks take over where the drive flanks let go, with
+                // the same law (docs/nonlinear.md).
+                if d > 0.0 || b == 0.0 {
                     Contact::Drive
                 } else if d < -b {
                     Contact::Back
@@ -524,7 +526,11 @@ impl<'m> Newmark<'m> {
                 mesh.deflection(&self.saved.v),
             );
             let (d1, v1) = (out.delta, mesh.deflection(&s.v));
-            if let Some((tau, next)) = event_in_step(law, [d0, v0 * h], [d1, v1 * h], b, side) {
+            let event = event_in_step(law, [d0, v0 * h], [d1, v1 * h], b, side)
+                // A crossing within 1e-6 of a step's end is taken there (a sub-step that short
+                // would amplify round-off in ü by 1/τ²).
+                .filter(|&(tau, _)| tau > 1e-6 && tau < 1.0 - 1e-6);
+            if let Some((tau, next)) = event {
                 // Redo the step in two parts: up to the event under the old law, then on.
                 std::mem::swap(s, &mut self.saved);
                 let lookup = &self.sys.mesh.stiffness;
@@ -541,11 +547,19 @@ impl<'m> Newmark<'m> {
                 self.law = next;
                 let mut second = PieceSolver::new(&self.sys, (1.0 - tau) * h, self.params)?;
                 out = self.advance(s, Part::Own(&mut second), k1, next, extra_force)?;
-                // Rarely a second event in the rest of the step: taken as it is, the law set
-                // by where it ended.
-                self.law = side(out.delta);
-            } else {
-                self.law = side(out.delta);
+            }
+            // Where the step (or its second part) ended across a threshold without a split
+            // (a second event, or one at the step's very end), the law is set by where it
+            // ended and ü jumps by the force's change, as at an event.
+            let ended = side(out.delta);
+            if ended != self.law {
+                let rate = mesh.deflection(&s.v);
+                let jump = self.force_of(ended, k1, out.delta, rate)
+                    - self.force_of(self.law, k1, out.delta, rate);
+                for (a, m) in s.a.iter_mut().zip(&self.minv_v) {
+                    *a -= m * jump;
+                }
+                self.law = ended;
             }
             out.force = self.force_of(self.law, k1, out.delta, mesh.deflection(&s.v));
             out.separated = self.law != Contact::Drive;

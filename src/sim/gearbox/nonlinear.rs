@@ -206,7 +206,9 @@ impl<'r> NonlinearPeriod<'r> {
     /// The law at x = fᵀy + d.
     #[inline]
     pub fn law(&self, x: f64) -> Contact {
-        if x > 0.0 {
+        // Without backlash the back flanks touch where the drive flanks let go, with the same
+        // stiffness and damping: F = k δ + c δ̇ on both sides, the linear mesh.
+        if x > 0.0 || self.backlash == 0.0 {
             Contact::Drive
         } else if x < self.x_back {
             Contact::Back
@@ -382,16 +384,16 @@ impl<'r> NonlinearPeriod<'r> {
         }
     }
 
-    /// The threshold of x that a state leaving `law` towards `x_end` crosses.
-    fn threshold(&self, law: Contact, x_end: f64) -> f64 {
+    /// The threshold of x a state leaving `law` towards `x_end` crosses, and the law beyond it.
+    fn threshold(&self, law: Contact, x_end: f64) -> (f64, Contact) {
         match law {
-            Contact::Drive => 0.0,
-            Contact::Back => self.x_back,
+            Contact::Drive => (0.0, Contact::Free),
+            Contact::Back => (self.x_back, Contact::Free),
             Contact::Free => {
                 if x_end > 0.0 {
-                    0.0
+                    (0.0, Contact::Drive)
                 } else {
-                    self.x_back
+                    (self.x_back, Contact::Back)
                 }
             }
         }
@@ -446,9 +448,15 @@ impl<'r> NonlinearPeriod<'r> {
                             }
                         }
                     }
-                    if self.law(x_end) == law || events_here == EVENTS_PER_STEP {
+                    let (c, next) = self.threshold(law, x_end);
+                    // A usable bracket: x on the law's side at the start, beyond the threshold
+                    // at the end. Without one (a bounce back right after an event, or the
+                    // events per step used up) the rest of the step is taken whole.
+                    let bracket = (fy + d - c) * (x_end - c) < 0.0;
+                    if self.law(x_end) == law || events_here == EVENTS_PER_STEP || !bracket {
                         // No event in the rest of the step: take it (with the tangent).
                         fy = self.substep(p, i, (a, 1.0), law, z, fy, tangent.as_mut())?;
+                        let after = self.law(fy + d);
                         self.account(law, (1.0 - a) * piece.dt, &mut ev);
                         let t = piece.start + (i + 1) as f64 * piece.dt;
                         visit(&Point {
@@ -460,18 +468,20 @@ impl<'r> NonlinearPeriod<'r> {
                             fy,
                             k: self.k[p][i + 1],
                         });
+                        // The law of where it ended (a step taken whole across a threshold).
+                        law = after;
                         break;
                     }
-                    let c = self.threshold(law, x_end);
                     let tau = self.locate(p, i, (a, end), law, z, fy, c, x_end)?;
+                    if tau <= a + 1e-9 {
+                        // The crossing is at the start (a bounce): switch without a sub-step.
+                        law = next;
+                        events_here += 1;
+                        continue;
+                    }
                     fy = self.substep(p, i, (a, tau), law, z, fy, tangent.as_mut())?;
                     self.account(law, (tau - a) * piece.dt, &mut ev);
                     let k = self.grid.stiffness_at(self.red.lookup(), p, i as f64 + tau);
-                    let next = match law {
-                        Contact::Free if c == 0.0 => Contact::Drive,
-                        Contact::Free => Contact::Back,
-                        _ => Contact::Free,
-                    };
                     let t = piece.start + (i as f64 + tau) * piece.dt;
                     visit(&Point {
                         t,
@@ -717,7 +727,9 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
         if res <= NEWTON_TOLERANCE {
             let reuse = jac.take().filter(|j| {
                 let near = (&j.z - &z).norm() <= 1e-8 * z.norm().max(f64::MIN_POSITIVE);
-                near || (j.events.events == 0 && events.events == 0)
+                near || (j.events.events == 0
+                    && events.events == 0
+                    && period.law_of(j.z.as_slice()) == period.law_of(z.as_slice()))
             });
             let monodromy = match reuse {
                 Some(j) => j.monodromy,
