@@ -785,6 +785,15 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
         z = next;
         (res, r, events) = found;
     }
+    // The last update may have landed on the orbit.
+    if res <= NEWTON_TOLERANCE {
+        return Ok(Orbit {
+            monodromy: tangent_at(&z)?.0,
+            z0: z.as_slice().to_vec(),
+            iterations: NEWTON_ITERATIONS,
+            events,
+        });
+    }
     Err(SimError::NoOrbit {
         iterations: NEWTON_ITERATIONS,
         residual: res,
