@@ -670,13 +670,7 @@ fn event_in_step(
     b: f64,
     side: impl Fn(f64) -> Contact,
 ) -> Option<(f64, Contact)> {
-    let cubic = |s: f64| {
-        let (s2, s3) = (s * s, s * s * s);
-        (2.0 * s3 - 3.0 * s2 + 1.0) * d0
-            + (s3 - 2.0 * s2 + s) * r0
-            + (-2.0 * s3 + 3.0 * s2) * d1
-            + (s3 - s2) * r1
-    };
+    let cubic = |s: f64| super::nonlinear::hermite(s, [d0, r0], [d1, r1]);
     // The first sample of the cubic off the law (a fine scan catches a dip), then bisection on
     // the threshold it crossed.
     const SCAN: usize = 16;

@@ -45,6 +45,8 @@
 //! its Floquet multipliers: a real one through −1 is a period doubling, through +1 a turning
 //! point (fold), a complex pair leaving the unit circle a torus (Neimark–Sacker).
 
+use std::borrow::Cow;
+
 use nalgebra::{DMatrix, DVector};
 
 use super::grid::PeriodGrid;
@@ -283,20 +285,17 @@ impl<'r> NonlinearPeriod<'r> {
         }
     }
 
-    /// A sub-step of step `i` of piece `p` from fraction `a` to `b` under `law`: `z` forced,
-    /// and each column of `tangent` homogeneous. Returns fᵀy at the end.
-    #[allow(clippy::too_many_arguments)]
-    fn substep(
+    /// The stepper and the coefficients (κ, g at both ends) of the sub-step of step `i` of
+    /// piece `p` from fraction `a` to `b` under `law`: the piece's own stepper for a whole step,
+    /// one made for the fraction otherwise.
+    #[allow(clippy::type_complexity)]
+    fn prepare(
         &self,
         p: usize,
         i: usize,
         (a, b): (f64, f64),
         law: Contact,
-        z: &mut [f64],
-        fy: f64,
-        tangent: Option<&mut Tangent<'_>>,
-    ) -> Result<f64, FloquetError> {
-        let piece = &self.grid.pieces[p];
+    ) -> Result<(Cow<'_, Stepper<'r>>, [f64; 2], [f64; 2]), FloquetError> {
         let full = a == 0.0 && b == 1.0;
         let (k0, k1) = if full {
             (self.k[p][i], self.k[p][i + 1])
@@ -307,48 +306,75 @@ impl<'r> NonlinearPeriod<'r> {
                 self.grid.stiffness_at(lookup, p, i as f64 + b),
             )
         };
-        let own;
         let stepper = if full {
-            match law {
+            Cow::Borrowed(match law {
                 Contact::Free => &self.free[p],
                 _ => &self.contact[p],
-            }
+            })
         } else {
-            let dt = (b - a) * piece.dt;
-            own = match law {
+            let dt = (b - a) * self.grid.pieces[p].dt;
+            Cow::Owned(match law {
                 Contact::Free => Stepper::with_output(self.red.basis(), dt, &self.f_free)?,
                 _ => Stepper::new(self.red.basis(), dt)?,
-            };
-            &own
+            })
         };
         let (kap0, g0) = self.coefficients(law, k0);
         let (kap1, g1) = self.coefficients(law, k1);
+        Ok((stepper, [kap0, kap1], [g0, g1]))
+    }
+
+    /// A sub-step of step `i` of piece `p` from fraction `a` to `b` under `law`: `z` forced,
+    /// and each column of `tangent` homogeneous. Returns fᵀy at the end.
+    #[allow(clippy::too_many_arguments)]
+    fn substep(
+        &self,
+        p: usize,
+        i: usize,
+        span: (f64, f64),
+        law: Contact,
+        z: &mut [f64],
+        fy: f64,
+        tangent: Option<&mut Tangent<'_>>,
+    ) -> Result<f64, FloquetError> {
+        let (stepper, kappa, g) = self.prepare(p, i, span, law)?;
         let r0 = self.readout(law, z, fy);
-        let r1 = stepper.step_affine(z, r0, [kap0, kap1], [g0, g1], true)?;
+        let r1 = stepper.step_affine(z, r0, kappa, g, true)?;
         if let Some(t) = tangent {
-            let n = t.m.nrows();
-            let out = match law {
-                Contact::Free => &self.f_free[..],
-                _ => self.red.basis().f(),
-            };
-            if t.law != Some(law) {
-                for (r, col) in t.readouts.iter_mut().zip(t.m.as_slice().chunks_exact(n)) {
-                    *r = dot(out, col);
-                }
-                t.law = Some(law);
-            }
-            for (r, col) in t
-                .readouts
-                .iter_mut()
-                .zip(t.m.as_mut_slice().chunks_exact_mut(n))
-            {
-                *r = stepper.step_affine(col, *r, [kap0, kap1], [0.0, 0.0], false)?;
-            }
+            self.step_tangent(&stepper, kappa, law, t)?;
         }
         Ok(match law {
             Contact::Free => self.red.modal_deflection(z),
             _ => r1,
         })
+    }
+
+    /// The columns of `t` through one homogeneous sub-step of `stepper` with κ `kappa`.
+    fn step_tangent(
+        &self,
+        stepper: &Stepper<'_>,
+        kappa: [f64; 2],
+        law: Contact,
+        t: &mut Tangent<'_>,
+    ) -> Result<(), FloquetError> {
+        let n = t.m.nrows();
+        let out = match law {
+            Contact::Free => &self.f_free[..],
+            _ => self.red.basis().f(),
+        };
+        if t.law != Some(law) {
+            for (r, col) in t.readouts.iter_mut().zip(t.m.as_slice().chunks_exact(n)) {
+                *r = dot(out, col);
+            }
+            t.law = Some(law);
+        }
+        for (r, col) in t
+            .readouts
+            .iter_mut()
+            .zip(t.m.as_mut_slice().chunks_exact_mut(n))
+        {
+            *r = stepper.step_affine(col, *r, kappa, [0.0, 0.0], false)?;
+        }
+        Ok(())
     }
 
     /// The saltation matrix of an event at `z` (fᵀy = `fy`, stiffness `k`) from `from` to
@@ -454,8 +480,14 @@ impl<'r> NonlinearPeriod<'r> {
                     // events per step used up) the rest of the step is taken whole.
                     let bracket = (fy + d - c) * (x_end - c) < 0.0;
                     if self.law(x_end) == law || events_here == EVENTS_PER_STEP || !bracket {
-                        // No event in the rest of the step: take it (with the tangent).
-                        fy = self.substep(p, i, (a, 1.0), law, z, fy, tangent.as_mut())?;
+                        // No event in the rest of the step: the trial is the step (the
+                        // tangent follows it).
+                        z.copy_from_slice(&trial);
+                        fy = fy_end;
+                        if let Some(t) = tangent.as_mut() {
+                            let (stepper, kappa, _) = self.prepare(p, i, (a, 1.0), law)?;
+                            self.step_tangent(&stepper, kappa, law, t)?;
+                        }
                         let after = self.law(fy + d);
                         self.account(law, (1.0 - a) * piece.dt, &mut ev);
                         let t = piece.start + (i + 1) as f64 * piece.dt;
@@ -638,13 +670,7 @@ impl<'r> NonlinearPeriod<'r> {
                 roots.push((-qb + r) / (2.0 * qa));
             }
         }
-        let cubic = |s: f64| {
-            let (s2, s3) = (s * s, s * s * s);
-            (2.0 * s3 - 3.0 * s2 + 1.0) * x0
-                + (s3 - 2.0 * s2 + s) * v0
-                + (-2.0 * s3 + 3.0 * s2) * x1
-                + (s3 - s2) * v1
-        };
+        let cubic = |s: f64| hermite(s, [x0, v0], [x1, v1]);
         roots
             .into_iter()
             .filter(|s| *s > 0.0 && *s < 1.0)
@@ -658,6 +684,16 @@ impl<'r> NonlinearPeriod<'r> {
         self.run(&mut y, None, |_| {})?;
         Ok(y)
     }
+}
+
+/// The cubic Hermite interpolant at `s` ∈ [0, 1] of a value with (value, rate × step) `start`
+/// at 0 and `end` at 1: where a contact event lies inside a step.
+pub(crate) fn hermite(s: f64, [x0, v0]: [f64; 2], [x1, v1]: [f64; 2]) -> f64 {
+    let (s2, s3) = (s * s, s * s * s);
+    (2.0 * s3 - 3.0 * s2 + 1.0) * x0
+        + (s3 - 2.0 * s2 + s) * v0
+        + (-2.0 * s3 + 3.0 * s2) * x1
+        + (s3 - s2) * v1
 }
 
 /// A periodic orbit of the nonlinear mesh.
