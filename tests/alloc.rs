@@ -43,7 +43,9 @@ fn allocations() -> usize {
 
 #[test]
 fn newmark_and_reduced_steps_allocate_nothing() {
-    let study = Study::embedded_default().unwrap();
+    let mut study = Study::embedded_default().unwrap();
+    // The linear mesh's steps (the nonlinear mesh's event search is not covered here).
+    study.gearbox.contact = hcr_explorer::sim::gearbox::ContactLaw::Linear;
     let p = &study.designs[1];
     let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).unwrap();
     let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup()).unwrap();

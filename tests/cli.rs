@@ -312,6 +312,8 @@ fn stability_marks_the_unstable_range_a_long_full_model_run_shows() {
     let out = bin()
         .args([
             "stability",
+            "--contact",
+            "linear",
             "--pair",
             "Standard",
             "--from",
@@ -340,12 +342,12 @@ fn stability_marks_the_unstable_range_a_long_full_model_run_shows() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "design,speed_rpm,mesh_damping_ratio,max_floquet_multiplier,growth_rate_1_s,floquet_mode,stable"
+        "design,speed_rpm,mesh_damping_ratio,max_floquet_multiplier,growth_rate_1_s,floquet_mode,stable,contact_law,free_flight_fraction"
     );
     let verdict: Vec<(f64, bool)> = lines
         .map(|l| {
             let f: Vec<&str> = l.split(',').collect();
-            (f[1].parse().unwrap(), f[f.len() - 1] == "true")
+            (f[1].parse().unwrap(), f[f.len() - 3] == "true")
         })
         .collect();
     assert_eq!(
@@ -401,6 +403,8 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
     let out = bin()
         .args([
             "sweep",
+            "--contact",
+            "linear",
             "--from",
             "9800",
             "--to",
@@ -822,7 +826,15 @@ fn run_with_the_nonlinear_mesh_follows_a_branch_and_says_when_two_steady_states_
     // --branch without the nonlinear mesh is refused in one line.
     let out = bin()
         .args([
-            "run", "--pair", "Standard", "--speed", "6000", "--branch", "up",
+            "run",
+            "--contact",
+            "linear",
+            "--pair",
+            "Standard",
+            "--speed",
+            "6000",
+            "--branch",
+            "up",
         ])
         .output()
         .unwrap();

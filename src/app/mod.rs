@@ -195,9 +195,33 @@ pub struct SweepView {
     /// With the nonlinear mesh: the down branch's (speed, DMF RMS) per design (the up branch is
     /// `points`); None where it has no stable periodic orbit.
     pub down: Vec<Vec<(f64, Option<f64>)>>,
+    /// With the nonlinear mesh: the speeds where a branch jumped to another orbit, and whether
+    /// it is the down branch, per design.
+    pub jumps: Vec<Vec<(f64, bool)>>,
 }
 
 impl SweepView {
+    /// The jumps of design `d` as arrows (from, to) in (speed, DMF RMS): from the branch's
+    /// previous speed (below for the up branch, above for the down branch) to the speed where
+    /// it landed on another orbit; only where both ends have a value.
+    pub fn jump_arrows(&self, d: usize) -> Vec<([f64; 2], [f64; 2])> {
+        let (Some(jumps), Some(up), Some(down)) =
+            (self.jumps.get(d), self.points.get(d), self.down.get(d))
+        else {
+            return Vec::new();
+        };
+        jumps
+            .iter()
+            .filter_map(|&(speed, is_down)| {
+                let pts = if is_down { down } else { up };
+                let i = pts.iter().position(|p| p.0 == speed)?;
+                let j = if is_down { i + 1 } else { i.checked_sub(1)? };
+                let (s0, v0) = *pts.get(j)?;
+                Some(([s0, v0?], [speed, pts[i].1?]))
+            })
+            .collect()
+    }
+
     /// Speeds where the up and down branches hold two different stable steady states (by more
     /// than 1 % in DMF RMS), per design.
     pub fn coexisting(&self) -> Vec<Vec<f64>> {
@@ -359,6 +383,7 @@ impl App {
                 unstable: vec![Vec::new(); n],
                 separated: vec![Vec::new(); n],
                 down: vec![Vec::new(); n],
+                jumps: vec![Vec::new(); n],
                 ..SweepView::default()
             },
             live: LiveRun::default(),
@@ -530,6 +555,7 @@ impl App {
             unstable: vec![Vec::new(); n],
             separated: vec![Vec::new(); n],
             down: vec![Vec::new(); n],
+            jumps: vec![Vec::new(); n],
             ..SweepView::default()
         };
     }
@@ -722,6 +748,11 @@ impl SweepView {
         }
         let s = point.result.as_ref().ok();
         let converged = s.filter(|s| s.status == RunStatus::Converged);
+        if point.jumped {
+            if let Some(j) = self.jumps.get_mut(d) {
+                j.push((point.speed_rpm, point.down));
+            }
+        }
         if point.down {
             // The down branch: its stable orbits (contact loss is physical there).
             if let Some(pts) = self.down.get_mut(d) {

@@ -789,7 +789,7 @@ pub fn sweep_ui(
     }
     let coexisting = sweep.coexisting();
     ui.small(if sweep.down.iter().any(|d| !d.is_empty()) {
-        "grey: critical speeds · crosses: no stable orbit · diamonds: hysteresis"
+        "grey: critical speeds · crosses: no stable orbit · diamonds: hysteresis · arrows: jumps"
     } else {
         "grey: critical speeds · crosses: unstable (Floquet) · circles: teeth separate"
     });
@@ -820,6 +820,17 @@ pub fn sweep_ui(
                 }
             }
             // Unnamed items stay out of the legend; the caption above explains them.
+            for i in 0..compare.designs.len() {
+                let (from, to): (Vec<[f64; 2]>, Vec<[f64; 2]>) =
+                    sweep.jump_arrows(i).into_iter().unzip();
+                if !from.is_empty() {
+                    plot.arrows(
+                        egui_plot::Arrows::new("", from, to)
+                            .color(design_color(i))
+                            .tip_length(12.0),
+                    );
+                }
+            }
             for (i, list) in coexisting.iter().enumerate() {
                 let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, 0.0]).collect();
                 if !pts.is_empty() {

@@ -371,12 +371,23 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
             .join(format!("stability_{}.png", file_stem(&p.name)));
         write_atomic(&png, &stability_png(&chart, 1100, 600)?)?;
         eprintln!("wrote {}", png.display());
-        println!(
-            "{}: {} of {} (speed, ζ_m) points unstable",
-            p.name,
-            chart.unstable_points(),
-            speeds.len() * zetas.len()
-        );
+        match chart.contact {
+            crate::sim::gearbox::ContactLaw::Linear => println!(
+                "{}: {} of {} (speed, ζ_m) points unstable (linear mesh)",
+                p.name,
+                chart.unstable_points(),
+                speeds.len() * zetas.len()
+            ),
+            crate::sim::gearbox::ContactLaw::Nonlinear => println!(
+                "{}: {} of {} (speed, ζ_m) points unstable on the up-sweep orbit (nonlinear mesh); \
+                 teeth separate at {}; no orbit found at {}",
+                p.name,
+                chart.unstable_points(),
+                speeds.len() * zetas.len(),
+                chart.separating_points(),
+                chart.missing_points()
+            ),
+        }
         charts.push(chart);
     }
     let csv_path = args.out_dir.join("stability.csv");

@@ -18,11 +18,14 @@ pub fn stability_csv(charts: &[StabilityChart]) -> Result<String, csv::Error> {
         "growth_rate_1_s",
         "floquet_mode",
         "stable",
+        "contact_law",
+        "free_flight_fraction",
     ])?;
     for c in charts {
         for (i, z) in c.zetas.iter().enumerate() {
             for (j, s) in c.speeds_rpm.iter().enumerate() {
                 let mu = c.max_multiplier[i][j];
+                let free = c.free_fraction[i][j];
                 w.write_record([
                     c.name.clone(),
                     format!("{s:.1}"),
@@ -30,7 +33,17 @@ pub fn stability_csv(charts: &[StabilityChart]) -> Result<String, csv::Error> {
                     format!("{mu:.8}"),
                     format!("{:.5}", c.growth_rate(i, j)),
                     c.mode[i][j].clone(),
-                    (mu <= 1.0).to_string(),
+                    if mu.is_nan() {
+                        "no orbit".to_string()
+                    } else {
+                        (mu <= 1.0).to_string()
+                    },
+                    c.contact.label().to_string(),
+                    if free.is_nan() {
+                        String::new()
+                    } else {
+                        format!("{free:.5}")
+                    },
                 ])?;
             }
         }
@@ -54,8 +67,12 @@ fn log_position(rate: f64) -> f64 {
 
 /// Cell colour from the growth rate ln|μ|/T (1/s) of the least stable Floquet mode: where it
 /// is stable, blue, darker the slower the decay (the margin: a tongue approaching shows as a
-/// dark band); where unstable, red, darker the faster the growth. Both on a log scale.
+/// dark band); where unstable, red, darker the faster the growth. Both on a log scale. No
+/// orbit (NaN): grey.
 fn color(rate: f64) -> RGBColor {
+    if rate.is_nan() {
+        return RGBColor(170, 170, 170);
+    }
     let t = log_position(rate);
     if rate > 0.0 {
         RGBColor(
@@ -145,18 +162,28 @@ pub fn stability_png(c: &StabilityChart, width: u32, height: u32) -> anyhow::Res
             .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         let (root, bar) = whole.split_horizontally(width.saturating_sub(130));
         colour_bar(&bar)?;
-        let title = format!(
-            "{}: parametric stability (red: unstable, {} of {} points; blue: stable, darker = closer to the edge)",
-            c.name,
-            c.unstable_points(),
-            ns * nz
-        );
+        let title = match c.contact {
+            crate::sim::gearbox::ContactLaw::Linear => format!(
+                "{}: parametric stability, linear mesh (red: unstable, {} of {} points; blue: stable, darker = closer to the edge)",
+                c.name,
+                c.unstable_points(),
+                ns * nz
+            ),
+            crate::sim::gearbox::ContactLaw::Nonlinear => format!(
+                "{}, nonlinear mesh, up-sweep orbit: {} of {} unstable (red), teeth apart at {} (●), no orbit at {} (grey)",
+                c.name,
+                c.unstable_points(),
+                ns * nz,
+                c.separating_points(),
+                c.missing_points()
+            ),
+        };
         let x0 = c.speeds_rpm[0] - ds / 2.0;
         let x1 = c.speeds_rpm[ns - 1] + ds / 2.0;
         let y0 = c.zetas[0] - dz / 2.0;
         let y1 = c.zetas[nz - 1] + dz / 2.0;
         let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 19))
+            .caption(title, ("sans-serif", 17))
             .margin(12)
             .x_label_area_size(48)
             .y_label_area_size(78)
@@ -181,6 +208,19 @@ pub fn stability_png(c: &StabilityChart, width: u32, height: u32) -> anyhow::Res
                         color(c.growth_rate(i, j)).filled(),
                     )
                 })
+            }))
+            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+        // Where the teeth separate on the orbit: a dot, larger the longer they are apart.
+        chart
+            .draw_series(c.zetas.iter().enumerate().flat_map(|(i, z)| {
+                c.speeds_rpm
+                    .iter()
+                    .enumerate()
+                    .filter(move |&(j, _)| c.free_fraction[i][j] > 0.0)
+                    .map(move |(j, s)| {
+                        let r = 1.5 + 3.0 * c.free_fraction[i][j].sqrt();
+                        Circle::new((*s, *z), r as i32, BLACK.filled())
+                    })
             }))
             .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
         whole.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;

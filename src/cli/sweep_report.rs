@@ -8,7 +8,7 @@
 
 use std::fmt::Write as _;
 
-use crate::output::plot::{LinePlot, Series};
+use crate::output::plot::{Arrow, LinePlot, Series};
 use crate::sim::gearbox::nonlinear::{LongRun, Periodicity};
 use crate::sim::gearbox::{
     Channel, DesignSweep, History, PreparedDesign, RunStatus, SimError, SteadyState,
@@ -169,6 +169,13 @@ impl Row<'_> {
         self.sweep.points.get(i)?.as_ref().ok()
     }
 
+    /// The long run where neither branch has a stable periodic orbit at `rpm`.
+    fn long_run(&self, speeds: &[f64], rpm: f64) -> Option<LongRun> {
+        let i = speeds.iter().position(|s| (s - rpm).abs() < 1e-6)?;
+        let b = self.sweep.branches.as_ref()?;
+        b.up.get(i)?.long_run.or(b.down.get(i)?.long_run)
+    }
+
     fn label(&self) -> String {
         match self.role {
             Some(r) if !r.name().eq_ignore_ascii_case(&self.sweep.name) => {
@@ -308,6 +315,21 @@ fn paper_table(out: &mut String, t: &PaperTable, rows: &[Row<'_>], speeds: &[f64
                 red_pp,
                 paper_reduction.1
             );
+            // No stable periodic orbit: the long run's statistics (it measures the DMF only).
+            if let (Quantity::Dmf, Some(l)) = (t.quantity, r.long_run(speeds, rpm)) {
+                let _ = writeln!(
+                    out,
+                    "{:>7}  {:<18} {:>10} {:>10} {:>9} {:>9}   {:>10}   ({}, ± the RMS's statistical error)",
+                    "",
+                    "  long run",
+                    format!("{:.d$}±{:.d$}", l.dmf_rms, l.dmf_rms_error),
+                    "",
+                    "",
+                    "",
+                    format!("{:.d$}", l.dmf_pp),
+                    periodicity_text(l.periodicity),
+                );
+            }
             if let Some(l) = r.linear {
                 let i = speeds.iter().position(|x| (x - rpm).abs() < 1e-6);
                 let ls = i.and_then(|i| l.points.get(i)?.as_ref().ok());
@@ -560,6 +582,30 @@ fn nonlinear_paragraph(
                 pct(l.free_fraction)
             );
         }
+    }
+    for c in &b.curves {
+        let unstable = c.points.iter().filter(|p| !p.is_stable()).count();
+        let (lo, hi) = c
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), p| {
+                (a.min(p.speed_rpm), z.max(p.speed_rpm))
+            });
+        let folds: Vec<String> = c
+            .folds
+            .iter()
+            .map(|f| format!("{:.0} rpm ({:.0} N)", f.speed_rpm, f.dmf_rms))
+            .collect();
+        let _ = writeln!(
+            out,
+            "    curve traced through the turning points (pseudo-arclength, {lo:.0}–{hi:.0} rpm, {} orbits, {unstable} unstable): {}",
+            c.points.len(),
+            if folds.is_empty() {
+                "no turning point".to_string()
+            } else {
+                format!("turning points at {}", folds.join(", "))
+            }
+        );
     }
     let bands = b.hysteresis_bands();
     if bands.is_empty() {
@@ -833,6 +879,33 @@ pub fn sweep_json(
                 o.insert("jumps_up_rpm".into(), serde_json::json!(jumps(&b.up)));
                 o.insert("jumps_down_rpm".into(), serde_json::json!(jumps(&b.down)));
                 o.insert(
+                    "turning_points".into(),
+                    serde_json::json!(b
+                        .curves
+                        .iter()
+                        .flat_map(|c| c.folds.clone())
+                        .collect::<Vec<_>>()),
+                );
+                o.insert(
+                    "traced_curves".into(),
+                    serde_json::json!(b
+                        .curves
+                        .iter()
+                        .map(|c| serde_json::json!({
+                            "end": c.end,
+                            "turning_points": c.folds,
+                            "points": c.points.iter().map(|p| serde_json::json!({
+                                "speed_rpm": p.speed_rpm,
+                                "dmf_rms_n": p.state.dmf.rms,
+                                "dmf_pp_n": p.state.dmf.pp,
+                                "stable": p.is_stable(),
+                                "max_floquet_multiplier": p.state.max_multiplier(),
+                                "free_flight_fraction": p.state.contact.map(|x| x.free_fraction),
+                            })).collect::<Vec<_>>(),
+                        }))
+                        .collect::<Vec<_>>()),
+                );
+                o.insert(
                     "hysteresis_bands_rpm".into(),
                     serde_json::json!(b
                         .hysteresis_bands()
@@ -864,6 +937,10 @@ pub fn sweep_plots(
     designs: &[PreparedDesign],
 ) -> Vec<(String, LinePlot)> {
     let colors = [(200, 60, 40), (30, 100, 200), (40, 150, 60), (150, 60, 160)];
+    let darker = |(r, g, b): (u8, u8, u8)| {
+        let mix = |c: u8| (f64::from(c) * 0.45) as u8;
+        (mix(r), mix(g), mix(b))
+    };
     let lighter = |(r, g, b): (u8, u8, u8)| {
         let mix = |c: u8| (f64::from(c) + 0.55 * (255.0 - f64::from(c))) as u8;
         (mix(r), mix(g), mix(b))
@@ -916,6 +993,27 @@ pub fn sweep_plots(
                             lighter(color),
                             false,
                         ));
+                        // The traced curves: unstable orbits dashed (stable ones are the
+                        // branches' own, drawn above).
+                        for (k, c) in b.curves.iter().enumerate() {
+                            let points: Vec<(f64, Option<f64>)> = c
+                                .points
+                                .iter()
+                                .map(|p| (p.speed_rpm, (!p.is_stable()).then(|| f(&p.state))))
+                                .collect();
+                            if points.iter().any(|p| p.1.is_some()) {
+                                out.push(Series {
+                                    name: if k == 0 {
+                                        format!("{} (unstable orbits, traced)", s.name)
+                                    } else {
+                                        String::new()
+                                    },
+                                    points,
+                                    color: darker(color),
+                                    dashed: true,
+                                });
+                            }
+                        }
                         // DMF RMS only: where no stable orbit exists, the long run's.
                         if let Some(g) = long_value {
                             let points: Vec<(f64, Option<f64>)> =
@@ -970,6 +1068,36 @@ pub fn sweep_plots(
             }
         }
     }
+    // The jumps of each branch: from the last orbit of the branch that was lost to the orbit
+    // the sweep jumped to (up: from the speed below, down: from the speed above).
+    let arrows = |f: &dyn Fn(&SteadyState) -> f64| -> Vec<Arrow> {
+        let mut out = Vec::new();
+        for (k, s) in sweeps.iter().enumerate() {
+            let Some(b) = &s.branches else { continue };
+            let color = colors[k % colors.len()];
+            let value = |p: &crate::sim::gearbox::continuation::BranchPoint| {
+                p.state
+                    .as_ref()
+                    .ok()
+                    .filter(|x| x.status == RunStatus::Converged)
+                    .map(|x| (x.speed_rpm, f(x)))
+            };
+            for (points, before, color) in
+                [(&b.up, -1isize, color), (&b.down, 1isize, lighter(color))]
+            {
+                for (i, p) in points.iter().enumerate().filter(|(_, p)| p.jumped) {
+                    let j = i as isize + before;
+                    let Some(prev) = usize::try_from(j).ok().and_then(|j| points.get(j)) else {
+                        continue;
+                    };
+                    if let (Some(from), Some(to)) = (value(prev), value(p)) {
+                        out.push(Arrow { from, to, color });
+                    }
+                }
+            }
+        }
+        out
+    };
     let plot = |title: String,
                 y: &str,
                 f: &dyn Fn(&SteadyState) -> f64,
@@ -981,6 +1109,7 @@ pub fn sweep_plots(
         markers: markers.clone(),
         shaded: shaded.clone(),
         log_y: true,
+        arrows: arrows(f),
     };
     let mut out = vec![
         (

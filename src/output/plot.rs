@@ -33,6 +33,18 @@ pub struct Series {
     pub dashed: bool,
 }
 
+/// An arrow between two points of a plot (data coordinates), e.g. a jump between two
+/// branches of a nonlinear response.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arrow {
+    /// Tail (x, y).
+    pub from: (f64, f64),
+    /// Head (x, y).
+    pub to: (f64, f64),
+    /// Colour (r, g, b).
+    pub color: (u8, u8, u8),
+}
+
 /// A line plot with vertical markers.
 #[derive(Debug, Clone)]
 pub struct LinePlot {
@@ -50,6 +62,8 @@ pub struct LinePlot {
     pub shaded: Vec<(f64, f64)>,
     /// Log-scale y axis.
     pub log_y: bool,
+    /// Arrows drawn over the curves.
+    pub arrows: Vec<Arrow>,
 }
 
 /// Renders the plot as PNG bytes of `width` × `height` pixels.
@@ -173,7 +187,7 @@ pub fn render_png(plot: &LinePlot, width: u32, height: u32) -> anyhow::Result<Ve
                             chart.draw_series(LineSeries::new(seg, color.stroke_width(2)))
                         }
                         .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
-                        if first {
+                        if first && !s.name.is_empty() {
                             let dashed = s.dashed;
                             series.label(s.name.clone()).legend(move |(x, y)| {
                                 let style = color.stroke_width(3);
@@ -185,6 +199,23 @@ pub fn render_png(plot: &LinePlot, width: u32, height: u32) -> anyhow::Result<Ve
                             });
                             first = false;
                         }
+                    }
+                }
+                for a in &plot.arrows {
+                    let usable = |(x, y): (f64, f64)| {
+                        x.is_finite() && y.is_finite() && (!plot.log_y || y > 0.0)
+                    };
+                    if !(usable(a.from) && usable(a.to)) {
+                        continue;
+                    }
+                    let p0 = chart.backend_coord(&a.from);
+                    let p1 = chart.backend_coord(&a.to);
+                    let style = RGBColor(a.color.0, a.color.1, a.color.2).stroke_width(2);
+                    root.draw(&PathElement::new(vec![p0, p1], style))
+                        .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
+                    for head in arrow_head(p0, p1, 11.0) {
+                        root.draw(&PathElement::new(vec![p1, head], style))
+                            .map_err(|e| anyhow::anyhow!("plot: {e}"))?;
                     }
                 }
                 chart
@@ -211,6 +242,20 @@ pub fn render_png(plot: &LinePlot, width: u32, height: u32) -> anyhow::Result<Ve
         root.present().map_err(|e| anyhow::anyhow!("plot: {e}"))?;
     }
     encode_png(&rgb, width, height, 3)
+}
+
+/// The two ends of an arrow head of `length` pixels at `tip`, for an arrow from `tail`.
+fn arrow_head(tail: (i32, i32), tip: (i32, i32), length: f64) -> [(i32, i32); 2] {
+    let (dx, dy) = (f64::from(tip.0 - tail.0), f64::from(tip.1 - tail.1));
+    let angle = dy.atan2(dx);
+    let end = |a: f64| {
+        (
+            tip.0 - (length * a.cos()).round() as i32,
+            tip.1 - (length * a.sin()).round() as i32,
+        )
+    };
+    let spread = 25f64.to_radians();
+    [end(angle + spread), end(angle - spread)]
 }
 
 /// Encodes 8-bit RGB (`channels` = 3) or RGBA (4) pixels as PNG bytes.

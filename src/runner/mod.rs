@@ -223,6 +223,9 @@ pub struct SweepPoint {
     /// With the nonlinear mesh: a point of the down branch (the run-down); the up branch and
     /// the linear mesh's points are not.
     pub down: bool,
+    /// With the nonlinear mesh: the branch jumped here (from the speed before it in the
+    /// branch's direction, to a different stable orbit).
+    pub jumped: bool,
 }
 
 /// Events from the sim thread.

@@ -600,6 +600,7 @@ impl Streamer<'_> {
         result: &Result<SteadyState, SimError>,
         total: usize,
         down: bool,
+        jumped: bool,
     ) {
         let done = self.done.fetch_add(1, Ordering::Relaxed) + 1;
         send(
@@ -612,6 +613,7 @@ impl Streamer<'_> {
                     speed_rpm: self.speeds[speed_index],
                     result: result.clone().map_err(RunError::from),
                     down,
+                    jumped,
                 },
                 done,
                 total: self.total.max(total),
@@ -629,7 +631,7 @@ impl SweepObserver for Streamer<'_> {
         _done: usize,
         total: usize,
     ) {
-        self.send_point(design, speed_index, result, total, false);
+        self.send_point(design, speed_index, result, total, false, false);
     }
 
     fn branch_point(
@@ -637,12 +639,12 @@ impl SweepObserver for Streamer<'_> {
         design: usize,
         speed_index: usize,
         branch: crate::sim::gearbox::continuation::Branch,
-        result: &Result<SteadyState, SimError>,
+        point: &crate::sim::gearbox::continuation::BranchPoint,
         _done: usize,
         total: usize,
     ) {
         let down = branch == crate::sim::gearbox::continuation::Branch::Down;
-        self.send_point(design, speed_index, result, total, down);
+        self.send_point(design, speed_index, &point.state, total, down, point.jumped);
     }
 
     fn cancelled(&self) -> bool {
@@ -682,6 +684,7 @@ fn run_sweep(
                             speed_rpm: speed,
                             result: Err(e.clone()),
                             down: false,
+                            jumped: false,
                         },
                         done: n,
                         total,

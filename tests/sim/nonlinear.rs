@@ -483,3 +483,77 @@ fn without_backlash_the_nonlinear_mesh_is_the_linear_one() {
     }
     assert!(apart > 0, "δ does go negative at this speed");
 }
+
+#[test]
+fn pseudo_arclength_turns_where_fixed_speed_newton_loses_the_branch() {
+    use hcr_explorer::sim::gearbox::arclength::trace;
+    use hcr_explorer::sim::gearbox::continuation::{follow, Branch};
+    let s = RunSettings::default();
+    let d = design(0);
+    // The Standard's stable orbit at 2,500 rpm: the lower branch of a softening resonance whose
+    // overhang lies between two grid speeds of the default sweep.
+    let start = follow(&d, &[2500.0], &s, Branch::Up, &|| false, &mut |_, _| {});
+    assert!(start[0].is_stable());
+    let c = trace(&d, &s, 2500.0, &start[0].z0, true, (2450.0, 2620.0), 100.0).unwrap();
+    assert_eq!(c.folds.len(), 2, "folds {:?}", c.folds);
+    let (f1, f2) = (c.folds[0].speed_rpm, c.folds[1].speed_rpm);
+    assert!(f1 > f2 + 10.0, "an overhang: {f1} then {f2}");
+    // Between the folds the curve carries the unstable middle branch (a multiplier passes +1
+    // at each fold): the points where the speed turns back (i1) and turns again (i2).
+    let speed: Vec<f64> = c.points.iter().map(|p| p.speed_rpm).collect();
+    let i1 = (0..speed.len() - 1)
+        .find(|&k| speed[k + 1] < speed[k])
+        .unwrap();
+    let i2 = (i1..speed.len() - 1)
+        .find(|&k| speed[k + 1] > speed[k])
+        .unwrap();
+    assert!(speed[i1] <= f1 + 1e-9 && speed[i2] >= f2 - 1e-9);
+    assert!(i2 > i1 + 2, "points on the middle branch");
+    assert!(
+        c.points[i1 + 1..i2].iter().all(|p| !p.is_stable()),
+        "the middle branch is unstable"
+    );
+    assert!(
+        c.points[..i1].iter().all(|p| p.is_stable()),
+        "the lower branch up to the fold is stable"
+    );
+    // Independent: plain Newton at fixed speeds, stepping 1 rpm up the lower branch on the same
+    // reduced model and step counts, finds it up to the first fold and not past it. It starts
+    // where the teeth already separate for part of the period (Newton's Jacobian is singular at
+    // the grazing speed where that begins, a few rpm lower).
+    let from = c.points[..i1]
+        .iter()
+        .rfind(|p| p.speed_rpm < f1 - 8.0)
+        .unwrap();
+    assert!(from.state.contact.unwrap().free_fraction > 0.0);
+    let red = d.reduced(&s, 2500.0).unwrap();
+    let steps = s.steps_at(&d.modes, red.teeth_pinion, 2500.0);
+    let period = |rpm: f64| {
+        let grid = PeriodGrid::new(red.lookup(), hcr_explorer::units::rpm_to_rad_s(rpm), steps);
+        NonlinearPeriod::new(&red, &grid, red.backlash).unwrap()
+    };
+    let mut z = from.z0.clone();
+    let mut rms = orbit_rms(&period(from.speed_rpm), &z).0;
+    let mut last_found = from.speed_rpm;
+    let mut rpm = from.speed_rpm;
+    while rpm < f1 + 10.0 {
+        rpm += 1.0;
+        let p = period(rpm);
+        match orbit(&p, &z) {
+            Ok(o) => {
+                let r = orbit_rms(&p, &o.z0).0;
+                if rel(r, rms) > 0.05 {
+                    break; // landed on another branch
+                }
+                z = o.z0;
+                rms = r;
+                last_found = rpm;
+            }
+            Err(_) => break,
+        }
+    }
+    assert!(
+        last_found <= f1 && last_found >= f1 - 3.0,
+        "fixed-speed Newton holds the branch to {last_found} rpm, the fold is at {f1:.2} rpm"
+    );
+}

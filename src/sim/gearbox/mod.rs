@@ -14,6 +14,7 @@
 //! - [`continuation`]: the nonlinear mesh's orbits followed over speed, up and down;
 //! - [`stability`]: the stability chart over speed and mesh damping.
 
+pub mod arclength;
 pub mod beam;
 pub mod continuation;
 pub mod grid;

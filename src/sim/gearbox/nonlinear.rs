@@ -919,12 +919,31 @@ pub fn nonlinear_steady_state(
         grid.period,
         1.0 / grid.period,
     )?;
+    let (state, history) = measure(&fine, &mut z, speed_rpm, margin, orbit.iterations, record)?;
+    Ok(NonlinearSteady {
+        state,
+        history,
+        z0: orbit.z0,
+    })
+}
+
+/// One period of `period` from `z` measured as the steady state at `speed_rpm` (stability
+/// `margin`, found in `newton_iterations`), and recorded where `record`.
+pub(crate) fn measure(
+    period: &NonlinearPeriod<'_>,
+    z: &mut [f64],
+    speed_rpm: f64,
+    margin: super::response::FloquetMargin,
+    newton_iterations: usize,
+    record: bool,
+) -> Result<(SteadyState, Option<History>), SimError> {
+    let red = period.model();
     let mut w = Window::new(red.channels());
     let mut h = record.then(|| History::new(red.channels()));
     let mut a = vec![0.0; red.channels()];
     let mut bad = None;
-    let events = fine.run(&mut z, None, |pt| {
-        let v = fine.values(pt.contact, pt.z, pt.fy, pt.k);
+    let events = period.run(z, None, |pt| {
+        let v = period.values(pt.contact, pt.z, pt.fy, pt.k);
         red.accelerations_sigma(pt.z, v.sigma, &mut a);
         if !(v.force.is_finite() && a.iter().all(|x| x.is_finite())) {
             bad.get_or_insert(pt.t);
@@ -946,19 +965,15 @@ pub fn nonlinear_steady_state(
     if let Some(t) = bad {
         return Err(SimError::NonFinite { t, dof: None });
     }
-    let period = fine_grid.period;
+    let grid = period.grid();
     let contact = ContactSummary {
-        free_fraction: events.free_time / period,
-        back_fraction: events.back_time / period,
+        free_fraction: events.free_time / grid.period,
+        back_fraction: events.back_time / grid.period,
         back_impacts: events.back_impacts,
         events: events.events,
-        newton_iterations: orbit.iterations,
+        newton_iterations,
     };
-    Ok(NonlinearSteady {
-        state: orbit_state(speed_rpm, &fine_grid, &w, margin, Some(contact)),
-        history: h,
-        z0: orbit.z0,
-    })
+    Ok((orbit_state(speed_rpm, grid, &w, margin, Some(contact)), h))
 }
 
 /// Relative residual of the orbit on the measuring grid (as for the linear mesh).

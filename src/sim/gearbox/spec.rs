@@ -72,10 +72,21 @@ pub enum Housing {
 #[serde(rename_all = "snake_case")]
 pub enum ContactLaw {
     /// F = k δ + c δ̇ always (the paper's model); separations are counted.
-    #[default]
     Linear,
-    /// The mesh force is zero while δ < 0 (the teeth have separated).
+    /// Drive-side contact for δ > 0, free flight (no force) for −b ≤ δ ≤ 0, back-side contact
+    /// for δ < −b, b the backlash: the study's default.
+    #[default]
     Nonlinear,
+}
+
+impl ContactLaw {
+    /// "linear" or "nonlinear", as in the study file.
+    pub fn label(self) -> &'static str {
+        match self {
+            ContactLaw::Linear => "linear",
+            ContactLaw::Nonlinear => "nonlinear",
+        }
+    }
 }
 
 /// What a measurement point is attached to.

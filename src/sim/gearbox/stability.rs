@@ -1,13 +1,19 @@
 //! The stability chart: the largest Floquet multiplier of the reduced model over pinion speed and
 //! mesh damping ratio ζ_m. Where it exceeds 1 the periodic system is parametrically unstable.
+//!
+//! With the linear mesh the multipliers are those of the periodic system itself (they do not
+//! depend on the load). With the nonlinear mesh they are those of the steady-state orbit that
+//! the up-sweep follows at each ζ_m (continuation over speed, as in `sweep`), the saltation at
+//! every contact event included: where the teeth stay in contact they are the linear ones.
 
 use rayon::prelude::*;
 
+use super::continuation::{follow, Branch};
 use super::model::GearboxModel;
 use super::newmark::SimError;
 use super::periodic::floquet;
 use super::response::RunSettings;
-use super::spec::GearboxSpec;
+use super::spec::{ContactLaw, GearboxSpec};
 use super::sweep::{PreparedDesign, ReducedModels};
 use crate::sim::geometry::GearPair;
 use crate::sim::tvms::MeshStiffnessLookup;
@@ -27,12 +33,36 @@ pub struct StabilityChart {
     pub mode: Vec<Vec<String>>,
     /// Mesh period at each speed, s (for growth rates).
     pub mesh_period_s: Vec<f64>,
+    /// The contact law the multipliers are of.
+    pub contact: ContactLaw,
+    /// Nonlinear mesh: the fraction of the period the teeth are apart on the orbit, per
+    /// (ζ row, speed column); 0 with the linear mesh; NaN where no orbit was found (its
+    /// multiplier is NaN too and the mode says why).
+    pub free_fraction: Vec<Vec<f64>>,
 }
 
 impl StabilityChart {
     /// Growth rate ln|μ| / T of the least stable Floquet mode, 1/s (positive: unstable).
     pub fn growth_rate(&self, row: usize, col: usize) -> f64 {
         self.max_multiplier[row][col].ln() / self.mesh_period_s[col]
+    }
+
+    /// Number of points without a periodic orbit (nonlinear mesh only).
+    pub fn missing_points(&self) -> usize {
+        self.max_multiplier
+            .iter()
+            .flatten()
+            .filter(|m| m.is_nan())
+            .count()
+    }
+
+    /// Number of points where the teeth separate on the orbit.
+    pub fn separating_points(&self) -> usize {
+        self.free_fraction
+            .iter()
+            .flatten()
+            .filter(|&&f| f > 0.0)
+            .count()
     }
 
     /// Number of unstable points.
@@ -58,42 +88,138 @@ pub fn stability_chart(
     settings: &RunSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<StabilityChart, SimError> {
-    let mut rows = Vec::with_capacity(zetas.len());
-    let mut names = Vec::with_capacity(zetas.len());
-    let mut period = Vec::new();
-    for (i, &zeta) in zetas.iter().enumerate() {
-        let mut s = spec.clone();
-        s.mesh_damping_ratio = zeta;
-        let model = GearboxModel::new(&s, pair, lookup.clone())
-            .map_err(|source| SimError::Model { zeta, source })?;
-        if period.is_empty() {
-            period = speeds_rpm
+    let nonlinear = spec.contact == ContactLaw::Nonlinear;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let rows = zetas
+        .par_iter()
+        .map(|&zeta| {
+            let mut s = spec.clone();
+            s.mesh_damping_ratio = zeta;
+            let model = GearboxModel::new(&s, pair, lookup.clone())
+                .map_err(|source| SimError::Model { zeta, source })?;
+            let d = PreparedDesign::new(name, model)?;
+            if !d.uses_periodic(settings) {
+                return Err(SimError::NeedsPeriodic);
+            }
+            let row = if nonlinear {
+                nonlinear_row(&d, speeds_rpm, settings)
+            } else {
+                linear_row(d, speeds_rpm, settings)?
+            };
+            progress(
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                zetas.len(),
+            );
+            Ok(row)
+        })
+        .collect::<Result<Vec<_>, SimError>>()?;
+    let period = match zetas.first() {
+        None => Vec::new(),
+        Some(_) => {
+            let model = GearboxModel::new(spec, pair, lookup.clone()).map_err(|source| {
+                SimError::Model {
+                    zeta: spec.mesh_damping_ratio,
+                    source,
+                }
+            })?;
+            speeds_rpm
                 .iter()
                 .map(|&r| model.mesh_period(crate::units::rpm_to_rad_s(r)))
-                .collect();
+                .collect()
         }
-        let d = [PreparedDesign::new(name, model)?];
-        let reduced = ReducedModels::build(&d, speeds_rpm, settings);
-        let row: Vec<(f64, String)> = speeds_rpm
-            .par_iter()
-            .map(|&rpm| match reduced.get(&d, 0, rpm, settings) {
-                Some(Ok(red)) => floquet(red, &d[0].modes, rpm, settings)
-                    .map(|f| (f.margin.max_multiplier, f.margin.mode)),
-                Some(Err(e)) => Err(e.clone()),
-                None => Err(SimError::NeedsPeriodic),
-            })
-            .collect::<Result<_, _>>()?;
-        let (mu, mode): (Vec<f64>, Vec<String>) = row.into_iter().unzip();
-        rows.push(mu);
-        names.push(mode);
-        progress(i + 1, zetas.len());
-    }
-    Ok(StabilityChart {
+    };
+    let mut chart = StabilityChart {
         name: name.to_string(),
         speeds_rpm: speeds_rpm.to_vec(),
         zetas: zetas.to_vec(),
-        max_multiplier: rows,
-        mode: names,
+        max_multiplier: Vec::with_capacity(rows.len()),
+        mode: Vec::with_capacity(rows.len()),
         mesh_period_s: period,
+        contact: spec.contact,
+        free_fraction: Vec::with_capacity(rows.len()),
+    };
+    for row in rows {
+        let mut mu = Vec::with_capacity(row.len());
+        let mut mode = Vec::with_capacity(row.len());
+        let mut free = Vec::with_capacity(row.len());
+        for p in row {
+            mu.push(p.multiplier);
+            mode.push(p.mode);
+            free.push(p.free_fraction);
+        }
+        chart.max_multiplier.push(mu);
+        chart.mode.push(mode);
+        chart.free_fraction.push(free);
+    }
+    Ok(chart)
+}
+
+/// One (speed, ζ_m) point of a chart.
+struct ChartPoint {
+    multiplier: f64,
+    mode: String,
+    free_fraction: f64,
+}
+
+/// The linear mesh: the multipliers of the periodic system at each speed (in parallel).
+fn linear_row(
+    design: PreparedDesign,
+    speeds_rpm: &[f64],
+    settings: &RunSettings,
+) -> Result<Vec<ChartPoint>, SimError> {
+    let d = [design];
+    let reduced = ReducedModels::build(&d, speeds_rpm, settings);
+    speeds_rpm
+        .par_iter()
+        .map(|&rpm| match reduced.get(&d, 0, rpm, settings) {
+            Some(Ok(red)) => floquet(red, &d[0].modes, rpm, settings).map(|f| ChartPoint {
+                multiplier: f.margin.max_multiplier,
+                mode: f.margin.mode,
+                free_fraction: 0.0,
+            }),
+            Some(Err(e)) => Err(e.clone()),
+            None => Err(SimError::NeedsPeriodic),
+        })
+        .collect()
+}
+
+/// The nonlinear mesh: the orbit the up-sweep follows, speed by speed (a continuation is
+/// sequential; the damping ratios run in parallel). A speed without an orbit is NaN.
+fn nonlinear_row(
+    design: &PreparedDesign,
+    speeds_rpm: &[f64],
+    settings: &RunSettings,
+) -> Vec<ChartPoint> {
+    follow(
+        design,
+        speeds_rpm,
+        settings,
+        Branch::Up,
+        &|| false,
+        &mut |_, _| {},
+    )
+    .into_iter()
+    .map(|p| match p.state {
+        Ok(s) => {
+            let free = s.contact.as_ref().map_or(0.0, |c| c.free_fraction);
+            match s.floquet {
+                Some(f) => ChartPoint {
+                    multiplier: f.max_multiplier,
+                    mode: f.mode,
+                    free_fraction: free,
+                },
+                None => ChartPoint {
+                    multiplier: f64::NAN,
+                    mode: "no multipliers".into(),
+                    free_fraction: free,
+                },
+            }
+        }
+        Err(e) => ChartPoint {
+            multiplier: f64::NAN,
+            mode: format!("no orbit: {e}"),
+            free_fraction: f64::NAN,
+        },
     })
+    .collect()
 }

@@ -172,6 +172,9 @@ pub struct Branches {
     pub up: Vec<BranchPoint>,
     /// Down from the highest.
     pub down: Vec<BranchPoint>,
+    /// The solution curve through the turning points of each jump, by pseudo-arclength
+    /// continuation from the last stable orbit before it (stable and unstable orbits).
+    pub curves: Vec<super::arclength::Curve>,
 }
 
 impl Branches {
@@ -204,12 +207,12 @@ pub trait SweepObserver: Sync {
         design: usize,
         speed_index: usize,
         branch: Branch,
-        result: &Result<SteadyState, SimError>,
+        point: &BranchPoint,
         done: usize,
         total: usize,
     ) {
         if branch == Branch::Up {
-            self.point(design, speed_index, result, done, total);
+            self.point(design, speed_index, &point.state, done, total);
         } else {
             self.progress(done, total);
         }
@@ -274,7 +277,7 @@ pub fn sweep(
             let cancelled = || observer.cancelled();
             let mut visit = |i: usize, p: &BranchPoint| {
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                observer.branch_point(d, i, b, &p.state, n, total);
+                observer.branch_point(d, i, b, p, n, total);
             };
             (
                 (d, b),
@@ -343,6 +346,11 @@ pub fn sweep(
             }
         }
     }
+    let curves = if observer.cancelled() {
+        Vec::new()
+    } else {
+        turning_curves(designs, speeds, settings, &followed)
+    };
     let mut it = results.into_iter();
     designs
         .iter()
@@ -357,10 +365,15 @@ pub fn sweep(
                         .unwrap_or_default()
                 };
                 let (up, down) = (take(Branch::Up), take(Branch::Down));
+                let curves = curves
+                    .iter()
+                    .filter(|(k, _)| *k == i)
+                    .map(|(_, c)| c.clone())
+                    .collect();
                 DesignSweep {
                     name: d.name.clone(),
                     points: up.iter().map(|p| p.state.clone()).collect(),
-                    branches: Some(Branches { up, down }),
+                    branches: Some(Branches { up, down, curves }),
                 }
             } else {
                 DesignSweep {
@@ -371,6 +384,85 @@ pub fn sweep(
             }
         })
         .collect()
+}
+
+/// The curves through the turning points of every jump of the nonlinear designs' branches,
+/// traced in parallel: from the last stable orbit before each jump of the up branch upwards
+/// (out to the lowest speed, or a speed step past the jump), then from each jump of the down
+/// branch whose turning point no up trace found, downwards. A trace that fails is left out.
+fn turning_curves(
+    designs: &[PreparedDesign],
+    speeds: &[f64],
+    settings: &RunSettings,
+    followed: &[((usize, Branch), Vec<BranchPoint>)],
+) -> Vec<(usize, super::arclength::Curve)> {
+    use super::arclength::trace;
+    let Some((&first, &last)) = speeds.first().zip(speeds.last()) else {
+        return Vec::new();
+    };
+    let step = if speeds.len() >= 2 {
+        (last - first) / (speeds.len() - 1) as f64
+    } else {
+        100.0
+    };
+    // (design, start index, upward, window).
+    let starts = |b: Branch| -> Vec<(usize, usize, bool, (f64, f64))> {
+        let mut out = Vec::new();
+        for ((d, _), points) in followed.iter().filter(|((_, x), _)| *x == b) {
+            for (i, _) in points.iter().enumerate().filter(|(_, p)| p.jumped) {
+                let (from, upward, window) = match b {
+                    Branch::Up if i >= 1 => (i - 1, true, (first, speeds[i] + step)),
+                    Branch::Down if i + 1 < speeds.len() => {
+                        (i + 1, false, (speeds[i] - step, last))
+                    }
+                    _ => continue,
+                };
+                let prev = &points[from];
+                if prev.is_stable() && !prev.z0.is_empty() {
+                    out.push((*d, from, upward, window));
+                }
+            }
+        }
+        out
+    };
+    let run =
+        |jobs: Vec<(usize, usize, bool, (f64, f64))>| -> Vec<(usize, super::arclength::Curve)> {
+            jobs.par_iter()
+                .filter_map(|&(d, from, upward, window)| {
+                    let z0 = &followed
+                        .iter()
+                        .find(|((k, b), _)| *k == d && (*b == Branch::Up) == upward)?
+                        .1[from]
+                        .z0;
+                    trace(
+                        &designs[d],
+                        settings,
+                        speeds[from],
+                        z0,
+                        upward,
+                        window,
+                        step,
+                    )
+                    .ok()
+                    .map(|c| (d, c))
+                })
+                .collect()
+        };
+    let mut curves = run(starts(Branch::Up));
+    let found = |d: usize, lo: f64, hi: f64, curves: &[(usize, super::arclength::Curve)]| {
+        curves.iter().any(|(k, c)| {
+            *k == d
+                && c.folds
+                    .iter()
+                    .any(|f| f.speed_rpm >= lo - 1e-9 && f.speed_rpm <= hi + 1e-9)
+        })
+    };
+    let down: Vec<_> = starts(Branch::Down)
+        .into_iter()
+        .filter(|&(d, from, _, _)| !found(d, speeds[from - 1], speeds[from], &curves))
+        .collect();
+    curves.extend(run(down));
+    curves
 }
 
 /// The reduced models a set of designs needs over a set of speeds: one per design and distinct
