@@ -35,7 +35,7 @@
 //! mesh_damping_ratio = 0.02
 //! rayleigh_damping_ratio = 0.01
 //! rayleigh_frequencies_hz = [500.0, 5000.0]
-//! contact = "nonlinear"        # nonlinear (default) | linear (the paper's model)
+//! contact = "linear"           # linear (the paper's model, default) | nonlinear
 //! # measurement points (default: M1, M2 on the input shaft's pedestals, M3, M4 on the output's)
 //! measurement_points = [
 //!   { name = "M1", shaft = "input", position_mm = 50.0 },    # on = "pedestal" (default) | "shaft"
@@ -495,7 +495,7 @@ impl Default for GearboxConfig {
             mesh_damping_ratio: 0.02,
             rayleigh_damping_ratio: 0.01,
             rayleigh_frequencies_hz: [500.0, 5000.0],
-            contact: ContactLaw::Nonlinear,
+            contact: ContactLaw::Linear,
             input_shaft: reference_shaft(40.0, 0.0, 0.01),
             output_shaft: reference_shaft(50.0, 300.0, 0.1),
             measurement_points: Vec::new(),

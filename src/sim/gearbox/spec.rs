@@ -71,11 +71,11 @@ pub enum Housing {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactLaw {
-    /// F = k δ + c δ̇ always (the paper's model); separations are counted.
+    /// F = k δ + c δ̇ always (the paper's model, the default); separations are counted.
+    #[default]
     Linear,
     /// Drive-side contact for δ > 0, free flight (no force) for −b ≤ δ ≤ 0, back-side contact
-    /// for δ < −b, b the backlash: the study's default.
-    #[default]
+    /// for δ < −b, b the backlash.
     Nonlinear,
 }
 
