@@ -20,7 +20,7 @@ use nalgebra::{DMatrix, DVector};
 
 use super::grid::PeriodGrid;
 use super::newmark::SimError;
-use super::nonlinear::{measure, NonlinearPeriod};
+use super::nonlinear::{measure, orbit, NonlinearPeriod};
 use super::periodic::margin;
 use super::reduced::ReducedModel;
 use super::response::{RunSettings, SteadyState};
@@ -122,28 +122,18 @@ pub fn trace(
         rpm_scale: rpm_scale.abs().max(1e-9),
         metric: [DVector::zeros(n), DVector::zeros(n)],
     };
-    // The start, corrected at its speed (it is a stable orbit of the sweep: DP − I is regular).
-    let mut u = t.scaled(z0, start_rpm);
+    // The start, corrected at its speed by Newton's method at fixed speed (it is a stable orbit
+    // of the sweep: DP − I is regular there).
+    let start = orbit(&t.period(&t.grid(start_rpm)?)?, z0)?;
+    let mut u = t.scaled(&start.z0, start_rpm);
     let mut jac = t.jacobian(&u)?;
-    for _ in 0..CORRECTOR_ITERATIONS {
-        let g = t.residual(&u)?;
-        if g.1 <= TOLERANCE {
-            break;
-        }
-        let a = jac.dg.columns(0, n).into_owned();
-        let dz = a.lu().solve(&g.0).ok_or(FloquetError::Resonant)?;
-        for i in 0..n {
-            u[i] -= dz[i];
-        }
-    }
-    jac = t.jacobian(&u)?;
     let first = t.point(&u, &jac)?;
     // The metric's rows: the mesh deflection over the static one, its rate over the static one
     // times the mesh frequency in rad/s.
     let x_static = (first.state.mean_force / red.mean_stiffness)
         .abs()
         .max(1e-12);
-    let v_static = x_static * std::f64::consts::TAU / jac.grid.period;
+    let v_static = x_static * std::f64::consts::TAU / jac.period.grid().period;
     let row =
         |r: &[f64], scale: f64| DVector::from_iterator(n, r.iter().map(|c| c * z_scale / scale));
     t.metric = [
@@ -244,10 +234,11 @@ struct Tracer<'a> {
 }
 
 /// DG = [DP − I, ∂P/∂Ω] in scaled units at a point, and DP itself.
-struct Jacobian {
+struct Jacobian<'r> {
     dg: DMatrix<f64>,
     monodromy: DMatrix<f64>,
-    grid: PeriodGrid,
+    /// The period at the point (its grid measures the point).
+    period: NonlinearPeriod<'r>,
 }
 
 /// Weight of the whole block state in the arclength metric, beside the two rows (it keeps the
@@ -256,7 +247,19 @@ const STATE_WEIGHT: f64 = 1e-6;
 /// Smallest cosine between successive tangents (in the metric) a step may turn by.
 const MIN_COSINE: f64 = 0.9;
 
-impl Tracer<'_> {
+/// The bordered matrix [DG; borderᵀ], factored.
+fn bordered(
+    jac: &Jacobian<'_>,
+    border: &DVector<f64>,
+) -> nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn> {
+    let n = jac.dg.nrows();
+    let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
+    a.view_mut((0, 0), (n, n + 1)).copy_from(&jac.dg);
+    a.row_mut(n).copy_from(&border.transpose());
+    a.lu()
+}
+
+impl<'a> Tracer<'a> {
     /// W τ: the arclength metric applied to a scaled vector.
     fn weigh(&self, tau: &DVector<f64>) -> DVector<f64> {
         let n = tau.len() - 1;
@@ -318,16 +321,19 @@ impl Tracer<'_> {
         sign: f64,
     ) -> Result<DVector<f64>, SimError> {
         let n = jac.dg.nrows();
-        let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
-        a.view_mut((0, 0), (n, n + 1)).copy_from(&jac.dg);
+        let border = match previous {
+            Some(p) => self.weigh(p),
+            // At the start: the speed component set, the orbit's change solved for.
+            None => {
+                let mut e = DVector::<f64>::zeros(n + 1);
+                e[n] = 1.0;
+                e
+            }
+        };
         let mut rhs = DVector::<f64>::zeros(n + 1);
         rhs[n] = 1.0;
-        match previous {
-            Some(p) => a.row_mut(n).copy_from(&self.weigh(p).transpose()),
-            // At the start: the speed component set, the orbit's change solved for.
-            None => a[(n, n)] = 1.0,
-        }
-        let tau = self.normalized(a.lu().solve(&rhs).ok_or(FloquetError::Resonant)?)?;
+        let solved = bordered(jac, &border).solve(&rhs);
+        let tau = self.normalized(solved.ok_or(FloquetError::Resonant)?)?;
         let flip = match previous {
             Some(p) => tau.dot(&self.weigh(p)) < 0.0,
             None => tau[n] * sign < 0.0,
@@ -335,11 +341,16 @@ impl Tracer<'_> {
         Ok(if flip { -tau } else { tau })
     }
 
+    /// One period on `grid` with the trace's reduced model.
+    fn period(&self, grid: &PeriodGrid) -> Result<NonlinearPeriod<'a>, SimError> {
+        NonlinearPeriod::new(self.red, grid, self.red.backlash)
+    }
+
     /// P(z; Ω) − z in scaled units, and its size relative to the state.
     fn residual(&self, u: &DVector<f64>) -> Result<(DVector<f64>, f64), SimError> {
         let z = self.state(u);
         let grid = self.grid(self.rpm(u))?;
-        let p = NonlinearPeriod::new(self.red, &grid, self.red.backlash)?.map(&z)?;
+        let p = self.period(&grid)?.map(&z)?;
         let r = DVector::from_iterator(z.len(), p.iter().zip(&z).map(|(a, b)| a - b));
         let scale = DVector::from_column_slice(&z)
             .norm()
@@ -356,19 +367,16 @@ impl Tracer<'_> {
     }
 
     /// DG at `u`: DP by the tangent run, ∂P/∂Ω by a central difference of two maps.
-    fn jacobian(&self, u: &DVector<f64>) -> Result<Jacobian, SimError> {
+    fn jacobian(&self, u: &DVector<f64>) -> Result<Jacobian<'a>, SimError> {
         let z = self.state(u);
         let n = z.len();
         let rpm = self.rpm(u);
-        let grid = self.grid(rpm)?;
-        let period = NonlinearPeriod::new(self.red, &grid, self.red.backlash)?;
+        let period = self.period(&self.grid(rpm)?)?;
         let mut monodromy = DMatrix::<f64>::identity(n, n);
         let mut y = z.clone();
         period.run(&mut y, Some(&mut monodromy), |_| {})?;
         let d = 1e-6 * rpm;
-        let at = |w: f64| -> Result<Vec<f64>, SimError> {
-            NonlinearPeriod::new(self.red, &self.grid(w)?, self.red.backlash)?.map(&z)
-        };
+        let at = |w: f64| -> Result<Vec<f64>, SimError> { self.period(&self.grid(w)?)?.map(&z) };
         let (plus, minus) = (at(rpm + d)?, at(rpm - d)?);
         let mut dg = DMatrix::<f64>::zeros(n, n + 1);
         dg.view_mut((0, 0), (n, n))
@@ -380,7 +388,7 @@ impl Tracer<'_> {
         Ok(Jacobian {
             dg,
             monodromy,
-            grid,
+            period,
         })
     }
 
@@ -393,11 +401,8 @@ impl Tracer<'_> {
         jac: &Jacobian,
     ) -> Result<Option<(DVector<f64>, usize)>, SimError> {
         let n = tau.len() - 1;
-        let mut a = DMatrix::<f64>::zeros(n + 1, n + 1);
-        a.view_mut((0, 0), (n, n + 1)).copy_from(&jac.dg);
         let w = self.weigh(tau);
-        a.row_mut(n).copy_from(&w.transpose());
-        let lu = a.lu();
+        let lu = bordered(jac, &w);
         let mut u = predicted.clone();
         let mut last = f64::INFINITY;
         for it in 1..=CORRECTOR_ITERATIONS {
@@ -428,18 +433,18 @@ impl Tracer<'_> {
     fn point(&self, u: &DVector<f64>, jac: &Jacobian) -> Result<CurvePoint, SimError> {
         let rpm = self.rpm(u);
         let mu = multipliers(&jac.monodromy)?;
+        let t = jac.period.grid().period;
         let m = margin(
             self.red,
             &self.design.modes,
             &jac.monodromy,
             &mu,
-            jac.grid.period,
-            1.0 / jac.grid.period,
+            t,
+            1.0 / t,
         )?;
-        let period = NonlinearPeriod::new(self.red, &jac.grid, self.red.backlash)?;
         let z0 = self.state(u);
         let mut z = z0.clone();
-        let (state, _) = measure(&period, &mut z, rpm, m, 0, false)?;
+        let (state, _) = measure(&jac.period, &mut z, rpm, m, 0, false)?;
         Ok(CurvePoint {
             speed_rpm: rpm,
             state,

@@ -97,6 +97,10 @@ pub fn stability_chart(
             s.mesh_damping_ratio = zeta;
             let model = GearboxModel::new(&s, pair, lookup.clone())
                 .map_err(|source| SimError::Model { zeta, source })?;
+            let period: Vec<f64> = speeds_rpm
+                .iter()
+                .map(|&r| model.mesh_period(crate::units::rpm_to_rad_s(r)))
+                .collect();
             let d = PreparedDesign::new(name, model)?;
             if !d.uses_periodic(settings) {
                 return Err(SimError::NeedsPeriodic);
@@ -110,48 +114,27 @@ pub fn stability_chart(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 zetas.len(),
             );
-            Ok(row)
+            Ok((row, period))
         })
         .collect::<Result<Vec<_>, SimError>>()?;
-    let period = match zetas.first() {
-        None => Vec::new(),
-        Some(_) => {
-            let model = GearboxModel::new(spec, pair, lookup.clone()).map_err(|source| {
-                SimError::Model {
-                    zeta: spec.mesh_damping_ratio,
-                    source,
-                }
-            })?;
-            speeds_rpm
-                .iter()
-                .map(|&r| model.mesh_period(crate::units::rpm_to_rad_s(r)))
-                .collect()
-        }
+    let column = |f: &dyn Fn(&ChartPoint) -> f64| -> Vec<Vec<f64>> {
+        rows.iter()
+            .map(|(r, _)| r.iter().map(f).collect())
+            .collect()
     };
-    let mut chart = StabilityChart {
+    Ok(StabilityChart {
         name: name.to_string(),
         speeds_rpm: speeds_rpm.to_vec(),
         zetas: zetas.to_vec(),
-        max_multiplier: Vec::with_capacity(rows.len()),
-        mode: Vec::with_capacity(rows.len()),
-        mesh_period_s: period,
+        max_multiplier: column(&|p| p.multiplier),
+        mode: rows
+            .iter()
+            .map(|(r, _)| r.iter().map(|p| p.mode.clone()).collect())
+            .collect(),
+        free_fraction: column(&|p| p.free_fraction),
+        mesh_period_s: rows.first().map(|(_, t)| t.clone()).unwrap_or_default(),
         contact: spec.contact,
-        free_fraction: Vec::with_capacity(rows.len()),
-    };
-    for row in rows {
-        let mut mu = Vec::with_capacity(row.len());
-        let mut mode = Vec::with_capacity(row.len());
-        let mut free = Vec::with_capacity(row.len());
-        for p in row {
-            mu.push(p.multiplier);
-            mode.push(p.mode);
-            free.push(p.free_fraction);
-        }
-        chart.max_multiplier.push(mu);
-        chart.mode.push(mode);
-        chart.free_fraction.push(free);
-    }
-    Ok(chart)
+    })
 }
 
 /// One (speed, ζ_m) point of a chart.

@@ -346,7 +346,7 @@ pub fn sweep(
             }
         }
     }
-    let curves = if observer.cancelled() {
+    let mut curves = if observer.cancelled() {
         Vec::new()
     } else {
         turning_curves(designs, speeds, settings, &followed)
@@ -365,11 +365,11 @@ pub fn sweep(
                         .unwrap_or_default()
                 };
                 let (up, down) = (take(Branch::Up), take(Branch::Down));
-                let curves = curves
-                    .iter()
-                    .filter(|(k, _)| *k == i)
-                    .map(|(_, c)| c.clone())
-                    .collect();
+                let (mine, rest): (Vec<_>, Vec<_>) = std::mem::take(&mut curves)
+                    .into_iter()
+                    .partition(|(k, _)| *k == i);
+                curves = rest;
+                let curves = mine.into_iter().map(|(_, c)| c).collect();
                 DesignSweep {
                     name: d.name.clone(),
                     points: up.iter().map(|p| p.state.clone()).collect(),
@@ -405,8 +405,9 @@ fn turning_curves(
     } else {
         100.0
     };
-    // (design, start index, upward, window).
-    let starts = |b: Branch| -> Vec<(usize, usize, bool, (f64, f64))> {
+    // (design, start index, upward, window, the start orbit).
+    type Job<'a> = (usize, usize, bool, (f64, f64), &'a [f64]);
+    let starts = |b: Branch| -> Vec<Job<'_>> {
         let mut out = Vec::new();
         for ((d, _), points) in followed.iter().filter(|((_, x), _)| *x == b) {
             for (i, _) in points.iter().enumerate().filter(|(_, p)| p.jumped) {
@@ -419,35 +420,29 @@ fn turning_curves(
                 };
                 let prev = &points[from];
                 if prev.is_stable() && !prev.z0.is_empty() {
-                    out.push((*d, from, upward, window));
+                    out.push((*d, from, upward, window, prev.z0.as_slice()));
                 }
             }
         }
         out
     };
-    let run =
-        |jobs: Vec<(usize, usize, bool, (f64, f64))>| -> Vec<(usize, super::arclength::Curve)> {
-            jobs.par_iter()
-                .filter_map(|&(d, from, upward, window)| {
-                    let z0 = &followed
-                        .iter()
-                        .find(|((k, b), _)| *k == d && (*b == Branch::Up) == upward)?
-                        .1[from]
-                        .z0;
-                    trace(
-                        &designs[d],
-                        settings,
-                        speeds[from],
-                        z0,
-                        upward,
-                        window,
-                        step,
-                    )
-                    .ok()
-                    .map(|c| (d, c))
-                })
-                .collect()
-        };
+    let run = |jobs: Vec<Job<'_>>| -> Vec<(usize, super::arclength::Curve)> {
+        jobs.par_iter()
+            .filter_map(|&(d, from, upward, window, z0)| {
+                trace(
+                    &designs[d],
+                    settings,
+                    speeds[from],
+                    z0,
+                    upward,
+                    window,
+                    step,
+                )
+                .ok()
+                .map(|c| (d, c))
+            })
+            .collect()
+    };
     let mut curves = run(starts(Branch::Up));
     let found = |d: usize, lo: f64, hi: f64, curves: &[(usize, super::arclength::Curve)]| {
         curves.iter().any(|(k, c)| {
@@ -459,7 +454,7 @@ fn turning_curves(
     };
     let down: Vec<_> = starts(Branch::Down)
         .into_iter()
-        .filter(|&(d, from, _, _)| !found(d, speeds[from - 1], speeds[from], &curves))
+        .filter(|&(d, from, _, _, _)| !found(d, speeds[from - 1], speeds[from], &curves))
         .collect();
     curves.extend(run(down));
     curves
