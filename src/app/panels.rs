@@ -788,29 +788,61 @@ pub fn sweep_ui(
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
     }
     let coexisting = sweep.coexisting();
+    // No legend over the small plot: the colours are the table's (Standard red, HCR blue).
     ui.small(if sweep.down.iter().any(|d| !d.is_empty()) {
-        "grey: critical speeds · crosses: no stable orbit · diamonds: hysteresis · arrows: jumps"
+        "colours as in the table, pale: run-down · grey: critical speeds · crosses: no stable \
+         orbit · diamonds: hysteresis · arrows: jumps"
     } else {
-        "grey: critical speeds · crosses: unstable (Floquet) · circles: teeth separate"
+        "colours as in the table · grey: critical speeds · crosses: unstable (Floquet) · \
+         circles: teeth separate"
     });
+    // A logarithmic DMF axis, as in the command line's plots: the nonlinear mesh's large
+    // orbits (MN near the Standard's main resonance) would flatten every other curve on a
+    // linear one. The plot's y values are log₁₀(N); the axis and the hover read in N.
+    let log = |v: f64| (v > 0.0 && v.is_finite()).then(|| v.log10());
+    let curve = |pts: &[(f64, Option<f64>)]| -> Vec<[f64; 2]> {
+        pts.iter()
+            .filter_map(|(s, v)| Some([*s, log((*v)?)?]))
+            .collect()
+    };
+    // Markers sit on the bottom of the data.
+    let floor = sweep
+        .points
+        .iter()
+        .chain(&sweep.down)
+        .flatten()
+        .filter_map(|(_, v)| log((*v)?))
+        .fold(f64::INFINITY, f64::min);
+    let floor = if floor.is_finite() { floor - 0.1 } else { 0.0 };
     let shown = plot("sweep")
         .height(height)
-        .legend(Legend::default().position(egui_plot::Corner::LeftTop))
         .x_axis_label("pinion speed (rpm)")
-        .y_axis_label("DMF RMS (N)")
+        .y_axis_label("DMF RMS (N, log scale)")
+        .y_grid_spacer(egui_plot::log_grid_spacer(10))
+        .y_axis_formatter(|mark, _| {
+            // Decades only, in N with thousands separated.
+            if (mark.value - mark.value.round()).abs() > 1e-6 {
+                return String::new();
+            }
+            thousands(10f64.powf(mark.value.round()))
+        })
+        .label_formatter(|hover| {
+            let p = match hover {
+                egui_plot::HoverPosition::NearDataPoint { position, .. } => position,
+                egui_plot::HoverPosition::Elsewhere { position } => position,
+            };
+            Some(format!("{:.0} rpm\n{} N", p.x, thousands(10f64.powf(p.y))))
+        })
         .show(ui, |plot| {
             for (i, (d, pts)) in compare.designs.iter().zip(&sweep.points).enumerate() {
-                let pts: Vec<[f64; 2]> =
-                    pts.iter().filter_map(|(s, v)| v.map(|v| [*s, v])).collect();
                 plot.line(
-                    Line::new(d.name.clone(), PlotPoints::from(pts))
+                    Line::new(d.name.clone(), PlotPoints::from(curve(pts)))
                         .color(design_color(i))
                         .width(2.0),
                 );
             }
             for (i, (d, pts)) in compare.designs.iter().zip(&sweep.down).enumerate() {
-                let pts: Vec<[f64; 2]> =
-                    pts.iter().filter_map(|(s, v)| v.map(|v| [*s, v])).collect();
+                let pts = curve(pts);
                 if !pts.is_empty() {
                     plot.line(
                         Line::new(format!("{} (run-down)", d.name), PlotPoints::from(pts))
@@ -821,8 +853,11 @@ pub fn sweep_ui(
             }
             // Unnamed items stay out of the legend; the caption above explains them.
             for i in 0..compare.designs.len() {
-                let (from, to): (Vec<[f64; 2]>, Vec<[f64; 2]>) =
-                    sweep.jump_arrows(i).into_iter().unzip();
+                let (from, to): (Vec<[f64; 2]>, Vec<[f64; 2]>) = sweep
+                    .jump_arrows(i)
+                    .into_iter()
+                    .filter_map(|(a, b)| Some(([a[0], log(a[1])?], [b[0], log(b[1])?])))
+                    .unzip();
                 if !from.is_empty() {
                     plot.arrows(
                         egui_plot::Arrows::new("", from, to)
@@ -832,7 +867,7 @@ pub fn sweep_ui(
                 }
             }
             for (i, list) in coexisting.iter().enumerate() {
-                let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, 0.0]).collect();
+                let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, floor]).collect();
                 if !pts.is_empty() {
                     plot.points(
                         egui_plot::Points::new("", pts)
@@ -852,7 +887,7 @@ pub fn sweep_ui(
                     (unstable, egui_plot::MarkerShape::Cross),
                     (separated, egui_plot::MarkerShape::Circle),
                 ] {
-                    let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, 0.0]).collect();
+                    let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, floor]).collect();
                     if !pts.is_empty() {
                         plot.points(
                             egui_plot::Points::new("", pts)
@@ -866,4 +901,39 @@ pub fn sweep_ui(
         });
     outline(ui, &shown.response);
     out
+}
+
+/// `v` rounded to a whole number with commas between thousands ("3,000,000"); below 10
+/// with up to two decimals.
+fn thousands(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".into();
+    }
+    if v.abs() < 10.0 {
+        return format!("{v:.2}");
+    }
+    let digits = format!("{:.0}", v.abs());
+    let mut out = String::with_capacity(digits.len() + digits.len() / 3);
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    if v < 0.0 {
+        format!("-{out}")
+    } else {
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn thousands_are_separated() {
+        assert_eq!(super::thousands(3_000_000.0), "3,000,000");
+        assert_eq!(super::thousands(999.6), "1,000");
+        assert_eq!(super::thousands(100.0), "100");
+        assert_eq!(super::thousands(2.5), "2.50");
+    }
 }
