@@ -818,13 +818,16 @@ pub fn sweep_ui(
         .height(height)
         .x_axis_label("pinion speed (rpm)")
         .y_axis_label("DMF RMS (N, log scale)")
-        .y_grid_spacer(egui_plot::log_grid_spacer(10))
+        .y_grid_spacer(log_marks)
         .y_axis_formatter(|mark, _| {
-            // Decades only, in N with thousands separated.
-            if (mark.value - mark.value.round()).abs() > 1e-6 {
-                return String::new();
+            // 1, 2 and 5 times a power of ten, in N with thousands separated.
+            let v = 10f64.powf(mark.value);
+            let lead = v / 10f64.powf(mark.value.floor());
+            if [1.0, 2.0, 5.0].iter().any(|k| (lead - k).abs() < 1e-6 * k) {
+                thousands(v)
+            } else {
+                String::new()
             }
-            thousands(10f64.powf(mark.value.round()))
         })
         .label_formatter(|hover| {
             let p = match hover {
@@ -900,6 +903,30 @@ pub fn sweep_ui(
             }
         });
     outline(ui, &shown.response);
+    out
+}
+
+/// Grid marks of a log₁₀ axis: every k × 10ⁿ (k = 1…9), the decades strongest, 2 and 5 × 10ⁿ
+/// next (their labels), the rest faint.
+fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+    let (lo, hi) = input.bounds;
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo > 30.0 {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for n in (lo.floor() as i32)..=(hi.ceil() as i32) {
+        for k in 1..=9 {
+            let value = f64::from(n) + f64::from(k).log10();
+            if (lo..=hi).contains(&value) {
+                let step_size = match k {
+                    1 => 1.0,
+                    2 | 5 => 0.3,
+                    _ => 0.1,
+                };
+                out.push(egui_plot::GridMark { value, step_size });
+            }
+        }
+    }
     out
 }
 
