@@ -9,6 +9,7 @@ mod sim {
     mod nonlinear;
     mod periodic;
     mod properties;
+    mod relief_dynamics;
     mod ste;
     mod stiffness;
     mod tvms;

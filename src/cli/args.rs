@@ -317,6 +317,23 @@ pub struct StudyArgs {
     /// contact across the backlash, or `linear`, the paper's model (the teeth never separate).
     #[arg(long, value_enum)]
     pub contact: Option<ContactArg>,
+    /// Tip relief of every pair (overrides the file): `file`, the study file's [pair.relief]
+    /// (default); `none`, the unmodified involutes; `optimal`, each pair's own relief that
+    /// minimises its loaded STE P-P at the study's input torque (as `ste --optimise` finds
+    /// it). The dynamics use it with the nonlinear mesh (--contact nonlinear).
+    #[arg(long, value_enum)]
+    pub relief: Option<ReliefArg>,
+}
+
+/// Where the tip relief comes from on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReliefArg {
+    /// The study file's [pair.relief].
+    File,
+    /// No relief.
+    None,
+    /// Each pair's relief of least STE P-P at the input torque.
+    Optimal,
 }
 
 /// Mesh contact laws on the command line.
@@ -429,6 +446,22 @@ impl StudyArgs {
                 MethodArg::Periodic => SteadyMethod::Periodic,
                 MethodArg::Newmark => SteadyMethod::Newmark,
             };
+        }
+        match self.relief {
+            None | Some(ReliefArg::File) => {}
+            Some(ReliefArg::None) => {
+                for d in &mut study.designs {
+                    d.relief = crate::sim::relief::Relief::NONE;
+                }
+            }
+            Some(ReliefArg::Optimal) => {
+                let torque = study.gearbox_config.input_torque_nm;
+                for i in 0..study.designs.len() {
+                    let d = &study.designs[i];
+                    let relief = crate::study::designs::optimal_relief(&study, d, torque)?;
+                    study.designs[i].relief = relief;
+                }
+            }
         }
         Ok(study)
     }

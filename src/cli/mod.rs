@@ -143,7 +143,7 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
     let speed = check_option("--speed", fields::SPEED, args.speed)?;
     let study = args.study.load()?;
     let selected = study.select(std::slice::from_ref(&args.pair))?;
-    note_relief_not_in_dynamics(&selected);
+    note_relief_in_dynamics(&study, &selected);
     let designs = prepare_all(&study, &selected)?;
     let d = &designs[0];
     let settings = &study.run_settings;
@@ -274,7 +274,7 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     let study = args.study.load()?;
     let speeds = speed_range(&study, &args.range)?;
     let selected = study.select(&args.range.pair)?;
-    note_relief_not_in_dynamics(&selected);
+    note_relief_in_dynamics(&study, &selected);
     let designs = prepare_all(&study, &selected)?;
     let total = speeds.len() * designs.len();
     let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
@@ -380,7 +380,7 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         })
         .collect();
     let designs = study.select(&args.range.pair)?;
-    note_relief_not_in_dynamics(&designs);
+    note_relief_in_dynamics(&study, &designs);
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
     let started = std::time::Instant::now();
@@ -391,7 +391,11 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
             &p.name,
             &study.gearbox,
             &p.pair,
-            &t.lookup(),
+            &if p.relief.is_none() {
+                t.lookup()
+            } else {
+                t.lookup_with_relief(&p.relief)
+            },
             &speeds,
             &zetas,
             &study.run_settings,
@@ -433,13 +437,32 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Says, once per design, that its tip relief is not in the dynamics (only `ste` uses it).
-fn note_relief_not_in_dynamics(designs: &[&crate::study::Design]) {
+/// Says, once per design with tip relief, whether the dynamics of this run carry it: the
+/// per-pair mesh law sits on the nonlinear mesh of the periodic solver (docs/nonlinear.md).
+fn note_relief_in_dynamics(study: &Study, designs: &[&crate::study::Design]) {
+    use crate::sim::gearbox::{ContactLaw, SteadyMethod};
     for d in designs.iter().filter(|d| !d.relief.is_none()) {
-        note!(
-            "note: pair \"{}\": its tip relief is used by `ste` only; the dynamics run the unmodified involutes (docs/ste.md)",
-            d.name
+        let r = &d.relief;
+        let what = format!(
+            "pinion {:.2} µm over {:.3} mm, gear {:.2} µm over {:.3} mm, {}",
+            r.pinion.amount * 1e6,
+            r.pinion.length * 1e3,
+            r.gear.amount * 1e6,
+            r.gear.length * 1e3,
+            r.shape.name()
         );
+        let how = match (study.gearbox.contact, study.run_settings.method) {
+            (ContactLaw::Linear, _) => {
+                "not in these dynamics: the linear mesh runs the unmodified involutes (tip relief enters with --contact nonlinear)"
+            }
+            (ContactLaw::Nonlinear, SteadyMethod::Newmark) => {
+                "not in these dynamics: the Newmark path runs the unmodified involutes (the periodic method carries the relief)"
+            }
+            (ContactLaw::Nonlinear, SteadyMethod::Periodic) => {
+                "in the dynamics: each pair is loaded only where its gap is closed"
+            }
+        };
+        note!("note: pair \"{}\": tip relief ({what}) {how}", d.name);
     }
 }
 

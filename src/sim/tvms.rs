@@ -15,6 +15,7 @@
 
 use super::geometry::{GearPair, GeometryWarning};
 use super::quadrature::GaussLegendre;
+use super::relief::Relief;
 use super::stiffness::{PairCompliance, PairModel, StiffnessOptions};
 
 /// Max, min and mean of a stiffness curve, N/m.
@@ -322,12 +323,28 @@ impl Tvms {
                     sigma_end: r.sigma_end,
                     inv_step: (r.total.len() - 1) as f64 / (r.sigma_end - r.sigma_start),
                     values: r.total.clone(),
+                    pairs: r.pair_stiffness.clone(),
                 })
                 .collect(),
             base_pitch: self.base_pitch,
             pinion_base_radius: self.pinion_base_radius,
             mean: self.total_stats.mean,
+            relief: None,
         }
+    }
+
+    /// The lookup with tip relief `relief` for the per-pair mesh law of the dynamics: the
+    /// nonlinear mesh then loads each pair only where its gap is closed (docs/nonlinear.md).
+    /// The totals, and so every linear result, are those of [`Tvms::lookup`]. The caller checks
+    /// the relief against the path ([`Relief::check`]).
+    pub fn lookup_with_relief(&self, relief: &Relief) -> MeshStiffnessLookup {
+        let mut l = self.lookup();
+        l.relief = Some(MeshRelief {
+            relief: *relief,
+            path_start: self.path_start,
+            path_end: self.path_end,
+        });
+        l
     }
 }
 
@@ -388,6 +405,32 @@ struct LookupRegion {
     sigma_end: f64,
     inv_step: f64,
     values: Vec<f64>,
+    /// Each pair's stiffness at the samples (pair-major, as [`CycleRegion::pair_stiffness`]);
+    /// empty for a synthetic lookup.
+    pairs: Vec<Vec<f64>>,
+}
+
+impl LookupRegion {
+    /// The sample interval and fraction of cycle position `sigma` (clamped into the region).
+    #[inline]
+    fn locate(&self, sigma: f64) -> (usize, f64) {
+        let n = self.values.len() - 1;
+        let t = ((sigma - self.sigma_start) * self.inv_step).clamp(0.0, n as f64);
+        let i = (t as usize).min(n - 1);
+        (i, t - i as f64)
+    }
+}
+
+/// The tip relief a lookup carries for the per-pair mesh law of the dynamics: the relief and
+/// the path of contact its gaps are measured on (docs/ste.md, docs/nonlinear.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshRelief {
+    /// The relief of both tips.
+    pub relief: Relief,
+    /// Start of contact s_A, m from T₁.
+    pub path_start: f64,
+    /// End of contact s_E, m from T₁.
+    pub path_end: f64,
 }
 
 /// k(θ) as a periodic function of the pinion angle: O(1) per call, no allocation, exact jump
@@ -398,6 +441,7 @@ pub struct MeshStiffnessLookup {
     base_pitch: f64,
     pinion_base_radius: f64,
     mean: f64,
+    relief: Option<MeshRelief>,
 }
 
 impl MeshStiffnessLookup {
@@ -409,10 +453,12 @@ impl MeshStiffnessLookup {
                 sigma_end: base_pitch,
                 inv_step: 1.0 / base_pitch,
                 values: vec![k, k],
+                pairs: Vec::new(),
             }],
             base_pitch,
             pinion_base_radius,
             mean: k,
+            relief: None,
         }
     }
 
@@ -432,12 +478,14 @@ impl MeshStiffnessLookup {
             sigma_end: b,
             inv_step: 1.0 / (b - a),
             values: vec![k, k],
+            pairs: Vec::new(),
         };
         Self {
             regions: vec![region(0.0, split, k_high), region(split, base_pitch, k_low)],
             base_pitch,
             pinion_base_radius,
             mean: (k_high * split + k_low * (base_pitch - split)) / base_pitch,
+            relief: None,
         }
     }
 
@@ -459,10 +507,7 @@ impl MeshStiffnessLookup {
             Some(r) if sigma >= r.sigma_start - tol => r,
             _ => &self.regions[0],
         };
-        let n = r.values.len() - 1;
-        let t = ((sigma - r.sigma_start) * r.inv_step).clamp(0.0, n as f64);
-        let i = (t as usize).min(n - 1);
-        let f = t - i as f64;
+        let (i, f) = r.locate(sigma);
         r.values[i] + (r.values[i + 1] - r.values[i]) * f
     }
 
@@ -480,11 +525,49 @@ impl MeshStiffnessLookup {
     #[inline]
     pub fn at_in_region(&self, region: usize, sigma: f64) -> f64 {
         let r = &self.regions[region.min(self.regions.len() - 1)];
-        let n = r.values.len() - 1;
-        let t = ((sigma - r.sigma_start) * r.inv_step).clamp(0.0, n as f64);
-        let i = (t as usize).min(n - 1);
-        let f = t - i as f64;
+        let (i, f) = r.locate(sigma);
         r.values[i] + (r.values[i + 1] - r.values[i]) * f
+    }
+
+    /// The tip relief the per-pair mesh law uses, if any.
+    pub fn relief(&self) -> Option<&MeshRelief> {
+        self.relief.as_ref()
+    }
+
+    /// Each pair's stiffness (N/m) and relief gap (m) at cycle position `sigma` inside region
+    /// `region`, into `k` and `e` (pair j at s_A + σ + j p_b, the pair that entered last
+    /// first); returns the number of pairs (at most the slices' length). Without per-pair data
+    /// (a synthetic lookup) one pair with the total stiffness; without relief every gap is 0.
+    pub fn pairs_in_region(
+        &self,
+        region: usize,
+        sigma: f64,
+        k: &mut [f64],
+        e: &mut [f64],
+    ) -> usize {
+        let r = &self.regions[region.min(self.regions.len() - 1)];
+        let (i, f) = r.locate(sigma);
+        if r.pairs.is_empty() {
+            if let (Some(k0), Some(e0)) = (k.first_mut(), e.first_mut()) {
+                *k0 = r.values[i] + (r.values[i + 1] - r.values[i]) * f;
+                *e0 = 0.0;
+                return 1;
+            }
+            return 0;
+        }
+        let n = r.pairs.len().min(k.len()).min(e.len());
+        for j in 0..n {
+            let v = &r.pairs[j];
+            k[j] = v[i] + (v[i + 1] - v[i]) * f;
+            e[j] = match &self.relief {
+                Some(m) => {
+                    let s = (m.path_start + sigma + j as f64 * self.base_pitch).min(m.path_end);
+                    m.relief.gap(s, m.path_start, m.path_end)
+                }
+                None => 0.0,
+            };
+        }
+        n
     }
 
     /// One base pitch p_b, m (the cycle in σ).

@@ -24,6 +24,14 @@ pub enum DesignError {
         /// Why.
         source: ModelError,
     },
+    /// Its loaded contact (the relief search).
+    #[error("pair \"{design}\": {source}")]
+    Ste {
+        /// The design.
+        design: String,
+        /// Why.
+        source: crate::sim::ste::SteError,
+    },
     /// Its modes or static state.
     #[error("pair \"{design}\": {source}")]
     Sim {
@@ -64,10 +72,40 @@ pub fn tvms(study: &Study, design: &Design) -> Result<Tvms, DesignError> {
     })
 }
 
+/// The tip relief of `design` that minimises its loaded STE P-P at pinion torque `torque`
+/// (N·m) within the default bounds of the search (docs/ste.md): the relief a designer gives
+/// each pair before comparing their dynamics.
+pub fn optimal_relief(
+    study: &Study,
+    design: &Design,
+    torque: f64,
+) -> Result<crate::sim::relief::Relief, DesignError> {
+    use crate::sim::harris::{default_bounds, optimise_relief, Objective};
+    use crate::sim::ste::LoadedContact;
+    let t = tvms(study, design)?;
+    let ste = |source| DesignError::Ste {
+        design: design.name.clone(),
+        source,
+    };
+    let plain = LoadedContact::compute(&design.pair, &t, &crate::sim::relief::Relief::NONE, torque)
+        .map_err(ste)?;
+    let bounds = default_bounds(&design.pair, plain.ste.mean);
+    let o =
+        optimise_relief(&design.pair, &t, torque, &bounds, Objective::PeakToPeak).map_err(ste)?;
+    Ok(o.relief)
+}
+
 /// `design` in the study's gearbox, with its modes and static state.
 pub fn prepare(study: &Study, design: &Design) -> Result<PreparedDesign, DesignError> {
     let t = tvms(study, design)?;
-    let model = GearboxModel::new(&study.gearbox, &design.pair, t.lookup()).map_err(|source| {
+    // With tip relief the lookup carries it: the nonlinear mesh loads each pair only where its
+    // gap is closed (the linear mesh and every total stay those of the unmodified pair).
+    let lookup = if design.relief.is_none() {
+        t.lookup()
+    } else {
+        t.lookup_with_relief(&design.relief)
+    };
+    let model = GearboxModel::new(&study.gearbox, &design.pair, lookup).map_err(|source| {
         DesignError::Model {
             design: design.name.clone(),
             source,

@@ -44,7 +44,7 @@ fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, usize) {
     let (mut t, mut s1, mut s2, mut last, mut first) = (0.0, 0.0, 0.0, 0.0, true);
     period
         .run(&mut z, None, |pt| {
-            let f = period.values(pt.contact, pt.z, pt.fy, pt.k).force;
+            let f = period.values(pt).force;
             if !first && !pt.starts {
                 t += pt.dt;
                 s1 += 0.5 * pt.dt * (last + f);

@@ -58,6 +58,7 @@ use super::response::{
     check_speed, ContactSummary, History, RunSettings, Sample, SteadyState, Window,
 };
 use crate::sim::floquet::{dot, multipliers, FloquetError, Stepper};
+use crate::sim::ste::MAX_PAIRS;
 
 /// Which flanks are in contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -72,17 +73,64 @@ pub enum Contact {
     Back,
 }
 
+/// The law of the mesh in force from a point on: a level that the state climbs or descends
+/// one threshold of x at a time. −1: back flanks; 0: free flight; m ≥ 1: drive flanks with the
+/// m pairs of smallest relief gap carrying load (without relief, 1: every pair, K = k(θ)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Law(i8);
+
+impl Law {
+    /// Back-side contact.
+    pub const BACK: Law = Law(-1);
+    /// Free flight.
+    pub const FREE: Law = Law(0);
+    /// Drive-side contact of every pair (without relief), or of the one pair of smallest gap.
+    pub const DRIVE: Law = Law(1);
+
+    /// The flanks in contact.
+    pub fn contact(self) -> Contact {
+        match self.0 {
+            i8::MIN..=-1 => Contact::Back,
+            0 => Contact::Free,
+            _ => Contact::Drive,
+        }
+    }
+
+    /// Pairs carrying load on the drive flanks (0 off them).
+    pub fn pairs(self) -> usize {
+        usize::try_from(self.0).unwrap_or(0)
+    }
+
+    fn up(self) -> Law {
+        Law(self.0.saturating_add(1))
+    }
+
+    fn down(self) -> Law {
+        Law(self.0.saturating_sub(1))
+    }
+}
+
 /// What one period did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct PeriodEvents {
     /// Contact lost or regained (threshold crossings).
     pub events: usize,
+    /// With tip relief: a pair taking up or giving off load while the flanks stay in contact
+    /// (the gap of one pair closing or opening).
+    pub pair_events: usize,
     /// Time in free flight, s.
     pub free_time: f64,
     /// Time in back-side contact, s.
     pub back_time: f64,
     /// Back-side impacts (free flight → back contact).
     pub back_impacts: usize,
+}
+
+impl PeriodEvents {
+    /// Every event of the period (contact and pair events).
+    pub fn all(&self) -> usize {
+        self.events + self.pair_events
+    }
 }
 
 /// A point of a period, handed to the visitor of [`NonlinearPeriod::run`].
@@ -95,14 +143,19 @@ pub struct Point<'a> {
     pub dt: f64,
     /// True where the next step starts here (piece start, the side after an event).
     pub starts: bool,
-    /// The law from here on.
+    /// The flanks in contact from here on.
     pub contact: Contact,
+    /// The law from here on.
+    pub law: Law,
     /// Block state.
     pub z: &'a [f64],
     /// fᵀy.
     pub fy: f64,
-    /// Mesh stiffness here, N/m.
+    /// Mesh stiffness of the pairs carrying load here (k(θ) without relief), N/m.
     pub k: f64,
+    /// The force offset P of the law (F = k δ + P + c_m δ̇): −Σ k_j e_j of the loaded pairs
+    /// with relief, k b on the back flanks, 0 otherwise, N.
+    pub preload: f64,
 }
 
 /// The mesh's values at a point: deflection, force and the coefficient σ of ê.
@@ -121,7 +174,29 @@ pub struct MeshValues {
 struct Tangent<'m> {
     m: &'m mut DMatrix<f64>,
     readouts: Vec<f64>,
-    law: Option<Contact>,
+    /// Whether the read-outs are free flight's (Some(true)) or contact's (Some(false)).
+    free: Option<bool>,
+}
+
+/// The pairs a relieved mesh has at one point: stiffness and gap, sorted by gap.
+#[derive(Debug, Clone, Copy)]
+struct Pairs {
+    k: [f64; MAX_PAIRS],
+    e: [f64; MAX_PAIRS],
+    n: usize,
+}
+
+impl Pairs {
+    /// The x at which the (m + 1)-th pair (by gap) takes up load, with m pairs loaded:
+    /// δ = e₍ₘ₊₁₎ there, and x = δ + ρ (F_el(δ) − k̄ δ) (infinite where there is none).
+    fn threshold(&self, m: usize, rho: f64, kbar: f64) -> f64 {
+        if m >= self.n {
+            return f64::INFINITY;
+        }
+        let em = self.e[m];
+        let f_el: f64 = (0..m).map(|j| self.k[j] * (em - self.e[j])).sum();
+        em + rho * (f_el - kbar * em)
+    }
 }
 
 /// One period of the nonlinear mesh of a reduced model on one grid.
@@ -130,6 +205,8 @@ pub struct NonlinearPeriod<'r> {
     red: &'r ReducedModel,
     grid: PeriodGrid,
     backlash: f64,
+    /// Whether the lookup carries tip relief: the per-pair law (docs/nonlinear.md).
+    relieved: bool,
     contact: Vec<Stepper<'r>>,
     free: Vec<Stepper<'r>>,
     k: Vec<Vec<f64>>,
@@ -147,7 +224,9 @@ const EVENT_ITERATIONS: usize = 60;
 const EVENTS_PER_STEP: usize = 4;
 
 impl<'r> NonlinearPeriod<'r> {
-    /// The period of `red` on `grid` with total normal backlash `backlash` (m).
+    /// The period of `red` on `grid` with total normal backlash `backlash` (m). Where the
+    /// model's stiffness lookup carries tip relief ([`crate::sim::tvms::Tvms::lookup_with_relief`]),
+    /// the drive flanks follow the per-pair law.
     pub fn new(red: &'r ReducedModel, grid: &PeriodGrid, backlash: f64) -> Result<Self, SimError> {
         if !(backlash.is_finite() && backlash >= 0.0) {
             return Err(SimError::OutOfRange {
@@ -183,6 +262,7 @@ impl<'r> NonlinearPeriod<'r> {
             red,
             grid: grid.clone(),
             backlash,
+            relieved: red.lookup().relief().is_some(),
             contact,
             free,
             k,
@@ -205,81 +285,198 @@ impl<'r> NonlinearPeriod<'r> {
         self.red
     }
 
-    /// The law at x = fᵀy + d.
+    /// The law without relief at x = fᵀy + d.
     #[inline]
-    pub fn law(&self, x: f64) -> Contact {
+    fn plain_law(&self, x: f64) -> Law {
         // Without backlash the back flanks touch where the drive flanks let go, with the same
         // stiffness and damping: F = k δ + c δ̇ on both sides, the linear mesh.
         if x > 0.0 || self.backlash == 0.0 {
-            Contact::Drive
+            Law::DRIVE
         } else if x < self.x_back {
-            Contact::Back
+            Law::BACK
         } else {
-            Contact::Free
+            Law::FREE
         }
     }
 
-    /// The law of block state `z`.
-    pub fn law_of(&self, z: &[f64]) -> Contact {
-        self.law(self.red.modal_deflection(z) + self.red.basis().d())
+    /// The pairs at fractional node `s` of piece `p`, sorted by gap.
+    fn pairs(&self, p: usize, s: f64) -> Pairs {
+        let piece = &self.grid.pieces[p];
+        let (a, b) = piece.sigma;
+        let sigma = a + (b - a) * s / piece.steps as f64;
+        let mut out = Pairs {
+            k: [0.0; MAX_PAIRS],
+            e: [0.0; MAX_PAIRS],
+            n: 0,
+        };
+        out.n = self
+            .red
+            .lookup()
+            .pairs_in_region(piece.region, sigma, &mut out.k, &mut out.e);
+        for i in 1..out.n {
+            let mut j = i;
+            while j > 0 && out.e[j - 1] > out.e[j] {
+                out.e.swap(j - 1, j);
+                out.k.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        out
     }
 
-    /// The mesh's values at block state `z` (fᵀy = `fy`) under `law` at stiffness `k`.
+    /// The law at x = fᵀy + d at fractional node `s` of piece `p`.
     #[inline]
-    pub fn values(&self, law: Contact, z: &[f64], fy: f64, k: f64) -> MeshValues {
+    fn law_at(&self, x: f64, p: usize, s: f64) -> Law {
+        if !self.relieved {
+            return self.plain_law(x);
+        }
+        if x < self.x_back {
+            return Law::BACK;
+        }
+        let pairs = self.pairs(p, s);
+        let (rho, kbar) = (self.red.residual_compliance, self.red.mean_stiffness);
+        let mut level = 0;
+        while level < pairs.n && x > pairs.threshold(level, rho, kbar) {
+            level += 1;
+        }
+        Law(i8::try_from(level).unwrap_or(i8::MAX))
+    }
+
+    /// The x at which the law steps from `lower` to the level above it, at fractional node
+    /// `s` of piece `p`.
+    #[inline]
+    fn threshold_at(&self, lower: Law, p: usize, s: f64) -> f64 {
+        if lower < Law::FREE {
+            return self.x_back;
+        }
+        if !self.relieved {
+            return 0.0;
+        }
+        let pairs = self.pairs(p, s);
+        pairs.threshold(
+            lower.pairs(),
+            self.red.residual_compliance,
+            self.red.mean_stiffness,
+        )
+    }
+
+    /// The rate of [`Self::threshold_at`] in time, 1/s × m (0 without relief or for the back
+    /// flanks' constant threshold).
+    fn threshold_rate(&self, lower: Law, p: usize, s: f64) -> f64 {
+        if !self.relieved || lower < Law::FREE {
+            return 0.0;
+        }
+        let piece = &self.grid.pieces[p];
+        let h = 1e-4;
+        let (s0, s1) = ((s - h).max(0.0), (s + h).min(piece.steps as f64));
+        if s1 <= s0 {
+            return 0.0;
+        }
+        (self.threshold_at(lower, p, s1) - self.threshold_at(lower, p, s0)) / ((s1 - s0) * piece.dt)
+    }
+
+    /// The flanks in contact of block state `z` at the start of the period.
+    pub fn law_of(&self, z: &[f64]) -> Contact {
+        self.law_at(self.red.modal_deflection(z) + self.red.basis().d(), 0, 0.0)
+            .contact()
+    }
+
+    /// The stiffness and force offset (K, P) of `law` without relief at stiffness `k`.
+    #[inline]
+    fn plain_mesh(&self, law: Law, k: f64) -> (f64, f64) {
+        match law.contact() {
+            Contact::Back => (k, k * self.backlash),
+            _ => (k, 0.0),
+        }
+    }
+
+    /// The stiffness and force offset (K, P) of `law` at fractional node `s` of piece `p`.
+    fn mesh_at(&self, law: Law, p: usize, s: f64) -> (f64, f64) {
+        if !self.relieved {
+            let k = self.grid.stiffness_at(self.red.lookup(), p, s);
+            return self.plain_mesh(law, k);
+        }
+        let pairs = self.pairs(p, s);
+        let total: f64 = pairs.k[..pairs.n].iter().sum();
+        match law.contact() {
+            Contact::Drive => {
+                let m = law.pairs().min(pairs.n);
+                let k: f64 = pairs.k[..m].iter().sum();
+                let offset: f64 = (0..m).map(|j| pairs.k[j] * pairs.e[j]).sum();
+                (k, -offset)
+            }
+            Contact::Back => (total, total * self.backlash),
+            Contact::Free => (total, 0.0),
+        }
+    }
+
+    /// (K, P) at node `i` of piece `p` under `law`.
+    #[inline]
+    fn mesh_at_node(&self, law: Law, p: usize, i: usize) -> (f64, f64) {
+        if self.relieved {
+            self.mesh_at(law, p, i as f64)
+        } else {
+            self.plain_mesh(law, self.k[p][i])
+        }
+    }
+
+    /// The mesh's values at a point of a period.
+    #[inline]
+    pub fn values(&self, pt: &Point<'_>) -> MeshValues {
+        self.values_of(pt.law, pt.z, pt.fy, (pt.k, pt.preload))
+    }
+
+    /// The mesh's values at block state `z` (fᵀy = `fy`) under `law` with stiffness and force
+    /// offset `(k, offset)`.
+    #[inline]
+    fn values_of(&self, law: Law, z: &[f64], fy: f64, (k, offset): (f64, f64)) -> MeshValues {
         let red = self.red;
         let x = fy + red.basis().d();
-        let kt = k - red.mean_stiffness;
-        let den = 1.0 + kt * red.residual_compliance;
         let vel = || red.mesh_damping * dot(red.velocity_row(), z);
-        match law {
-            Contact::Drive => {
-                let delta = x / den;
-                MeshValues {
-                    delta,
-                    force: k * delta + vel(),
-                    sigma: red.kappa_of(k) * x,
-                }
-            }
-            Contact::Back => {
-                let delta = (x - red.residual_compliance * k * self.backlash) / den;
-                MeshValues {
-                    delta,
-                    force: k * (delta + self.backlash) + vel(),
-                    sigma: red.kappa_of(k) * x + k * self.backlash / den,
-                }
-            }
+        match law.contact() {
             Contact::Free => MeshValues {
                 delta: x / (1.0 - red.mean_stiffness * red.residual_compliance),
                 force: 0.0,
                 sigma: self.kappa_free * x - vel(),
             },
+            contact => {
+                let kt = k - red.mean_stiffness;
+                let den = 1.0 + kt * red.residual_compliance;
+                let delta = (x - red.residual_compliance * offset) / den;
+                let elastic = if contact == Contact::Back {
+                    k * (delta + self.backlash)
+                } else {
+                    k * delta + offset
+                };
+                MeshValues {
+                    delta,
+                    force: elastic + vel(),
+                    sigma: red.kappa_of(k) * x + offset / den,
+                }
+            }
         }
     }
 
-    /// κ and g of `law` at stiffness `k` (σ = κ r(z) + g, r the law's read-out), forced.
+    /// κ and g of `law` with stiffness and force offset `(k, offset)` (σ = κ r(z) + g, r the
+    /// law's read-out), forced.
     #[inline]
-    fn coefficients(&self, law: Contact, k: f64) -> (f64, f64) {
+    fn coefficients(&self, law: Law, (k, offset): (f64, f64)) -> (f64, f64) {
         let red = self.red;
         let d = red.basis().d();
-        match law {
-            Contact::Drive => {
-                let kappa = red.kappa_of(k);
-                (kappa, kappa * d)
-            }
-            Contact::Back => {
+        match law.contact() {
+            Contact::Free => (1.0, self.kappa_free * d),
+            _ => {
                 let kappa = red.kappa_of(k);
                 let den = 1.0 + (k - red.mean_stiffness) * red.residual_compliance;
-                (kappa, kappa * d + k * self.backlash / den)
+                (kappa, kappa * d + offset / den)
             }
-            Contact::Free => (1.0, self.kappa_free * d),
         }
     }
 
     /// The read-out of `law` at `z`.
     #[inline]
-    fn readout(&self, law: Contact, z: &[f64], fy: f64) -> f64 {
-        match law {
+    fn readout(&self, law: Law, z: &[f64], fy: f64) -> f64 {
+        match law.contact() {
             Contact::Free => dot(&self.f_free, z),
             _ => fy,
         }
@@ -294,32 +491,37 @@ impl<'r> NonlinearPeriod<'r> {
         p: usize,
         i: usize,
         (a, b): (f64, f64),
-        law: Contact,
+        law: Law,
     ) -> Result<(Cow<'_, Stepper<'r>>, [f64; 2], [f64; 2]), FloquetError> {
         let full = a == 0.0 && b == 1.0;
-        let (k0, k1) = if full {
-            (self.k[p][i], self.k[p][i + 1])
-        } else {
-            let lookup = self.red.lookup();
+        let (m0, m1) = if full {
             (
-                self.grid.stiffness_at(lookup, p, i as f64 + a),
-                self.grid.stiffness_at(lookup, p, i as f64 + b),
+                self.mesh_at_node(law, p, i),
+                self.mesh_at_node(law, p, i + 1),
+            )
+        } else {
+            (
+                self.mesh_at(law, p, i as f64 + a),
+                self.mesh_at(law, p, i as f64 + b),
             )
         };
+        let free = law.contact() == Contact::Free;
         let stepper = if full {
-            Cow::Borrowed(match law {
-                Contact::Free => &self.free[p],
-                _ => &self.contact[p],
+            Cow::Borrowed(if free {
+                &self.free[p]
+            } else {
+                &self.contact[p]
             })
         } else {
             let dt = (b - a) * self.grid.pieces[p].dt;
-            Cow::Owned(match law {
-                Contact::Free => Stepper::with_output(self.red.basis(), dt, &self.f_free)?,
-                _ => Stepper::new(self.red.basis(), dt)?,
+            Cow::Owned(if free {
+                Stepper::with_output(self.red.basis(), dt, &self.f_free)?
+            } else {
+                Stepper::new(self.red.basis(), dt)?
             })
         };
-        let (kap0, g0) = self.coefficients(law, k0);
-        let (kap1, g1) = self.coefficients(law, k1);
+        let (kap0, g0) = self.coefficients(law, m0);
+        let (kap1, g1) = self.coefficients(law, m1);
         Ok((stepper, [kap0, kap1], [g0, g1]))
     }
 
@@ -331,7 +533,7 @@ impl<'r> NonlinearPeriod<'r> {
         p: usize,
         i: usize,
         span: (f64, f64),
-        law: Contact,
+        law: Law,
         z: &mut [f64],
         fy: f64,
         tangent: Option<&mut Tangent<'_>>,
@@ -342,7 +544,7 @@ impl<'r> NonlinearPeriod<'r> {
         if let Some(t) = tangent {
             self.step_tangent(&stepper, kappa, law, t)?;
         }
-        Ok(match law {
+        Ok(match law.contact() {
             Contact::Free => self.red.modal_deflection(z),
             _ => r1,
         })
@@ -353,19 +555,21 @@ impl<'r> NonlinearPeriod<'r> {
         &self,
         stepper: &Stepper<'_>,
         kappa: [f64; 2],
-        law: Contact,
+        law: Law,
         t: &mut Tangent<'_>,
     ) -> Result<(), FloquetError> {
         let n = t.m.nrows();
-        let out = match law {
-            Contact::Free => &self.f_free[..],
-            _ => self.red.basis().f(),
+        let free = law.contact() == Contact::Free;
+        let out = if free {
+            &self.f_free[..]
+        } else {
+            self.red.basis().f()
         };
-        if t.law != Some(law) {
+        if t.free != Some(free) {
             for (r, col) in t.readouts.iter_mut().zip(t.m.as_slice().chunks_exact(n)) {
                 *r = dot(out, col);
             }
-            t.law = Some(law);
+            t.free = Some(free);
         }
         for (r, col) in t
             .readouts
@@ -377,23 +581,26 @@ impl<'r> NonlinearPeriod<'r> {
         Ok(())
     }
 
-    /// The saltation matrix of an event at `z` (fᵀy = `fy`, stiffness `k`) from `from` to
-    /// `to`, applied to `tangent`.
+    /// The saltation matrix of an event at `z` (fᵀy = `fy`) from `from` (stiffness and
+    /// offset `before`) to `to` (`after`) on a threshold moving at `moving` (m/s), applied to
+    /// `tangent`: S = I + ê Δσ f̂ᵀ / (ẋ⁻ − Ẋ).
+    #[allow(clippy::too_many_arguments)]
     fn saltation(
         &self,
-        from: Contact,
-        to: Contact,
+        (from, before): (Law, (f64, f64)),
+        (to, after): (Law, (f64, f64)),
         z: &[f64],
         fy: f64,
-        k: f64,
+        moving: f64,
         tangent: &mut Tangent<'_>,
     ) {
-        tangent.law = None;
+        tangent.free = None;
         let tangent = &mut *tangent.m;
-        let before = self.values(from, z, fy, k).sigma;
-        let after = self.values(to, z, fy, k).sigma;
-        let rate = dot(&self.bt_f, z) + self.fe * before + self.fb;
-        let scale = (dot(&self.bt_f, z).abs() + self.fb.abs()).max(f64::MIN_POSITIVE);
+        let before = self.values_of(from, z, fy, before).sigma;
+        let after = self.values_of(to, z, fy, after).sigma;
+        let rate = dot(&self.bt_f, z) + self.fe * before + self.fb - moving;
+        let scale =
+            (dot(&self.bt_f, z).abs() + self.fb.abs() + moving.abs()).max(f64::MIN_POSITIVE);
         if rate.abs() <= 1e-12 * scale {
             // Grazing: the event's time does not depend smoothly on the state.
             return;
@@ -410,18 +617,26 @@ impl<'r> NonlinearPeriod<'r> {
         }
     }
 
-    /// The threshold of x a state leaving `law` towards `x_end` crosses, and the law beyond it.
-    fn threshold(&self, law: Contact, x_end: f64) -> (f64, Contact) {
-        match law {
-            Contact::Drive => (0.0, Contact::Free),
-            Contact::Back => (self.x_back, Contact::Free),
-            Contact::Free => {
-                if x_end > 0.0 {
-                    (0.0, Contact::Drive)
-                } else {
-                    (self.x_back, Contact::Back)
-                }
-            }
+    /// The point of `z` at fractional node `s` of piece `p` under `law`.
+    #[allow(clippy::too_many_arguments)]
+    fn point<'z>(
+        &self,
+        (t, dt, starts): (f64, f64, bool),
+        law: Law,
+        z: &'z [f64],
+        fy: f64,
+        (k, preload): (f64, f64),
+    ) -> Point<'z> {
+        Point {
+            t,
+            dt,
+            starts,
+            contact: law.contact(),
+            law,
+            z,
+            fy,
+            k,
+            preload,
         }
     }
 
@@ -437,49 +652,66 @@ impl<'r> NonlinearPeriod<'r> {
         let mut tangent = tangent.map(|m| Tangent {
             readouts: vec![0.0; m.ncols()],
             m,
-            law: None,
+            free: None,
         });
         let d = self.red.basis().d();
         let mut fy = self.red.modal_deflection(z);
-        let mut law = self.law(fy + d);
+        let mut law = self.law_at(fy + d, 0, 0.0);
         let mut ev = PeriodEvents::default();
         let mut trial = vec![0.0; z.len()];
         for (p, piece) in self.grid.pieces.iter().enumerate() {
-            visit(&Point {
-                t: piece.start,
-                dt: 0.0,
-                starts: true,
-                contact: law,
+            if self.relieved {
+                // The pairs change at a piece's start (one enters or leaves contact): the
+                // law is that of the state with the new pairs.
+                law = self.law_at(fy + d, p, 0.0);
+            }
+            visit(&self.point(
+                (piece.start, 0.0, true),
+                law,
                 z,
                 fy,
-                k: self.k[p][0],
-            });
+                self.mesh_at_node(law, p, 0),
+            ));
             for i in 0..piece.steps {
                 let mut a = 0.0;
                 let mut events_here = 0;
+                let at = |frac: f64| i as f64 + frac;
                 loop {
                     trial.copy_from_slice(z);
                     let fy_end = self.substep(p, i, (a, 1.0), law, &mut trial, fy, None)?;
                     let mut x_end = fy_end + d;
                     let mut end = 1.0;
-                    if self.law(x_end) == law && events_here < EVENTS_PER_STEP {
+                    let mut beyond = self.law_at(x_end, p, at(1.0));
+                    if beyond == law && events_here < EVENTS_PER_STEP {
                         // Both ends under one law: a dip across a threshold and back inside
                         // the step shows in the cubic through x and ẋ at the two ends.
-                        if let Some(tau) = self.dip(law, z, fy, &trial, fy_end, a, piece.dt) {
+                        if let Some(tau) =
+                            self.dip(p, i, law, (z, fy), (&trial, fy_end), a, piece.dt)
+                        {
                             let mut probe = z.to_vec();
                             let fy_m = self.substep(p, i, (a, tau), law, &mut probe, fy, None)?;
-                            if self.law(fy_m + d) != law {
+                            let there = self.law_at(fy_m + d, p, at(tau));
+                            if there != law {
                                 x_end = fy_m + d;
                                 end = tau;
+                                beyond = there;
                             }
                         }
                     }
-                    let (c, next) = self.threshold(law, x_end);
+                    // The threshold between the law and the next level towards where it
+                    // ended, and that level.
+                    let (lower, next) = if beyond > law {
+                        (law, law.up())
+                    } else {
+                        (law.down(), law.down())
+                    };
+                    let c0 = self.threshold_at(lower, p, at(a));
+                    let c1 = self.threshold_at(lower, p, at(end));
                     // A usable bracket: x on the law's side at the start, beyond the threshold
                     // at the end. Without one (a bounce back right after an event, or the
                     // events per step used up) the rest of the step is taken whole.
-                    let bracket = (fy + d - c) * (x_end - c) < 0.0;
-                    if self.law(x_end) == law || events_here == EVENTS_PER_STEP || !bracket {
+                    let bracket = (fy + d - c0) * (x_end - c1) < 0.0;
+                    if beyond == law || events_here == EVENTS_PER_STEP || !bracket {
                         // No event in the rest of the step: the trial is the step (the
                         // tangent follows it).
                         z.copy_from_slice(&trial);
@@ -488,23 +720,23 @@ impl<'r> NonlinearPeriod<'r> {
                             let (stepper, kappa, _) = self.prepare(p, i, (a, 1.0), law)?;
                             self.step_tangent(&stepper, kappa, law, t)?;
                         }
-                        let after = self.law(fy + d);
+                        let after = self.law_at(fy + d, p, at(1.0));
                         self.account(law, (1.0 - a) * piece.dt, &mut ev);
                         let t = piece.start + (i + 1) as f64 * piece.dt;
-                        visit(&Point {
-                            t,
-                            dt: (1.0 - a) * piece.dt,
-                            starts: false,
-                            contact: law,
+                        visit(&self.point(
+                            (t, (1.0 - a) * piece.dt, false),
+                            law,
                             z,
                             fy,
-                            k: self.k[p][i + 1],
-                        });
+                            self.mesh_at_node(law, p, i + 1),
+                        ));
                         // The law of where it ended (a step taken whole across a threshold).
                         law = after;
                         break;
                     }
-                    let tau = self.locate(p, i, (a, end), law, z, fy, c, x_end)?;
+                    let tau = self.locate(p, i, (a, end), law, z, fy, lower, x_end)?;
+                    // Pairs of equal gap share a threshold: the crossing passes all of them.
+                    let next = self.beyond(lower, next, p, at(tau));
                     if tau <= a + 1e-9 {
                         // The crossing is at the start (a bounce): switch without a sub-step.
                         law = next;
@@ -513,35 +745,27 @@ impl<'r> NonlinearPeriod<'r> {
                     }
                     fy = self.substep(p, i, (a, tau), law, z, fy, tangent.as_mut())?;
                     self.account(law, (tau - a) * piece.dt, &mut ev);
-                    let k = self.grid.stiffness_at(self.red.lookup(), p, i as f64 + tau);
-                    let t = piece.start + (i as f64 + tau) * piece.dt;
-                    visit(&Point {
-                        t,
-                        dt: (tau - a) * piece.dt,
-                        starts: false,
-                        contact: law,
-                        z,
-                        fy,
-                        k,
-                    });
+                    let (m_before, m_after) = (
+                        self.mesh_at(law, p, at(tau)),
+                        self.mesh_at(next, p, at(tau)),
+                    );
+                    let t = piece.start + at(tau) * piece.dt;
+                    visit(&self.point((t, (tau - a) * piece.dt, false), law, z, fy, m_before));
                     if let Some(tg) = tangent.as_mut() {
-                        self.saltation(law, next, z, fy, k, tg);
+                        let moving = self.threshold_rate(lower, p, at(tau));
+                        self.saltation((law, m_before), (next, m_after), z, fy, moving, tg);
                     }
-                    if next == Contact::Back {
+                    if next.contact() == Contact::Back {
                         ev.back_impacts += 1;
                     }
-                    ev.events += 1;
+                    if law.contact() == Contact::Drive && next.contact() == Contact::Drive {
+                        ev.pair_events += 1;
+                    } else {
+                        ev.events += 1;
+                    }
                     events_here += 1;
                     law = next;
-                    visit(&Point {
-                        t,
-                        dt: 0.0,
-                        starts: true,
-                        contact: law,
-                        z,
-                        fy,
-                        k,
-                    });
+                    visit(&self.point((t, 0.0, true), law, z, fy, m_after));
                     a = tau;
                 }
             }
@@ -555,32 +779,56 @@ impl<'r> NonlinearPeriod<'r> {
         Ok(ev)
     }
 
-    fn account(&self, law: Contact, dt: f64, ev: &mut PeriodEvents) {
-        match law {
+    /// The law just past the threshold above `lower` crossed into `next` at fractional node
+    /// `s` of piece `p`: where further thresholds lie at the same x (pairs of equal gap; every
+    /// pair without relief), the level beyond all of them.
+    fn beyond(&self, lower: Law, next: Law, p: usize, s: f64) -> Law {
+        if !self.relieved || lower < Law::FREE {
+            return next;
+        }
+        let c = self.threshold_at(lower, p, s);
+        let same = |x: f64| (x - c).abs() <= 1e-12 * c.abs() + 1e-18;
+        let mut next = next;
+        if next > lower {
+            while same(self.threshold_at(next, p, s)) {
+                next = next.up();
+            }
+        } else {
+            while next > Law::FREE && same(self.threshold_at(next.down(), p, s)) {
+                next = next.down();
+            }
+        }
+        next
+    }
+
+    fn account(&self, law: Law, dt: f64, ev: &mut PeriodEvents) {
+        match law.contact() {
             Contact::Free => ev.free_time += dt,
             Contact::Back => ev.back_time += dt,
             Contact::Drive => {}
         }
     }
 
-    /// The fraction τ ∈ (a, 1) of step `i` of piece `p` where x = `c`, starting from `z`
-    /// (fᵀy = `fy`) under `law`; x ends at `x_end` at τ = 1.
+    /// The fraction τ ∈ (a, 1) of step `i` of piece `p` where x meets the threshold above
+    /// `lower`, starting from `z` (fᵀy = `fy`) under `law`; x ends at `x_end` at τ = `end`.
     #[allow(clippy::too_many_arguments)]
     fn locate(
         &self,
         p: usize,
         i: usize,
         (a, end): (f64, f64),
-        law: Contact,
+        law: Law,
         z: &[f64],
         fy: f64,
-        c: f64,
+        lower: Law,
         x_end: f64,
     ) -> Result<f64, SimError> {
         let d = self.red.basis().d();
+        let c = |tau: f64| self.threshold_at(lower, p, i as f64 + tau);
+        let (c_a, c_end) = (c(a), c(end));
         let (mut lo, mut hi) = (a, end);
-        let (mut f_lo, mut f_hi) = (fy + d - c, x_end - c);
-        let scale = (fy + d).abs() + x_end.abs() + c.abs();
+        let (mut f_lo, mut f_hi) = (fy + d - c_a, x_end - c_end);
+        let scale = (fy + d).abs() + x_end.abs() + c_a.abs();
         let mut trial = vec![0.0; z.len()];
         let mut side = 0i8;
         for _ in 0..EVENT_ITERATIONS {
@@ -593,7 +841,8 @@ impl<'r> NonlinearPeriod<'r> {
                 return Ok(tau);
             }
             trial.copy_from_slice(z);
-            let f = self.substep(p, i, (a, tau.max(a + 1e-15)), law, &mut trial, fy, None)? + d - c;
+            let tau = tau.max(a + 1e-15);
+            let f = self.substep(p, i, (a, tau), law, &mut trial, fy, None)? + d - c(tau);
             if f.abs() <= 1e-14 * scale {
                 return Ok(tau);
             }
@@ -616,42 +865,50 @@ impl<'r> NonlinearPeriod<'r> {
         Ok(0.5 * (lo + hi))
     }
 
-    /// ẋ at block state `z` under `law` (fᵀy = `fy`, stiffness `k`).
-    fn rate(&self, law: Contact, z: &[f64], fy: f64, k: f64) -> f64 {
-        let sigma = self.values(law, z, fy, k).sigma;
+    /// ẋ at block state `z` under `law` (fᵀy = `fy`, stiffness and offset `mesh`).
+    fn rate(&self, law: Law, z: &[f64], fy: f64, mesh: (f64, f64)) -> f64 {
+        let sigma = self.values_of(law, z, fy, mesh).sigma;
         dot(&self.bt_f, z) + self.fe * sigma + self.fb
     }
 
-    /// Where a sub-step from fraction `a` to 1 (start `z0`, end `z1`, of step size `dt`) that
-    /// ends under its starting `law` may have crossed one of the law's thresholds and come
-    /// back: the fraction of the extreme of the cubic Hermite interpolant of x (its values and
-    /// rates at both ends) when that extreme lies beyond the threshold. The caller checks the
-    /// state there.
+    /// Where a sub-step of step `i` of piece `p` from fraction `a` to 1 (start `z0`, end `z1`,
+    /// of step size `dt`) that ends under its starting `law` may have crossed one of the law's
+    /// thresholds and come back: the fraction of the extreme of the cubic Hermite interpolant
+    /// of x (its values and rates at both ends) when that extreme lies beyond the threshold.
+    /// The caller checks the state there.
     #[allow(clippy::too_many_arguments)]
     fn dip(
         &self,
-        law: Contact,
-        z0: &[f64],
-        fy0: f64,
-        z1: &[f64],
-        fy1: f64,
+        p: usize,
+        i: usize,
+        law: Law,
+        (z0, fy0): (&[f64], f64),
+        (z1, fy1): (&[f64], f64),
         a: f64,
         dt: f64,
     ) -> Option<f64> {
         let d = self.red.basis().d();
         let (x0, x1) = (fy0 + d, fy1 + d);
-        let k = self
-            .k
-            .first()
-            .and_then(|k| k.first())
-            .copied()
-            .unwrap_or(0.0);
-        // The stiffness's change inside one step hardly moves ẋ; the mean one serves.
-        let k = if k > 0.0 { k } else { self.red.mean_stiffness };
+        let (m0, m1) = if self.relieved {
+            (
+                self.mesh_at(law, p, i as f64 + a),
+                self.mesh_at(law, p, i as f64 + 1.0),
+            )
+        } else {
+            let k = self
+                .k
+                .first()
+                .and_then(|k| k.first())
+                .copied()
+                .unwrap_or(0.0);
+            // The stiffness's change inside one step hardly moves ẋ; the mean one serves.
+            let k = if k > 0.0 { k } else { self.red.mean_stiffness };
+            (self.plain_mesh(law, k), self.plain_mesh(law, k))
+        };
         let h = (1.0 - a) * dt;
         let (v0, v1) = (
-            self.rate(law, z0, fy0, k) * h,
-            self.rate(law, z1, fy1, k) * h,
+            self.rate(law, z0, fy0, m0) * h,
+            self.rate(law, z1, fy1, m1) * h,
         );
         // Hermite cubic x(s), s ∈ [0, 1]: x' = 0 at the roots of a quadratic.
         let qa = 6.0 * x0 + 3.0 * v0 - 6.0 * x1 + 3.0 * v1;
@@ -674,7 +931,7 @@ impl<'r> NonlinearPeriod<'r> {
         roots
             .into_iter()
             .filter(|s| *s > 0.0 && *s < 1.0)
-            .find(|&s| self.law(cubic(s)) != law)
+            .find(|&s| self.law_at(cubic(s), p, i as f64 + a + s * (1.0 - a)) != law)
             .map(|s| a + s * (1.0 - a))
     }
 
@@ -763,8 +1020,8 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
         if res <= NEWTON_TOLERANCE {
             let reuse = jac.take().filter(|j| {
                 let near = (&j.z - &z).norm() <= 1e-8 * z.norm().max(f64::MIN_POSITIVE);
-                near || (j.events.events == 0
-                    && events.events == 0
+                near || (j.events.all() == 0
+                    && events.all() == 0
                     && period.law_of(j.z.as_slice()) == period.law_of(z.as_slice()))
             });
             let monodromy = match reuse {
@@ -789,7 +1046,7 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
         }
         let stale = match &jac {
             None => true,
-            Some(j) => j.events.events != events.events || res > 0.1 * last,
+            Some(j) => j.events.all() != events.all() || res > 0.1 * last,
         };
         if stale {
             let (t, ev) = tangent_at(&z)?;
@@ -943,7 +1200,7 @@ pub(crate) fn measure(
     let mut a = vec![0.0; red.channels()];
     let mut bad = None;
     let events = period.run(z, None, |pt| {
-        let v = period.values(pt.contact, pt.z, pt.fy, pt.k);
+        let v = period.values(pt);
         red.accelerations_sigma(pt.z, v.sigma, &mut a);
         if !(v.force.is_finite() && a.iter().all(|x| x.is_finite())) {
             bad.get_or_insert(pt.t);
@@ -971,6 +1228,7 @@ pub(crate) fn measure(
         back_fraction: events.back_time / grid.period,
         back_impacts: events.back_impacts,
         events: events.events,
+        pair_events: events.pair_events,
         newton_iterations,
     };
     Ok((orbit_state(speed_rpm, grid, &w, margin, Some(contact)), h))
@@ -1060,7 +1318,7 @@ pub fn long_run(
             if !measure {
                 return;
             }
-            let f = p.values(pt.contact, pt.z, pt.fy, pt.k).force;
+            let f = p.values(pt).force;
             fmin = fmin.min(f);
             fmax = fmax.max(f);
             if !pt.starts {

@@ -528,6 +528,9 @@ pub struct ContactSummary {
     pub back_impacts: usize,
     /// Contact losses and regains per mesh period.
     pub events: usize,
+    /// With tip relief: pairs taking up or giving off load per mesh period (the flanks
+    /// staying in contact).
+    pub pair_events: usize,
     /// Newton iterations the orbit took.
     pub newton_iterations: usize,
 }
@@ -626,6 +629,7 @@ pub fn steady_state(
                     back_fraction: w.contact.back_time / time,
                     back_impacts: w.contact.back_impacts / block.max(1),
                     events: w.contact.events / block.max(1),
+                    pair_events: 0,
                     newton_iterations: 0,
                 }
             }),

@@ -1,0 +1,266 @@
+//! Tip relief in the dynamics: the per-pair mesh law on the nonlinear mesh of the reduced
+//! model. Without relief it is the plain law; at low speed its deflection is the loaded static
+//! transmission error of the quasi-static load sharing (an independent computation); its pair
+//! events converge at second order; its Jacobian matches finite differences.
+
+use hcr_explorer::sim::gearbox::nonlinear::{nonlinear_steady_state, orbit, NonlinearPeriod};
+use hcr_explorer::sim::gearbox::periodic::default_grid;
+use hcr_explorer::sim::gearbox::{
+    GearboxModel, GearboxSpec, PreparedDesign, ReducedModel, RunSettings,
+};
+use hcr_explorer::sim::harris::long_relief_length;
+use hcr_explorer::sim::relief::{Relief, ReliefShape};
+use hcr_explorer::sim::ste::LoadedContact;
+use hcr_explorer::sim::stiffness::StiffnessOptions;
+use hcr_explorer::sim::tvms::Tvms;
+use nalgebra::DMatrix;
+
+use super::common::paper_pairs;
+
+/// Design `i` of the paper in the reference gearbox with tip relief `relief` carried by its
+/// lookup, and its mesh stiffness.
+fn relieved(i: usize, relief: &Relief) -> (PreparedDesign, Tvms) {
+    let pair = paper_pairs()[i].clone();
+    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+    let model = GearboxModel::new(
+        &GearboxSpec::reference(),
+        &pair,
+        t.lookup_with_relief(relief),
+    )
+    .unwrap();
+    (
+        PreparedDesign::new(["Standard", "HCR"][i], model).unwrap(),
+        t,
+    )
+}
+
+/// A long linear relief of `amount` (m) on both tips of design `i`: the zone where one pair
+/// more is in contact.
+fn long_relief(i: usize, amount: f64) -> Relief {
+    let pair = &paper_pairs()[i];
+    Relief::symmetric(amount, long_relief_length(pair), ReliefShape::Linear)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
+}
+
+fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, usize, usize) {
+    let o = orbit(period, start).unwrap();
+    let mut z = o.z0.clone();
+    let (mut t, mut s1, mut s2, mut last, mut first) = (0.0, 0.0, 0.0, 0.0, true);
+    period
+        .run(&mut z, None, |pt| {
+            let f = period.values(pt).force;
+            if !first && !pt.starts {
+                t += pt.dt;
+                s1 += 0.5 * pt.dt * (last + f);
+                s2 += 0.5 * pt.dt * (last * last + f * f);
+            }
+            first = false;
+            last = f;
+        })
+        .unwrap();
+    let mean = s1 / t;
+    (
+        (s2 / t - mean * mean).sqrt(),
+        o.events.events,
+        o.events.pair_events,
+    )
+}
+
+fn setup(
+    d: &PreparedDesign,
+    rpm: f64,
+) -> (
+    std::sync::Arc<ReducedModel>,
+    hcr_explorer::sim::gearbox::PeriodGrid,
+    Vec<f64>,
+) {
+    let s = RunSettings::default();
+    let red = d.reduced(&s, rpm).unwrap();
+    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+    (red, grid, start)
+}
+
+#[test]
+fn without_relief_the_per_pair_law_is_the_plain_one() {
+    // The per-pair law with every gap 0 loads every pair at once: K = Σ k_j = k(θ). Where the
+    // teeth separate (4,000 rpm) and where they do not (3,000 and 12,000 rpm), both designs.
+    let s = RunSettings::default();
+    for (i, rpm) in [(0, 4000.0), (0, 3000.0), (1, 4000.0), (1, 12000.0)] {
+        let plain = super::dynamics::design(i);
+        let (per_pair, _) = relieved(i, &Relief::NONE);
+        let rp = plain.reduced(&s, rpm).unwrap();
+        let rq = per_pair.reduced(&s, rpm).unwrap();
+        let a = nonlinear_steady_state(&rp, &plain.modes, rpm, &s, None, false).unwrap();
+        let b = nonlinear_steady_state(&rq, &per_pair.modes, rpm, &s, None, false).unwrap();
+        let (ca, cb) = (a.state.contact.unwrap(), b.state.contact.unwrap());
+        assert_eq!(ca.events, cb.events, "{rpm} rpm contact events");
+        assert_eq!(cb.pair_events, 0, "{rpm} rpm: no gap to close");
+        assert!(
+            rel(b.state.dmf.rms, a.state.dmf.rms) < 1e-9,
+            "{rpm} rpm DMF RMS"
+        );
+        assert!(
+            rel(b.state.dmf.pp, a.state.dmf.pp) < 1e-9,
+            "{rpm} rpm DMF P-P"
+        );
+        let (ma, mb) = (
+            a.state.floquet.unwrap().max_multiplier,
+            b.state.floquet.unwrap().max_multiplier,
+        );
+        assert!((ma - mb).abs() < 1e-9, "{rpm} rpm multiplier {ma} vs {mb}");
+    }
+}
+
+#[test]
+fn at_low_speed_the_dynamic_deflection_is_the_loaded_static_transmission_error() {
+    // At 10 rpm the mesh frequency (6 Hz for the Standard pair) is far below every mode
+    // coupled to the mesh, so the dynamic δ(t) is quasi-static: the loaded STE of the
+    // quasi-static load sharing at the same cycle position (an independent computation: an
+    // exact solve of Σ k_j max(δ − e_j, 0) = T₁ / r_b1 per position, no dynamics). What is
+    // left is the mesh damping force c_m δ̇ (first order in the speed) and inertia (second
+    // order): three times the speed, at least twice the difference. Both reliefs are deeper
+    // than the deflection, so no pair takes up load the instant it enters contact: a relief
+    // shallower than that leaves a jump of the force at the path's ends, which rings the
+    // lightly damped modes at any speed (the unmodified pair does the same).
+    let s = RunSettings::default();
+    let torque = GearboxSpec::reference().input_torque;
+    let parabolic = |i: usize| {
+        let mut r = long_relief(i, 14e-6);
+        r.shape = ReliefShape::Parabolic;
+        r.gear.amount = 12e-6;
+        r
+    };
+    for i in [0, 1] {
+        for relief in [long_relief(i, 10e-6), parabolic(i)] {
+            let (d, t) = relieved(i, &relief);
+            let ste = LoadedContact::compute(&paper_pairs()[i], &t, &relief, torque).unwrap();
+            // The static solve at cycle position σ: each pair's stiffness there (the same
+            // single-pair curve) and its gap, from the left or the right of a jump.
+            let force = torque / t.pinion_base_radius;
+            let side = |sigma: f64, right: bool| {
+                let sigma = if right {
+                    sigma
+                } else {
+                    sigma - 1e-12 * t.base_pitch
+                };
+                let theta = sigma.max(0.0) / t.pinion_base_radius;
+                let k = t.pairs_stiffness_at(theta);
+                let at = t.cycle_position(theta);
+                let e: Vec<f64> = (0..k.len())
+                    .map(|j| {
+                        let s = (t.path_start + at + j as f64 * t.base_pitch).min(t.path_end);
+                        relief.gap(s, t.path_start, t.path_end)
+                    })
+                    .collect();
+                let mut f = vec![0.0; k.len()];
+                hcr_explorer::sim::ste::share_load(&k, &e, force, &mut f).0
+            };
+            let worst_at = |rpm: f64| {
+                let red = d.reduced(&s, rpm).unwrap();
+                let nl = nonlinear_steady_state(&red, &d.modes, rpm, &s, None, true).unwrap();
+                let c = nl.state.contact.unwrap();
+                assert!(c.pair_events >= 1, "pairs take up or give off load");
+                assert_eq!(c.events, 0, "the flanks stay in contact");
+                let h = nl.history.unwrap();
+                let period = t.cycle_angle() / hcr_explorer::units::rpm_to_rad_s(rpm);
+                h.t.iter()
+                    .zip(&h.delta)
+                    .map(|(tt, delta)| {
+                        let sigma = t.base_pitch * (tt / period).min(1.0);
+                        (delta - side(sigma, false))
+                            .abs()
+                            .min((delta - side(sigma, true)).abs())
+                    })
+                    .fold(0.0_f64, f64::max)
+            };
+            let (w30, w10) = (worst_at(30.0), worst_at(10.0));
+            let pp = ste.ste.peak_to_peak;
+            assert!(pp > 0.2e-6, "a relief that shapes the STE");
+            assert!(
+                w10 < 0.01 * pp,
+                "design {i}: {w10:e} m against P-P {pp:e} m"
+            );
+            assert!(
+                w10 < 0.5 * w30,
+                "design {i}: {w10:e} m at 10 rpm, {w30:e} at 30"
+            );
+        }
+    }
+}
+
+#[test]
+fn pair_events_converge_at_second_order() {
+    // With tip relief each pair takes up its load where its gap closes, inside a step: located
+    // there, the orbit's DMF RMS converges at second order on grids 2, 4, 8, 16 times finer
+    // (the differences fall by 4.0–4.6 per halving; at 9,000 rpm the Standard pair's entering
+    // pair takes up load in contact and gives it off only when it leaves at s_E, a node).
+    for (i, rpm) in [(0, 2500.0), (0, 9000.0), (1, 7000.0), (1, 9000.0)] {
+        let (d, _) = relieved(i, &long_relief(i, 10e-6));
+        let (red, grid, start) = setup(&d, rpm);
+        let x: Vec<(f64, usize, usize)> = [2, 4, 8, 16]
+            .iter()
+            .map(|&r| {
+                let p = NonlinearPeriod::new(&red, &grid.refined(r), red.backlash).unwrap();
+                orbit_rms(&p, &start)
+            })
+            .collect();
+        assert!(
+            x.iter().all(|&(_, _, e)| e >= 1),
+            "{rpm} rpm: pair events {x:?}"
+        );
+        let d1 = (x[1].0 - x[2].0).abs();
+        let d2 = (x[2].0 - x[3].0).abs();
+        let ratio = d1 / d2;
+        assert!(
+            (3.0..6.0).contains(&ratio),
+            "design {i} {rpm} rpm: ratio {ratio:.2} ({x:?})"
+        );
+    }
+}
+
+#[test]
+fn the_jacobian_with_relief_matches_finite_differences() {
+    // Pair events (a kink of the force: no saltation) at 4,000 rpm; at 7,700 rpm (the
+    // Standard pair's resonance) with a 20 µm relief also contact loss, free flight and a
+    // back-side impact in each period, with the pairs' gaps moving the drive flanks'
+    // threshold (the saltation divides by ẋ − Ẋ).
+    for (amount, rpm, contact_events) in [(10e-6, 4000.0, 0), (20e-6, 7700.0, 4)] {
+        let (d, _) = relieved(0, &long_relief(0, amount));
+        let (red, grid, start) = setup(&d, rpm);
+        let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
+        let o = orbit(&p, &start).unwrap();
+        assert!(o.events.pair_events >= 1, "{rpm} rpm: {:?}", o.events);
+        assert_eq!(o.events.events, contact_events, "{rpm} rpm: {:?}", o.events);
+        let n = o.z0.len();
+        let scale = o.z0.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let h = 1e-7 * scale;
+        let mut fd = DMatrix::zeros(n, n);
+        for j in 0..n {
+            let mut a = o.z0.clone();
+            let mut b = o.z0.clone();
+            a[j] += h;
+            b[j] -= h;
+            let (ya, yb) = (p.map(&a).unwrap(), p.map(&b).unwrap());
+            for k in 0..n {
+                fd[(k, j)] = (ya[k] - yb[k]) / (2.0 * h);
+            }
+        }
+        // The saltation matrix is the continuous one; the discrete map differs by O(Δt)
+        // (measured: 3e-4 and 5e-4).
+        let diff = (&fd - &o.monodromy).norm() / fd.norm();
+        assert!(diff < 1e-2, "{rpm} rpm: relative difference {diff:.2e}");
+        let top = |m: &DMatrix<f64>| {
+            let mut v: Vec<f64> = m.complex_eigenvalues().iter().map(|c| c.norm()).collect();
+            v.sort_by(|a, b| b.total_cmp(a));
+            v[0]
+        };
+        assert!(
+            (top(&fd) - top(&o.monodromy)).abs() < 1e-6,
+            "{rpm} rpm: largest multiplier"
+        );
+    }
+}
