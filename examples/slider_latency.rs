@@ -28,6 +28,7 @@ fn main() -> anyhow::Result<()> {
         samples_per_cycle: study.mesh_stiffness.samples_per_cycle,
         settings: study.run_settings,
         speed_rpm: 3000.0,
+        relief: p.relief,
     };
     let h = RunnerHandle::spawn(Box::new(|| {}))?;
     let mut times = Vec::new();

@@ -1105,3 +1105,52 @@ fn closed_pipes_neither_panic_nor_lose_the_files() {
     drop(child.stderr.take());
     assert_eq!(child.wait().unwrap().code(), Some(0));
 }
+
+#[test]
+fn relief_enters_the_dynamics_with_the_nonlinear_mesh() {
+    let run = |extra: &[&str]| {
+        let out = bin()
+            .args([
+                "run", "--pair", "Standard", "--speed", "3000", "--format", "json",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        (v, String::from_utf8(out.stderr).unwrap())
+    };
+    let nl = ["--contact", "nonlinear"];
+    let (plain, _) = run(&nl);
+    let (opt, note) = run(&[&nl[..], &["--relief", "optimal"]].concat());
+    assert_mentions(&note, &["\"Standard\"", "tip relief", "in the dynamics"]);
+    // The optimal relief cuts the loaded STE P-P about tenfold (docs/ste.md: 4.35 → 0.42 µm at
+    // 200 N·m); the excitation of the mesh falls with it, so does the DMF.
+    let rms = |v: &serde_json::Value| v["dmf"]["rms"].as_f64().unwrap();
+    assert!(
+        rms(&opt) < 0.3 * rms(&plain),
+        "DMF RMS {} with the relief, {} without",
+        rms(&opt),
+        rms(&plain)
+    );
+    // Each period a pair takes up load where its gap closes and another gives it off: the
+    // events of the per-pair law, while the flanks stay in contact.
+    assert!(opt["contact"]["pair_events"].as_u64().unwrap() >= 2);
+    assert_eq!(opt["contact"]["events"].as_u64(), Some(0));
+    assert_eq!(plain["contact"]["pair_events"].as_u64(), Some(0));
+    // The static mesh force is the load's either way.
+    let mean = |v: &serde_json::Value| v["mean_force"].as_f64().unwrap();
+    assert!((mean(&opt) - mean(&plain)).abs() < 1e-6 * mean(&plain));
+
+    // The linear mesh cannot carry it, and says so; `--relief none` runs the plain pair.
+    let (linear, note) = run(&["--relief", "optimal"]);
+    assert_mentions(&note, &["not in these dynamics", "--contact nonlinear"]);
+    let (none, note) = run(&[&nl[..], &["--relief", "none"]].concat());
+    assert!(!note.contains("tip relief"), "{note}");
+    assert_eq!(rms(&none), rms(&plain));
+    assert!(linear["contact"].is_null());
+}

@@ -26,6 +26,7 @@ fn config_from(study: &Study, speed_rpm: f64) -> RunConfig {
         samples_per_cycle: study.mesh_stiffness.samples_per_cycle,
         settings: study.run_settings,
         speed_rpm,
+        relief: p.relief,
     }
 }
 

@@ -527,7 +527,16 @@ impl App {
         self.editor.name(&self.study)
     }
 
-    fn run_config(&self, name: &str, pair: &GearPair, speed_rpm: f64) -> RunConfig {
+    fn run_config(
+        &self,
+        name: &str,
+        pair: &GearPair,
+        relief: &Relief,
+        speed_rpm: f64,
+    ) -> RunConfig {
+        // Only the nonlinear mesh carries the relief: with the linear one a relief edit does
+        // not rebuild the design.
+        let nonlinear = self.study.gearbox.contact == crate::sim::gearbox::ContactLaw::Nonlinear;
         RunConfig {
             name: name.to_string(),
             pair: pair.clone(),
@@ -536,6 +545,7 @@ impl App {
             samples_per_cycle: self.study.mesh_stiffness.samples_per_cycle,
             settings: self.study.run_settings,
             speed_rpm,
+            relief: if nonlinear { *relief } else { Relief::NONE },
         }
     }
 
@@ -544,7 +554,7 @@ impl App {
         self.study
             .designs
             .iter()
-            .map(|d| self.run_config(&d.name, &d.pair, speed))
+            .map(|d| self.run_config(&d.name, &d.pair, &d.relief, speed))
             .collect()
     }
 
@@ -558,7 +568,10 @@ impl App {
             return;
         }
         let speed = self.editor.speed_rpm;
-        runner.configure(self.run_config(&self.design_name(), &pair, speed));
+        // The live run is the full model's Newmark path, which has no per-pair law: the
+        // running design (and its periodic steady state laid under the live trace) runs the
+        // unmodified involutes, so the two agree.
+        runner.configure(self.run_config(&self.design_name(), &pair, &Relief::NONE, speed));
         self.live.stats = None;
         self.live.history = None;
         // The table holds the study's designs: an edit of the run's design leaves it as it is.
@@ -636,7 +649,7 @@ impl App {
                 }
             }
             Intent::ReliefEdited { map } => {
-                self.editor.reload(self.study.gearbox.input_torque, map)
+                self.editor.reload(self.study.gearbox.input_torque, map);
             }
             Intent::OptimiseRelief => self.optimise_relief(),
             Intent::SetRunning(r) => {

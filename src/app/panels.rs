@@ -295,7 +295,11 @@ pub fn editor_ui(
             }
         }
     });
-    out.extend(relief_ui(editor, ui));
+    out.extend(relief_ui(
+        editor,
+        gearbox.contact == ContactLaw::Nonlinear,
+        ui,
+    ));
     ui.separator();
     geometry_ui(editor, ui);
     out
@@ -307,7 +311,7 @@ const RELIEF_SLIDER_UM: f64 = 50.0;
 /// The tip relief of the design in the editor and its loaded contact at the gearbox's torque:
 /// amount and length of each tip, the shape, the relief search, the STE figures and the
 /// Harris map.
-fn relief_ui(editor: &mut DesignEditor, ui: &mut egui::Ui) -> Vec<Intent> {
+fn relief_ui(editor: &mut DesignEditor, nonlinear: bool, ui: &mut egui::Ui) -> Vec<Intent> {
     let mut out = Vec::new();
     egui::CollapsingHeader::new("Tip relief and loaded contact")
         .default_open(true)
@@ -386,6 +390,18 @@ fn relief_ui(editor: &mut DesignEditor, ui: &mut egui::Ui) -> Vec<Intent> {
             });
             if let Some(e) = &editor.relief_error {
                 ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Error: {e}"));
+            }
+            if editor.params.relief.is_some() {
+                ui.label(if nonlinear {
+                    "Dynamics: the table and sweep run each study design with its file's relief \
+                     (each pair loaded where its gap is closed); the live run, the unmodified \
+                     involutes (hcr-explorer sweep --contact nonlinear --relief optimal compares \
+                     the designs each with its best relief)."
+                } else {
+                    "Dynamics: the linear mesh runs the unmodified involutes; with \"teeth may \
+                     separate\" ticked, the table and sweep run each study design with its file's \
+                     relief."
+                });
             }
             if let (Some(l), Ok(pair)) = (&editor.loaded, &editor.geometry) {
                 egui::Grid::new("loaded").num_columns(2).show(ui, |ui| {

@@ -59,6 +59,13 @@ pub fn run_summary(
                     c.back_impacts,
                     c.newton_iterations
                 );
+                if c.pair_events > 0 {
+                    let _ = writeln!(
+                        out,
+                        "  tip relief: a pair takes up or gives off load {} time(s) per period where its gap closes or opens",
+                        c.pair_events
+                    );
+                }
             }
         }
         None => {
@@ -386,6 +393,24 @@ pub fn sweep_table(
             "Each point: Newmark time integration of the full model until the DMF settled."
         }
     );
+    let relieved: Vec<&str> = designs
+        .iter()
+        .filter(|d| {
+            d.model
+                .mesh
+                .stiffness
+                .relief()
+                .is_some_and(|r| !r.relief.is_none())
+        })
+        .map(|d| d.name.as_str())
+        .collect();
+    if !relieved.is_empty() && linear.is_some() {
+        let _ = writeln!(
+            out,
+            "With tip relief ({}): the nonlinear mesh loads each pair only where its gap is closed; the \"linear mesh\" rows are the paper's linear mesh on the unmodified involutes.\n",
+            relieved.join(", ")
+        );
+    }
     if rows.iter().any(|r| r.role.is_some()) {
         for t in &TABLES {
             paper_table(&mut out, t, &rows, speeds);
@@ -500,6 +525,18 @@ fn nonlinear_paragraph(
         "  nonlinear mesh, backlash {:.1} µm: periodic orbits followed up and down in speed",
         m_to_mm(r.design.model.mesh.backlash) * 1e3
     );
+    if let Some(m) = r.design.model.mesh.stiffness.relief() {
+        let (p, g) = (m.relief.pinion, m.relief.gear);
+        let _ = writeln!(
+            out,
+            "    tip relief: pinion {:.2} µm over {:.3} mm, gear {:.2} µm over {:.3} mm, {} (each pair loaded where its gap is closed)",
+            p.amount * 1e6,
+            p.length * 1e3,
+            g.amount * 1e6,
+            g.length * 1e3,
+            m.relief.shape.name()
+        );
+    }
     for (label, br) in [("up", &b.up), ("down", &b.down)] {
         let loss: Vec<f64> = br
             .iter()
@@ -1028,8 +1065,20 @@ pub fn sweep_plots(
                     None => out.push(line(s.name.clone(), &mut s.points.iter(), color, false)),
                 }
                 if let Some(l) = linear.and_then(|l| l.iter().find(|x| x.name == s.name)) {
+                    let relieved = designs.iter().any(|d| {
+                        d.name == s.name
+                            && d.model
+                                .mesh
+                                .stiffness
+                                .relief()
+                                .is_some_and(|r| !r.relief.is_none())
+                    });
                     out.push(line(
-                        format!("{} (linear mesh)", s.name),
+                        if relieved {
+                            format!("{} (linear mesh, no relief)", s.name)
+                        } else {
+                            format!("{} (linear mesh)", s.name)
+                        },
                         &mut l.points.iter(),
                         color,
                         true,

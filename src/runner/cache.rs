@@ -30,7 +30,12 @@ impl DesignCache {
             return Ok(hit);
         }
         let tvms = Tvms::compute(&config.pair, &config.stiffness, config.samples_per_cycle)?;
-        let model = GearboxModel::new(&config.gearbox, &config.pair, tvms.lookup())?;
+        let lookup = if config.relief.is_none() {
+            tvms.lookup()
+        } else {
+            tvms.lookup_with_relief(&config.relief)
+        };
+        let model = GearboxModel::new(&config.gearbox, &config.pair, lookup)?;
         let built = Arc::new((PreparedDesign::new(&config.name, model)?, tvms));
         if let Ok(mut e) = self.entries.lock() {
             if !e.iter().any(|(c, _)| c.same_design(config)) {
@@ -71,6 +76,7 @@ mod tests {
             samples_per_cycle: study.mesh_stiffness.samples_per_cycle,
             settings: study.run_settings,
             speed_rpm,
+            relief: crate::sim::relief::Relief::NONE,
         };
         let cache = DesignCache::default();
         let a = cache.get(&config(3000.0, d.pair.clone())).expect("builds");

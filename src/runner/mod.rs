@@ -26,6 +26,7 @@ use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 
 use crate::sim::gearbox::{GearboxSpec, RunSettings, SteadyState};
 use crate::sim::geometry::GearPair;
+use crate::sim::relief::Relief;
 use crate::sim::stiffness::StiffnessOptions;
 
 /// Identifies one run: every configuration change starts a new one.
@@ -73,6 +74,9 @@ pub struct RunConfig {
     pub settings: RunSettings,
     /// Pinion speed, rpm.
     pub speed_rpm: f64,
+    /// Tip relief in the dynamics (the nonlinear mesh's per-pair law; the linear mesh and the
+    /// Newmark path run the unmodified involutes).
+    pub relief: Relief,
 }
 
 impl RunConfig {
@@ -84,6 +88,7 @@ impl RunConfig {
             && self.gearbox == other.gearbox
             && self.stiffness == other.stiffness
             && self.samples_per_cycle == other.samples_per_cycle
+            && self.relief == other.relief
     }
 }
 
