@@ -549,6 +549,16 @@ impl App {
         }
     }
 
+    /// The editor's valid relief for `pair` (none where it does not fit the path).
+    fn editor_relief(&self, pair: &GearPair) -> Relief {
+        self.editor
+            .params
+            .relief
+            .unwrap_or_default()
+            .to_relief(pair.path_length() * 1e3)
+            .unwrap_or(Relief::NONE)
+    }
+
     /// One configuration per compared design, in their order.
     fn compared_configs(&self, speed: f64) -> Vec<RunConfig> {
         self.study
@@ -568,10 +578,8 @@ impl App {
             return;
         }
         let speed = self.editor.speed_rpm;
-        // The live run is the full model's Newmark path, which has no per-pair law: the
-        // running design (and its periodic steady state laid under the live trace) runs the
-        // unmodified involutes, so the two agree.
-        runner.configure(self.run_config(&self.design_name(), &pair, &Relief::NONE, speed));
+        let relief = self.editor_relief(&pair);
+        runner.configure(self.run_config(&self.design_name(), &pair, &relief, speed));
         self.live.stats = None;
         self.live.history = None;
         // The table holds the study's designs: an edit of the run's design leaves it as it is.
@@ -650,6 +658,10 @@ impl App {
             }
             Intent::ReliefEdited { map } => {
                 self.editor.reload(self.study.gearbox.input_torque, map);
+                // On release the nonlinear mesh's run restarts with the new relief.
+                if map && self.study.gearbox.contact == crate::sim::gearbox::ContactLaw::Nonlinear {
+                    self.reconfigure();
+                }
             }
             Intent::OptimiseRelief => self.optimise_relief(),
             Intent::SetRunning(r) => {

@@ -393,14 +393,11 @@ fn relief_ui(editor: &mut DesignEditor, nonlinear: bool, ui: &mut egui::Ui) -> V
             }
             if editor.params.relief.is_some() {
                 ui.label(if nonlinear {
-                    "Dynamics: the table and sweep run each study design with its file's relief \
-                     (each pair loaded where its gap is closed); the live run, the unmodified \
-                     involutes (hcr-explorer sweep --contact nonlinear --relief optimal compares \
-                     the designs each with its best relief)."
+                    "In the dynamics: the live run loads each pair only where its gap is closed \
+                     (the table and sweep: each study design with its file's relief)."
                 } else {
-                    "Dynamics: the linear mesh runs the unmodified involutes; with \"teeth may \
-                     separate\" ticked, the table and sweep run each study design with its file's \
-                     relief."
+                    "Not in the dynamics: the linear mesh runs the unmodified involutes (tick \
+                     \"teeth may separate\" for the relief in the live run, table and sweep)."
                 });
             }
             if let (Some(l), Ok(pair)) = (&editor.loaded, &editor.geometry) {

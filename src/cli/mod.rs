@@ -438,9 +438,9 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// Says, once per design with tip relief, whether the dynamics of this run carry it: the
-/// per-pair mesh law sits on the nonlinear mesh of the periodic solver (docs/nonlinear.md).
+/// per-pair mesh law sits on the nonlinear mesh (docs/nonlinear.md).
 fn note_relief_in_dynamics(study: &Study, designs: &[&crate::study::Design]) {
-    use crate::sim::gearbox::{ContactLaw, SteadyMethod};
+    use crate::sim::gearbox::ContactLaw;
     for d in designs.iter().filter(|d| !d.relief.is_none()) {
         let r = &d.relief;
         let what = format!(
@@ -451,14 +451,11 @@ fn note_relief_in_dynamics(study: &Study, designs: &[&crate::study::Design]) {
             r.gear.length * 1e3,
             r.shape.name()
         );
-        let how = match (study.gearbox.contact, study.run_settings.method) {
-            (ContactLaw::Linear, _) => {
+        let how = match study.gearbox.contact {
+            ContactLaw::Linear => {
                 "not in these dynamics: the linear mesh runs the unmodified involutes (tip relief enters with --contact nonlinear)"
             }
-            (ContactLaw::Nonlinear, SteadyMethod::Newmark) => {
-                "not in these dynamics: the Newmark path runs the unmodified involutes (the periodic method carries the relief)"
-            }
-            (ContactLaw::Nonlinear, SteadyMethod::Periodic) => {
+            ContactLaw::Nonlinear => {
                 "in the dynamics: each pair is loaded only where its gap is closed"
             }
         };

@@ -264,3 +264,87 @@ fn the_jacobian_with_relief_matches_finite_differences() {
         );
     }
 }
+
+/// Design `i` with `relief` on the nonlinear mesh (the Newmark path reads the contact law from
+/// the model).
+fn relieved_nonlinear(i: usize, relief: &Relief) -> PreparedDesign {
+    let pair = paper_pairs()[i].clone();
+    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+    let mut spec = GearboxSpec::reference();
+    spec.contact = hcr_explorer::sim::gearbox::ContactLaw::Nonlinear;
+    let model = GearboxModel::new(&spec, &pair, t.lookup_with_relief(relief)).unwrap();
+    PreparedDesign::new(["Standard", "HCR"][i], model).unwrap()
+}
+
+/// The mesh force at the end of each of `periods` mesh periods of the full model's Newmark
+/// path from the static state at `rpm`.
+fn newmark_forces(d: &PreparedDesign, rpm: f64, periods: usize) -> Vec<f64> {
+    use hcr_explorer::sim::gearbox::{Newmark, NewmarkParams};
+    let s = RunSettings::default();
+    let grid = s.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
+    let steps = grid.steps();
+    let mut nm = Newmark::new(d.model.system(), grid, NewmarkParams::default()).unwrap();
+    let mut st = nm.initial_state(d.static_state.u.clone()).unwrap();
+    let mut out = Vec::new();
+    for k in 1..=periods * steps {
+        let o = nm.step(&mut st).unwrap();
+        if k % steps == 0 {
+            out.push(o.force);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_full_model_carries_the_relief_as_the_reduced_one_does() {
+    // The Newmark path of the full model integrates the same per-pair law on δ directly (its
+    // thresholds the gaps e_j(t)). Without relief it is the plain law; with one, its
+    // transient from the static state follows the reduced model's (a different model: every
+    // mode, no static correction) period by period.
+    let rpm = 3000.0;
+    let plain = {
+        let pair = paper_pairs()[0].clone();
+        let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+        let mut spec = GearboxSpec::reference();
+        spec.contact = hcr_explorer::sim::gearbox::ContactLaw::Nonlinear;
+        let model = GearboxModel::new(&spec, &pair, t.lookup()).unwrap();
+        PreparedDesign::new("Standard", model).unwrap()
+    };
+    let a = newmark_forces(&plain, 4000.0, 10);
+    let b = newmark_forces(&relieved_nonlinear(0, &Relief::NONE), 4000.0, 10);
+    for (x, y) in a.iter().zip(&b) {
+        assert!(rel(*y, *x) < 1e-9, "{x} vs {y}");
+    }
+
+    let relief = long_relief(0, 10e-6);
+    let d = relieved_nonlinear(0, &relief);
+    let full = newmark_forces(&d, rpm, 30);
+    let s = RunSettings::default();
+    let red = d.reduced(&s, rpm).unwrap();
+    let grid = s.grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm);
+    let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
+    let mut z = red.static_z().to_vec();
+    let mut reduced = Vec::new();
+    for _ in 0..30 {
+        let mut last = 0.0;
+        p.run(&mut z, None, |pt| last = p.values(pt).force).unwrap();
+        reduced.push(last);
+    }
+    let swing = full.iter().fold(0.0_f64, |m, f| m.max((f - full[0]).abs()));
+    let worst = full
+        .iter()
+        .zip(&reduced)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    // Measured: 0.011 N over a 685 N swing.
+    assert!(
+        worst < 1e-3 * swing,
+        "{worst} N apart over a {swing} N swing"
+    );
+    // And the relief does change the answer: the unmodified pair's transient is another one.
+    let plain_full = newmark_forces(&plain, rpm, 30);
+    let apart = full
+        .iter()
+        .zip(&plain_full)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    assert!(apart > 0.2 * swing, "{apart} N");
+}

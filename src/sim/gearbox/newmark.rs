@@ -25,7 +25,7 @@ use faer::{Conj, MatMut, Par, Side};
 
 use super::grid::PeriodGrid;
 use super::model::{spmv_add, LinearSystem};
-use super::nonlinear::Contact;
+use super::nonlinear::{Contact, Law, Pairs};
 use super::spec::ContactLaw;
 use crate::sim::tvms::MeshStiffnessLookup;
 
@@ -74,6 +74,9 @@ pub struct State {
     /// The mesh stiffness the acceleration belongs to, N/m (at a jump node, the side the last
     /// step ended on until the next step moves it across).
     pub stiffness: f64,
+    /// With tip relief, the force offset P of the loaded pairs (F = K δ + P + c_m δ̇,
+    /// P = −Σ k_j e_j) the acceleration belongs to, N; 0 otherwise.
+    pub preload: f64,
 }
 
 /// Why a run failed.
@@ -310,6 +313,8 @@ pub struct Newmark<'m> {
     u_new: Vec<f64>,
     /// The contact state the next step starts in.
     law: Contact,
+    /// With tip relief on the nonlinear mesh, its level (the pairs loaded): the per-pair law.
+    level: Option<Law>,
     /// Where a step was split at a contact event: the state at its start, to redo it.
     saved: State,
 }
@@ -356,6 +361,8 @@ impl<'m> Newmark<'m> {
             tmp_c: vec![0.0; n],
             u_new: vec![0.0; n],
             law: Contact::Drive,
+            level: (sys.contact == ContactLaw::Nonlinear && sys.mesh.stiffness.relief().is_some())
+                .then_some(Law::DRIVE),
             saved: State {
                 t: 0.0,
                 u: vec![0.0; n],
@@ -363,6 +370,7 @@ impl<'m> Newmark<'m> {
                 a: vec![0.0; n],
                 steps: 0,
                 stiffness: 0.0,
+                preload: 0.0,
             },
         })
     }
@@ -412,13 +420,21 @@ impl<'m> Newmark<'m> {
     /// acceleration ü₀ = M⁻¹ (f − C v₀ − K(0⁺) u₀).
     pub fn state_at_start(&self, u0: Vec<f64>, v0: Vec<f64>) -> Result<State, SimError> {
         let sys = self.sys;
-        let k0 = self.grid.stiffness(&sys.mesh.stiffness, 0, 0);
+        let mut k0 = self.grid.stiffness(&sys.mesh.stiffness, 0, 0);
+        let mut preload = 0.0;
         let mut r = sys.force.to_vec();
         spmv_add(sys.stiffness, &u0, -1.0, &mut r);
         spmv_add(sys.damping, &v0, -1.0, &mut r);
         let delta = sys.mesh.deflection(&u0);
         let ddelta = sys.mesh.deflection(&v0);
-        let f0 = k0 * delta + sys.mesh.damping * ddelta;
+        let mut f0 = k0 * delta + sys.mesh.damping * ddelta;
+        if self.level.is_some() {
+            // The per-pair law of the state (the first step starts under it).
+            let pairs = self.pairs(0, 0.0);
+            let law = pairs.law_at_deflection(delta, sys.mesh.backlash);
+            (k0, preload) = pairs.mesh(law, sys.mesh.backlash);
+            f0 = self.relieved_force(law, (k0, preload), delta, ddelta);
+        }
         for (&i, vi) in sys.mesh.dofs.iter().zip(&sys.mesh.v) {
             r[i] -= f0 * vi;
         }
@@ -430,7 +446,24 @@ impl<'m> Newmark<'m> {
             a: r,
             steps: 0,
             stiffness: k0,
+            preload,
         })
+    }
+
+    /// The pairs at fractional node `s` of piece `p`, sorted by gap (tip relief).
+    fn pairs(&self, p: usize, s: f64) -> Pairs {
+        Pairs::at(&self.sys.mesh.stiffness, &self.grid, p, s)
+    }
+
+    /// The per-pair law's mesh force under `law` with stiffness and offset `(k, offset)`.
+    #[inline]
+    fn relieved_force(&self, law: Law, (k, offset): (f64, f64), delta: f64, rate: f64) -> f64 {
+        let c = self.sys.mesh.damping;
+        match law.contact() {
+            Contact::Drive => k * delta + offset + c * rate,
+            Contact::Back => k * (delta + self.sys.mesh.backlash) + c * rate,
+            Contact::Free => 0.0,
+        }
     }
 
     /// Mesh force and deflection of a state (at the stiffness its acceleration belongs to).
@@ -438,7 +471,10 @@ impl<'m> Newmark<'m> {
         let mesh = self.sys.mesh;
         let delta = mesh.deflection(&s.u);
         let k = s.stiffness;
-        let force = self.force_of(self.law, k, delta, mesh.deflection(&s.v));
+        let force = match self.level {
+            Some(level) => self.relieved_force(level, (k, s.preload), delta, mesh.deflection(&s.v)),
+            None => self.force_of(self.law, k, delta, mesh.deflection(&s.v)),
+        };
         StepOutput {
             delta,
             stiffness: k,
@@ -457,6 +493,26 @@ impl<'m> Newmark<'m> {
     /// observe the sample after a jump.
     pub fn node_output(&mut self, s: &mut State) -> StepOutput {
         let (_, p, i) = self.position(s);
+        if let Some(level) = self.level {
+            // The pairs change at a piece's start: the law of the state with the new pairs,
+            // and ü moved by the force's change.
+            if i == 0 {
+                let mesh = self.sys.mesh;
+                let (delta, rate) = (mesh.deflection(&s.u), mesh.deflection(&s.v));
+                let pairs = self.pairs(p, 0.0);
+                let law = pairs.law_at_deflection(delta, mesh.backlash);
+                let m = pairs.mesh(law, mesh.backlash);
+                let jump = self.relieved_force(law, m, delta, rate)
+                    - self.relieved_force(level, (s.stiffness, s.preload), delta, rate);
+                for (a, mv) in s.a.iter_mut().zip(&self.minv_v) {
+                    *a -= mv * jump;
+                }
+                (s.stiffness, s.preload) = m;
+                self.level = Some(law);
+                self.law = law.contact();
+            }
+            return self.mesh_output(s);
+        }
         let k0 = self.grid.stiffness(&self.sys.mesh.stiffness, p, i);
         if k0 != s.stiffness {
             if self.law != Contact::Free {
@@ -495,6 +551,9 @@ impl<'m> Newmark<'m> {
         if i == 0 {
             self.node_output(s);
         }
+        if self.level.is_some() {
+            return self.step_relieved(s, extra_force);
+        }
         let nonlinear = self.sys.contact == ContactLaw::Nonlinear;
         if !nonlinear {
             self.law = Contact::Drive;
@@ -505,7 +564,13 @@ impl<'m> Newmark<'m> {
         }
         let t1 = self.grid.time(period, p, i + 1);
         let k1 = self.grid.stiffness(&self.sys.mesh.stiffness, p, i + 1);
-        let mut out = self.advance(s, Part::Whole(p), k1, law, extra_force)?;
+        let mut out = self.advance(
+            s,
+            Part::Whole(p),
+            self.plain_mesh(law, k1),
+            law,
+            extra_force,
+        )?;
         if nonlinear {
             let b = self.sys.mesh.backlash;
             let side = |d: f64| {
@@ -536,7 +601,13 @@ impl<'m> Newmark<'m> {
                 let lookup = &self.sys.mesh.stiffness;
                 let k_e = self.grid.stiffness_at(lookup, p, i as f64 + tau);
                 let mut first = PieceSolver::new(&self.sys, tau * h, self.params)?;
-                self.advance(s, Part::Own(&mut first), k_e, law, extra_force)?;
+                self.advance(
+                    s,
+                    Part::Own(&mut first),
+                    self.plain_mesh(law, k_e),
+                    law,
+                    extra_force,
+                )?;
                 // The force jumps at the event (the mesh damping force switches): so does ü.
                 let (d_e, v_e) = (mesh.deflection(&s.u), mesh.deflection(&s.v));
                 let jump = self.force_of(next, k_e, d_e, v_e) - self.force_of(law, k_e, d_e, v_e);
@@ -546,7 +617,13 @@ impl<'m> Newmark<'m> {
                 s.stiffness = k_e;
                 self.law = next;
                 let mut second = PieceSolver::new(&self.sys, (1.0 - tau) * h, self.params)?;
-                out = self.advance(s, Part::Own(&mut second), k1, next, extra_force)?;
+                out = self.advance(
+                    s,
+                    Part::Own(&mut second),
+                    self.plain_mesh(next, k1),
+                    next,
+                    extra_force,
+                )?;
             }
             // Where the step (or its second part) ended across a threshold without a split
             // (a second event, or one at the step's very end), the law is set by where it
@@ -577,6 +654,143 @@ impl<'m> Newmark<'m> {
         Ok(out)
     }
 
+    /// (k, offset) of the plain law `law` at stiffness `k`: the offset k b on the back flanks.
+    #[inline]
+    fn plain_mesh(&self, law: Contact, k: f64) -> (f64, f64) {
+        match law {
+            Contact::Back => (k, k * self.sys.mesh.backlash),
+            _ => (k, 0.0),
+        }
+    }
+
+    /// A step of the per-pair law (tip relief on the nonlinear mesh): as
+    /// [`Newmark::step_forced`], with the thresholds of δ at each pair's gap e_j(t) (moving
+    /// through the step) besides 0 and −b, and the force K δ + P of the loaded pairs.
+    fn step_relieved(
+        &mut self,
+        s: &mut State,
+        extra_force: Option<&[f64]>,
+    ) -> Result<StepOutput, SimError> {
+        let (period, p, i) = self.position(s);
+        let Some(law) = self.level else {
+            return self.step_forced(s, extra_force);
+        };
+        let b = self.sys.mesh.backlash;
+        self.saved.clone_from(s);
+        let t1 = self.grid.time(period, p, i + 1);
+        let end = (i + 1) as f64;
+        let m1 = self.pairs(p, end).mesh(law, b);
+        let mut out = self.advance(s, Part::Whole(p), m1, law.contact(), extra_force)?;
+        let h = self.pieces[p].dt;
+        let mesh = self.sys.mesh;
+        let (d0, v0) = (
+            mesh.deflection(&self.saved.u),
+            mesh.deflection(&self.saved.v),
+        );
+        let (d1, v1) = (out.delta, mesh.deflection(&s.v));
+        let cubic = |x: f64| super::nonlinear::hermite(x, [d0, v0 * h], [d1, v1 * h]);
+        // The first sample of the cubic under another law (a fine scan catches a dip), then
+        // bisection on the threshold it crossed, which moves with the gaps.
+        const SCAN: usize = 16;
+        let mut event = None;
+        let mut lo = 0.0;
+        for k in 1..=SCAN {
+            let x = k as f64 / SCAN as f64;
+            let here = self.pairs(p, i as f64 + x).law_at_deflection(cubic(x), b);
+            if here != law {
+                let (lower, next) = if here > law {
+                    (law, law.up())
+                } else {
+                    (law.down(), law.down())
+                };
+                let f =
+                    |x: f64| cubic(x) - self.pairs(p, i as f64 + x).deflection_threshold(lower, b);
+                let (mut a, mut c) = (lo, x);
+                let fa = f(a);
+                for _ in 0..60 {
+                    let m = 0.5 * (a + c);
+                    if (f(m) > 0.0) == (fa > 0.0) {
+                        a = m;
+                    } else {
+                        c = m;
+                    }
+                }
+                let tau = (0.5 * (a + c)).clamp(1e-9, 1.0 - 1e-9);
+                // Pairs of equal gap share a threshold: the crossing passes all of them.
+                let pairs = self.pairs(p, i as f64 + tau);
+                let c0 = pairs.deflection_threshold(lower, b);
+                let same = |x: f64| (x - c0).abs() <= 1e-12 * c0.abs() + 1e-18;
+                let mut next = next;
+                if lower >= Law::FREE {
+                    if next > lower {
+                        while same(pairs.deflection_threshold(next, b)) {
+                            next = next.up();
+                        }
+                    } else {
+                        while next > Law::FREE && same(pairs.deflection_threshold(next.down(), b)) {
+                            next = next.down();
+                        }
+                    }
+                }
+                event = Some((tau, next));
+                break;
+            }
+            lo = x;
+        }
+        // A crossing within 1e-6 of a step's end is taken there.
+        let event = event.filter(|&(tau, _)| tau > 1e-6 && tau < 1.0 - 1e-6);
+        let mut current = law;
+        if let Some((tau, next)) = event {
+            std::mem::swap(s, &mut self.saved);
+            let pairs = self.pairs(p, i as f64 + tau);
+            let (m_e, m_n) = (pairs.mesh(law, b), pairs.mesh(next, b));
+            let mut first = PieceSolver::new(&self.sys, tau * h, self.params)?;
+            self.advance(s, Part::Own(&mut first), m_e, law.contact(), extra_force)?;
+            let (d_e, v_e) = (mesh.deflection(&s.u), mesh.deflection(&s.v));
+            let jump =
+                self.relieved_force(next, m_n, d_e, v_e) - self.relieved_force(law, m_e, d_e, v_e);
+            for (a, m) in s.a.iter_mut().zip(&self.minv_v) {
+                *a -= m * jump;
+            }
+            current = next;
+            let m1 = self.pairs(p, end).mesh(next, b);
+            let mut second = PieceSolver::new(&self.sys, (1.0 - tau) * h, self.params)?;
+            out = self.advance(s, Part::Own(&mut second), m1, next.contact(), extra_force)?;
+        }
+        // Where the step ended under another law without a split, the law is set by where it
+        // ended and ü jumps by the force's change.
+        let pairs = self.pairs(p, end);
+        let rate = mesh.deflection(&s.v);
+        let ended = pairs.law_at_deflection(out.delta, b);
+        let m_end = pairs.mesh(current, b);
+        let mut m_fin = m_end;
+        if ended != current {
+            m_fin = pairs.mesh(ended, b);
+            let jump = self.relieved_force(ended, m_fin, out.delta, rate)
+                - self.relieved_force(current, m_end, out.delta, rate);
+            for (a, m) in s.a.iter_mut().zip(&self.minv_v) {
+                *a -= m * jump;
+            }
+            current = ended;
+        }
+        self.level = Some(current);
+        self.law = current.contact();
+        out.force = self.relieved_force(current, m_fin, out.delta, rate);
+        out.stiffness = m_fin.0;
+        out.separated = current.contact() != Contact::Drive;
+        s.t = t1;
+        s.steps += 1;
+        (s.stiffness, s.preload) = m_fin;
+        if !out.force.is_finite() || !s.a[self.sys.mesh.dofs[0]].is_finite() {
+            let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(SimError::NonFinite {
+                t: t1,
+                dof: Some(dof),
+            });
+        }
+        Ok(out)
+    }
+
     /// The mesh force of `law` at stiffness `k`, deflection `delta`, rate `rate`.
     #[inline]
     fn force_of(&self, law: Contact, k: f64, delta: f64, rate: f64) -> f64 {
@@ -588,13 +802,14 @@ impl<'m> Newmark<'m> {
         }
     }
 
-    /// One Newmark step (or part of one) of `s` under `law`, ending at stiffness `k1`; leaves
-    /// `s.t`, `s.steps` and `s.stiffness` to the caller.
+    /// One Newmark step (or part of one) of `s` under `law`, ending at stiffness `k1` and
+    /// force offset `offset` (F = k₁ δ + offset + c_m δ̇ in contact); leaves `s.t`, `s.steps`
+    /// and `s.stiffness` to the caller.
     fn advance(
         &mut self,
         s: &mut State,
         part: Part<'_>,
-        k1: f64,
+        (k1, offset): (f64, f64),
         law: Contact,
         extra_force: Option<&[f64]>,
     ) -> Result<StepOutput, SimError> {
@@ -626,8 +841,7 @@ impl<'m> Newmark<'m> {
         let x_v = mesh.deflection(&self.rhs);
         let vtw = piece.vtw;
         let (kappa, extra) = match law {
-            Contact::Drive => (k1 + c[1] * mesh.damping, damp_term),
-            Contact::Back => (k1 + c[1] * mesh.damping, damp_term - k1 * mesh.backlash),
+            Contact::Drive | Contact::Back => (k1 + c[1] * mesh.damping, damp_term - offset),
             Contact::Free => (0.0, 0.0),
         };
         let xv = x_v + extra * vtw;

@@ -59,6 +59,7 @@ use super::response::{
 };
 use crate::sim::floquet::{dot, multipliers, FloquetError, Stepper};
 use crate::sim::ste::MAX_PAIRS;
+use crate::sim::tvms::MeshStiffnessLookup;
 
 /// Which flanks are in contact.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -77,7 +78,7 @@ pub enum Contact {
 /// one threshold of x at a time. −1: back flanks; 0: free flight; m ≥ 1: drive flanks with the
 /// m pairs of smallest relief gap carrying load (without relief, 1: every pair, K = k(θ)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub struct Law(i8);
+pub struct Law(pub(super) i8);
 
 impl Law {
     /// Back-side contact.
@@ -101,11 +102,11 @@ impl Law {
         usize::try_from(self.0).unwrap_or(0)
     }
 
-    fn up(self) -> Law {
+    pub(super) fn up(self) -> Law {
         Law(self.0.saturating_add(1))
     }
 
-    fn down(self) -> Law {
+    pub(super) fn down(self) -> Law {
         Law(self.0.saturating_sub(1))
     }
 }
@@ -180,13 +181,78 @@ struct Tangent<'m> {
 
 /// The pairs a relieved mesh has at one point: stiffness and gap, sorted by gap.
 #[derive(Debug, Clone, Copy)]
-struct Pairs {
+pub(super) struct Pairs {
     k: [f64; MAX_PAIRS],
     e: [f64; MAX_PAIRS],
     n: usize,
 }
 
 impl Pairs {
+    /// The pairs of `lookup` at fractional node `s` of piece `p` of `grid`, sorted by gap.
+    pub(super) fn at(lookup: &MeshStiffnessLookup, grid: &PeriodGrid, p: usize, s: f64) -> Self {
+        let piece = &grid.pieces[p];
+        let (a, b) = piece.sigma;
+        let sigma = a + (b - a) * s / piece.steps as f64;
+        let mut out = Pairs {
+            k: [0.0; MAX_PAIRS],
+            e: [0.0; MAX_PAIRS],
+            n: 0,
+        };
+        out.n = lookup.pairs_in_region(piece.region, sigma, &mut out.k, &mut out.e);
+        for i in 1..out.n {
+            let mut j = i;
+            while j > 0 && out.e[j - 1] > out.e[j] {
+                out.e.swap(j - 1, j);
+                out.k.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+        out
+    }
+
+    /// The stiffness and force offset (K, P) of `law` (F = K δ + P on the drive flanks, K (δ +
+    /// b) on the back flanks with P = K b): the loaded pairs' on the drive flanks, every pair's
+    /// otherwise.
+    pub(super) fn mesh(&self, law: Law, backlash: f64) -> (f64, f64) {
+        let total: f64 = self.k[..self.n].iter().sum();
+        match law.contact() {
+            Contact::Drive => {
+                let m = law.pairs().min(self.n);
+                let k: f64 = self.k[..m].iter().sum();
+                let offset: f64 = (0..m).map(|j| self.k[j] * self.e[j]).sum();
+                (k, -offset)
+            }
+            Contact::Back => (total, total * backlash),
+            Contact::Free => (total, 0.0),
+        }
+    }
+
+    /// The law at mesh deflection `delta` (the full model's δ): back flanks below −b, free
+    /// flight up to the smallest gap, then one level per gap closed.
+    pub(super) fn law_at_deflection(&self, delta: f64, backlash: f64) -> Law {
+        if delta < -backlash {
+            return Law::BACK;
+        }
+        let mut level = 0;
+        while level < self.n && delta > self.e[level] {
+            level += 1;
+        }
+        Law(i8::try_from(level).unwrap_or(i8::MAX))
+    }
+
+    /// The deflection at which the law steps from `lower` to the level above it.
+    pub(super) fn deflection_threshold(&self, lower: Law, backlash: f64) -> f64 {
+        if lower < Law::FREE {
+            -backlash
+        } else {
+            self.e
+                .get(lower.pairs())
+                .copied()
+                .filter(|_| lower.pairs() < self.n)
+                .unwrap_or(f64::INFINITY)
+        }
+    }
+
     /// The x at which the (m + 1)-th pair (by gap) takes up load, with m pairs loaded:
     /// δ = e₍ₘ₊₁₎ there, and x = δ + ρ (F_el(δ) − k̄ δ) (infinite where there is none).
     fn threshold(&self, m: usize, rho: f64, kbar: f64) -> f64 {
@@ -301,27 +367,7 @@ impl<'r> NonlinearPeriod<'r> {
 
     /// The pairs at fractional node `s` of piece `p`, sorted by gap.
     fn pairs(&self, p: usize, s: f64) -> Pairs {
-        let piece = &self.grid.pieces[p];
-        let (a, b) = piece.sigma;
-        let sigma = a + (b - a) * s / piece.steps as f64;
-        let mut out = Pairs {
-            k: [0.0; MAX_PAIRS],
-            e: [0.0; MAX_PAIRS],
-            n: 0,
-        };
-        out.n = self
-            .red
-            .lookup()
-            .pairs_in_region(piece.region, sigma, &mut out.k, &mut out.e);
-        for i in 1..out.n {
-            let mut j = i;
-            while j > 0 && out.e[j - 1] > out.e[j] {
-                out.e.swap(j - 1, j);
-                out.k.swap(j - 1, j);
-                j -= 1;
-            }
-        }
-        out
+        Pairs::at(self.red.lookup(), &self.grid, p, s)
     }
 
     /// The law at x = fᵀy + d at fractional node `s` of piece `p`.
@@ -396,18 +442,7 @@ impl<'r> NonlinearPeriod<'r> {
             let k = self.grid.stiffness_at(self.red.lookup(), p, s);
             return self.plain_mesh(law, k);
         }
-        let pairs = self.pairs(p, s);
-        let total: f64 = pairs.k[..pairs.n].iter().sum();
-        match law.contact() {
-            Contact::Drive => {
-                let m = law.pairs().min(pairs.n);
-                let k: f64 = pairs.k[..m].iter().sum();
-                let offset: f64 = (0..m).map(|j| pairs.k[j] * pairs.e[j]).sum();
-                (k, -offset)
-            }
-            Contact::Back => (total, total * self.backlash),
-            Contact::Free => (total, 0.0),
-        }
+        self.pairs(p, s).mesh(law, self.backlash)
     }
 
     /// (K, P) at node `i` of piece `p` under `law`.
