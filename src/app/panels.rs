@@ -432,12 +432,9 @@ fn relief_ui(editor: &mut DesignEditor, nonlinear: bool, ui: &mut egui::Ui) -> V
                 harris_ui(editor, l.torque, ui);
             }
             ui.label(
-                RichText::new(
-                    "at the gearbox's input torque; the live run, table and sweep still use the \
-                     unmodified involutes",
-                )
-                .small()
-                .color(Color32::from_gray(90)),
+                RichText::new("the loaded contact and the map: at the gearbox's input torque")
+                    .small()
+                    .color(Color32::from_gray(90)),
             );
         });
     out

@@ -74,8 +74,8 @@ pub struct RunConfig {
     pub settings: RunSettings,
     /// Pinion speed, rpm.
     pub speed_rpm: f64,
-    /// Tip relief in the dynamics (the nonlinear mesh's per-pair law; the linear mesh and the
-    /// Newmark path run the unmodified involutes).
+    /// Tip relief in the dynamics (the nonlinear mesh's per-pair law; the linear mesh runs the
+    /// unmodified involutes).
     pub relief: Relief,
 }
 
