@@ -87,7 +87,8 @@ fn setup(
 #[test]
 fn without_relief_the_per_pair_law_is_the_plain_one() {
     // The per-pair law with every gap 0 loads every pair at once: K = Σ k_j = k(θ). Where the
-    // teeth separate (4,000 rpm) and where they do not (3,000 and 12,000 rpm), both designs.
+    // teeth separate (4,000 rpm) and where they do not (3,000 and 12,000 rpm), both designs;
+    // where they do not, it is also the linear mesh's answer.
     let s = RunSettings::default();
     for (i, rpm) in [(0, 4000.0), (0, 3000.0), (1, 4000.0), (1, 12000.0)] {
         let plain = super::dynamics::design(i);
@@ -112,6 +113,22 @@ fn without_relief_the_per_pair_law_is_the_plain_one() {
             b.state.floquet.unwrap().max_multiplier,
         );
         assert!((ma - mb).abs() < 1e-9, "{rpm} rpm multiplier {ma} vs {mb}");
+        if cb.events == 0 {
+            // Where the teeth stay in contact, today's linear answer.
+            let (lin, _) = hcr_explorer::sim::gearbox::periodic_steady_state(
+                &rq,
+                &per_pair.modes,
+                rpm,
+                &s,
+                false,
+            )
+            .unwrap();
+            assert!(rel(b.state.dmf.rms, lin.dmf.rms) < 1e-9, "{rpm} rpm linear");
+            assert!(
+                rel(b.state.dmf.pp, lin.dmf.pp) < 1e-9,
+                "{rpm} rpm linear P-P"
+            );
+        }
     }
 }
 
