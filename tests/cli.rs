@@ -190,6 +190,35 @@ fn a_failed_geometry_check_and_a_typo_are_clear_errors() {
         err.contains("typo.toml") && err.contains("module_m"),
         "{err}"
     );
+    // One line: where (line, column, the pair), then the cause.
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert_mentions(
+        &err,
+        &["line 3, column 1", "pair \"A\"", "unknown field `module_m`"],
+    );
+
+    // Extra array elements are an error, not ignored.
+    let path = tmp("teeth.toml");
+    std::fs::write(
+        &path,
+        text.replacen("teeth = [36, 61]", "teeth = [36, 61, 5, 7, 9]", 1),
+    )
+    .unwrap();
+    let out = bin()
+        .args(["tvms", "--config"])
+        .arg(&path)
+        .output()
+        .unwrap();
+    let err = refusal(out);
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert_mentions(
+        &err,
+        &[
+            "line 14, column 9",
+            "pair \"Standard\"",
+            "exactly 2 values, found 5",
+        ],
+    );
 
     let out = bin()
         .args(["tvms", "--config", "/nonexistent/study.toml"])

@@ -184,6 +184,20 @@ impl PaperRole {
     }
 }
 
+/// A pair of values written as an array of exactly two (a longer or shorter array is an
+/// error that says so; serde's fixed-size arrays ignore extra elements).
+fn exactly_two<'de, D, T>(d: D) -> Result<[T; 2], D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de>,
+{
+    let v: Vec<T> = Vec::deserialize(d)?;
+    let n = v.len();
+    <[T; 2]>::try_from(v).map_err(|_| {
+        serde::de::Error::custom(format!("expected an array of exactly 2 values, found {n}"))
+    })
+}
+
 /// One gear pair as written in a study file (engineering units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -193,6 +207,7 @@ pub struct PairConfig {
     /// Normal module, mm.
     pub module_mm: f64,
     /// Teeth [pinion, gear].
+    #[serde(deserialize_with = "exactly_two")]
     pub teeth: [u32; 2],
     /// Rack pressure angle, degrees.
     pub pressure_angle_deg: f64,
@@ -202,6 +217,7 @@ pub struct PairConfig {
     #[serde(default = "default_clearance")]
     pub tip_clearance_coefficient: f64,
     /// Profile shift coefficients [x1, x2].
+    #[serde(deserialize_with = "exactly_two")]
     pub profile_shift: [f64; 2],
     /// Face width, mm.
     pub face_width_mm: f64,
@@ -209,6 +225,7 @@ pub struct PairConfig {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rack_tip_radius_coefficient: Option<f64>,
     /// Bore (shaft) diameters [pinion, gear], mm.
+    #[serde(deserialize_with = "exactly_two")]
     pub bore_diameter_mm: [f64; 2],
     /// Young's modulus, GPa.
     #[serde(default = "default_e")]
@@ -552,6 +569,7 @@ pub struct GearboxConfig {
     /// Rayleigh damping ratio of the shafts.
     pub rayleigh_damping_ratio: f64,
     /// Frequencies at which the Rayleigh ratio holds, Hz.
+    #[serde(deserialize_with = "exactly_two")]
     pub rayleigh_frequencies_hz: [f64; 2],
     /// Contact law.
     pub contact: ContactLaw,

@@ -217,7 +217,7 @@ impl Study {
     pub fn from_toml_str(text: &str, file: &Path) -> Result<Self, ConfigError> {
         let raw: StudyConfig = toml::from_str(text).map_err(|e| ConfigError::Parse {
             file: file.to_path_buf(),
-            message: e.to_string(),
+            message: toml_message(text, &e),
         })?;
         Self::from_config(raw, file)
     }
@@ -335,4 +335,53 @@ pub fn baseline<T>(items: &[T], role: impl Fn(&T) -> Option<PaperRole>) -> Optio
         .iter()
         .find(|t| role(t) == Some(PaperRole::Standard))
         .or_else(|| items.first())
+}
+
+/// A TOML error in one line: where (line, column, and the section it is in, with the pair's
+/// name for a pair), then the parser's cause.
+fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let cause = e.message().split_whitespace().collect::<Vec<_>>().join(" ");
+    let Some(before) = e.span().and_then(|s| text.get(..s.start)) else {
+        return cause;
+    };
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    // The last table header at or before the error, and for a pair its name.
+    let headers: Vec<(usize, &str)> = text
+        .lines()
+        .scan(0usize, |at, l| {
+            let start = *at;
+            *at += l.len() + 1;
+            Some((start, l.trim()))
+        })
+        .filter(|(_, l)| l.starts_with('['))
+        .collect();
+    let at = before.len();
+    let header = headers.iter().rev().find(|(start, _)| *start <= at);
+    let section = match header {
+        Some((_, h)) if h.starts_with("[[pair]]") || h.starts_with("[pair.") => {
+            // The pair: the last [[pair]] at or before the error, its name from its lines.
+            let pair_start = headers
+                .iter()
+                .rev()
+                .find(|(start, l)| *start <= at && l.starts_with("[[pair]]"))
+                .map_or(0, |(start, _)| *start);
+            let name = text[pair_start..]
+                .lines()
+                .skip(1)
+                .take_while(|l| !l.trim().starts_with("[[pair]]"))
+                .find_map(|l| {
+                    let (k, v) = l.split_once('=')?;
+                    (k.trim() == "name").then(|| v.trim().trim_matches('"').to_string())
+                });
+            let table = h.split('#').next().unwrap_or(h).trim();
+            match name {
+                Some(n) => format!(" (pair \"{n}\", {table})"),
+                None => format!(" ({table})"),
+            }
+        }
+        Some((_, h)) => format!(" ({})", h.split('#').next().unwrap_or(h).trim()),
+        None => String::new(),
+    };
+    format!("line {line}, column {column}{section}: {cause}")
 }
