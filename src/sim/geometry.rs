@@ -169,6 +169,17 @@ pub enum GeometryError {
         /// Radial clearance, mm.
         clearance_mm: f64,
     },
+    /// A centre distance so large that the tips never meet along the line of action.
+    #[error(
+        "the gears do not mesh at centre distance {center_distance_mm:.4} mm: the tips do not \
+         reach each other's path of contact (the tip radii add up to {tips_mm:.4} mm)"
+    )]
+    NoMesh {
+        /// The operating centre distance, mm.
+        center_distance_mm: f64,
+        /// r_a1 + r_a2, mm.
+        tips_mm: f64,
+    },
     /// Less than one pair in contact on average: the gears do not transmit motion continuously.
     #[error("contact ratio ε = {contact_ratio:.4} is below the minimum 1.0")]
     ContactRatioBelowOne {
@@ -611,7 +622,14 @@ impl GearPair {
                 });
             }
         }
-        if eps.is_nan() || eps < 1.0 {
+        if eps.is_nan() || eps <= 0.0 {
+            // The tip circles do not reach each other's path: the gears do not mesh at all.
+            return Err(GeometryError::NoMesh {
+                center_distance_mm: mm(a_w),
+                tips_mm: mm(ra[0] + ra[1]),
+            });
+        }
+        if eps < 1.0 {
             return Err(GeometryError::ContactRatioBelowOne { contact_ratio: eps });
         }
         for (g, _, _) in &gears {

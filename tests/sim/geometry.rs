@@ -35,9 +35,16 @@ fn zero_backlash_centre_distance_satisfies_the_involute_function() {
     assert!((p.working_pressure_angle - spec.pressure_angle).abs() < 1e-12);
     // A given centre distance larger than the zero-backlash one opens the working angle.
     spec.center_distance = Some(a + mm_to_m(0.5));
-    let q = GearPair::new(spec).unwrap();
+    let q = GearPair::new(spec.clone()).unwrap();
     assert!(q.working_pressure_angle > p.working_pressure_angle);
     assert!(q.contact_ratio < p.contact_ratio);
+    // Beyond the sum of the tip radii the gears do not mesh at all (the contact ratio's
+    // formula would go negative): said as that, not as a contact ratio below 1.
+    let tips = q.gears[0].tip_radius + q.gears[1].tip_radius;
+    spec.center_distance = Some(tips + mm_to_m(5.0));
+    assert!(
+        matches!(GearPair::new(spec), Err(GeometryError::NoMesh { tips_mm, .. }) if (tips_mm - tips * 1e3).abs() < 1e-9),
+    );
 }
 
 #[test]
