@@ -171,6 +171,11 @@ fn run_one(args: &RunArgs) -> anyhow::Result<ExitCode> {
         "{}",
         run_summary(&d.name, &ss, d.model.static_mesh_force(), channels)
     );
+    if !d.uses_periodic(settings) {
+        if let Some(n) = newmark_against_floquet(d, settings, speed, &ss) {
+            note!("{n}");
+        }
+    }
     let text = match (args.format, history) {
         (RunFormat::Csv, Some(h)) => history_csv(&h, channels)?,
         _ => serde_json::to_string_pretty(&steady_json(&ss, channels))? + "\n",
@@ -437,6 +442,39 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The Newmark path stops when two blocks of its response agree, which a slowly growing response
+/// (the drivetrain torsion mode has ζ ≈ 0.002) can do: where it says "converged", the periodic
+/// solver's Floquet multipliers at the same speed are checked, and a disagreement is said.
+fn newmark_against_floquet(
+    d: &crate::sim::gearbox::PreparedDesign,
+    settings: &crate::sim::gearbox::RunSettings,
+    speed: f64,
+    ss: &crate::sim::gearbox::SteadyState,
+) -> Option<String> {
+    use crate::sim::gearbox::{RunStatus, SteadyMethod};
+    if ss.status != RunStatus::Converged {
+        return None;
+    }
+    let mut periodic = *settings;
+    periodic.method = SteadyMethod::Periodic;
+    periodic.newmark = crate::sim::gearbox::NewmarkParams::AVERAGE_ACCELERATION;
+    let verdict = d
+        .reduced(&periodic, speed)
+        .and_then(|red| d.steady_state(Some(&red), speed, &periodic, false));
+    match verdict.map(|(s, _)| s.floquet) {
+        Ok(Some(f)) if f.max_multiplier > 1.0 => Some(format!(
+            "note: the Floquet multipliers at {speed:.0} rpm say no steady state exists (largest |μ| = {:.6}, {}, growth rate {:+.2} 1/s): the Newmark run's two blocks agreed, but its response grows slowly; the numbers above are a window of it, not a steady state",
+            f.max_multiplier,
+            f.mode,
+            f.growth_rate_per_s
+        )),
+        Ok(_) => None,
+        Err(e) => Some(format!(
+            "note: the Floquet check at {speed:.0} rpm failed ({e}): the Newmark result stands unchecked"
+        )),
+    }
+}
+
 /// Says, once per design with tip relief, whether the dynamics of this run carry it: the
 /// per-pair mesh law sits on the nonlinear mesh (docs/nonlinear.md).
 fn note_relief_in_dynamics(study: &Study, designs: &[&crate::study::Design]) {
@@ -482,4 +520,41 @@ pub fn load_study(config: Option<&Path>) -> anyhow::Result<Study> {
         Some(path) => Study::from_file(path)?,
         None => Study::embedded_default()?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_converged_newmark_run_at_an_unstable_speed_is_flagged() {
+        // Standard at 10,300 rpm: the Newmark run's stopping rule says "converged" after
+        // 10,944 mesh periods (its blocks agree while the response grows at 0.44 1/s); the
+        // Floquet multipliers say no steady state exists. At 3,000 rpm both agree.
+        let study = Study::embedded_default().expect("study");
+        let design = study.design("Standard").expect("Standard");
+        let d = crate::study::designs::prepare(&study, design).expect("design");
+        let mut settings = study.run_settings;
+        settings.method = crate::sim::gearbox::SteadyMethod::Newmark;
+        let converged = |rpm: f64| {
+            let red = d.reduced(&study.run_settings, rpm).expect("reduced");
+            let (mut s, _) = d
+                .steady_state(Some(&red), rpm, &study.run_settings, false)
+                .expect("steady state");
+            // As the Newmark path reports it: converged, no multipliers.
+            s.status = crate::sim::gearbox::RunStatus::Converged;
+            s.floquet = None;
+            s
+        };
+        let note = newmark_against_floquet(&d, &settings, 10300.0, &converged(10300.0));
+        assert!(
+            note.as_deref()
+                .is_some_and(|n| n.contains("no steady state exists")),
+            "{note:?}"
+        );
+        assert_eq!(
+            newmark_against_floquet(&d, &settings, 3000.0, &converged(3000.0)),
+            None
+        );
+    }
 }
