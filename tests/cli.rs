@@ -466,6 +466,14 @@ fn sweep_writes_csv_and_plots_and_prints_the_paper_tables() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // Standard error is a pipe here: progress comes as lines, the last at 100 %.
+    let progress = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        progress
+            .lines()
+            .any(|l| l.starts_with("sweep: 4/4 runs (100 %)")),
+        "{progress}"
+    );
     let report = String::from_utf8(out.stdout).unwrap();
     for needle in ["Table 3", "Table 4", "Table 5", "largest DMF RMS peaks"] {
         assert!(report.contains(needle), "missing {needle}:\n{report}");

@@ -282,11 +282,14 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     note_relief_in_dynamics(&study, &selected);
     let designs = prepare_all(&study, &selected)?;
     let total = speeds.len() * designs.len();
-    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = if terminal {
         indicatif::ProgressBar::new(total as u64)
     } else {
         indicatif::ProgressBar::hidden()
     };
+    // Without a terminal (a log, a pipe) a line at each tenth of the work instead of the bar.
+    let lines = ProgressLines::new("sweep", "runs", !terminal);
     bar.set_style(
         indicatif::ProgressStyle::with_template(
             "{msg} [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, ~{eta} left",
@@ -297,7 +300,8 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     let started = std::time::Instant::now();
     let results = sweep(&designs, &speeds, &study.run_settings, &|done, total| {
         bar.set_length(total as u64);
-        bar.set_position(done as u64)
+        bar.set_position(done as u64);
+        lines.report(done, total);
     });
     // With the nonlinear mesh, the paper's linear one beside it (dashed in the plots).
     let linear = results.iter().any(|r| r.branches.is_some()).then(|| {
@@ -390,8 +394,10 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
     let started = std::time::Instant::now();
     let mut charts = Vec::new();
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     for p in designs {
         let t = crate::study::designs::tvms(&study, p)?;
+        let lines = ProgressLines::new("stability", "damping ratios", !terminal);
         let chart = stability_chart(
             &p.name,
             &study.gearbox,
@@ -404,10 +410,18 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
             &speeds,
             &zetas,
             &study.run_settings,
-            &|done, total| note_inline!("\r{}: {done}/{total} damping ratios", p.name),
+            &|done, total| {
+                if terminal {
+                    note_inline!("\r{}: {done}/{total} damping ratios", p.name);
+                } else {
+                    lines.report(done, total);
+                }
+            },
         )
         .with_context(|| format!("stability of pair \"{}\"", p.name))?;
-        note!();
+        if terminal {
+            note!();
+        }
         let png = args
             .out_dir
             .join(format!("stability_{}.png", file_stem(&p.name)));
@@ -440,6 +454,48 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         started.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// Progress as lines on a standard error that is not a terminal: one at each tenth of the
+/// work, with the time so far.
+struct ProgressLines {
+    what: &'static str,
+    unit: &'static str,
+    on: bool,
+    tenths: std::sync::atomic::AtomicUsize,
+    started: std::time::Instant,
+}
+
+impl ProgressLines {
+    fn new(what: &'static str, unit: &'static str, on: bool) -> Self {
+        Self {
+            what,
+            unit,
+            on,
+            tenths: std::sync::atomic::AtomicUsize::new(0),
+            started: std::time::Instant::now(),
+        }
+    }
+
+    /// `done` of `total` finished (called from any thread).
+    fn report(&self, done: usize, total: usize) {
+        if !self.on || total == 0 {
+            return;
+        }
+        let tenth = (10 * done / total).min(10);
+        let before = self
+            .tenths
+            .fetch_max(tenth, std::sync::atomic::Ordering::Relaxed);
+        if tenth > before {
+            note!(
+                "{}: {done}/{total} {} ({} %), {:.1} s",
+                self.what,
+                self.unit,
+                100 * done / total,
+                self.started.elapsed().as_secs_f64()
+            );
+        }
+    }
 }
 
 /// The Newmark path stops when two blocks of its response agree, which a slowly growing response
