@@ -227,6 +227,30 @@ fn bench_steady(c: &mut Criterion) {
             })
         });
     }
+    // With tip relief (the per-pair law, the pairs' events inside the step): each design with
+    // its own relief of least STE P-P at 200 N·m (`ste --optimise`), at 3,000 rpm.
+    let study = Study::embedded_default().expect("embedded study");
+    for p in &study.designs {
+        let relief =
+            hcr_explorer::study::designs::optimal_relief(&study, p, 200.0).expect("relief");
+        let t = Tvms::compute(&p.pair, &StiffnessOptions::default(), 128).expect("tvms");
+        let model = GearboxModel::new(&study.gearbox, &p.pair, t.lookup_with_relief(&relief))
+            .expect("model");
+        let rd = PreparedDesign::new(&p.name, model).expect("design");
+        let rpm = 3000.0;
+        let red = rd.reduced(&s, rpm).expect("reduced");
+        group.bench_function(
+            format!("{}_relieved_nonlinear_3000rpm", p.name.to_lowercase()),
+            |b| {
+                b.iter(|| {
+                    hcr_explorer::sim::gearbox::nonlinear::nonlinear_steady_state(
+                        &red, &rd.modes, rpm, &s, None, false,
+                    )
+                    .expect("nonlinear")
+                })
+            },
+        );
+    }
     // Built anew each time (`PreparedDesign::reduced` builds once and shares).
     let cutoff = s.cutoff_hz(&d.modes, d.model.teeth[0], 15000.0);
     group.bench_function("reduced_model_build", |b| {
