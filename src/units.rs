@@ -98,13 +98,7 @@ pub fn six_figures(x: f64) -> String {
     if x == 0.0 || !x.is_finite() {
         return format!("{x}");
     }
-    let decimals = (5 - x.abs().log10().floor() as i32).clamp(0, 17) as usize;
-    let s = format!("{x:.decimals$}");
-    if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    }
+    significant(x, 6)
 }
 
 /// Keeps glibc's threshold for serving an allocation by its own mapping at 128 KiB. Left to
@@ -138,10 +132,22 @@ pub fn figures_apart(value: f64, bound: f64) -> String {
     format!("{value}")
 }
 
-/// `x` to `figures` significant figures, trailing zeros dropped.
+/// `x` to `figures` significant figures, trailing zeros dropped; beyond 10⁷ and below 10⁻⁶ in
+/// powers of ten (1e14, not a fifteen-digit integer; 2.5e-9, not nine zeros).
 fn significant(x: f64, figures: i32) -> String {
     if x == 0.0 {
         return "0".into();
+    }
+    let magnitude = x.abs().log10().floor() as i32;
+    if !(-6..7).contains(&magnitude) {
+        let digits = (figures - 1).clamp(0, 16) as usize;
+        let s = format!("{x:.digits$e}");
+        return match s.split_once('e') {
+            Some((m, e)) if m.contains('.') => {
+                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
+            }
+            _ => s,
+        };
     }
     let decimals = (figures - 1 - x.abs().log10().floor() as i32).clamp(0, 17) as usize;
     let s = format!("{x:.decimals$}");
@@ -167,6 +173,10 @@ mod tests {
     fn a_value_beside_its_bound_reads_different_from_it() {
         assert_eq!(figures_apart(1.5000015, 1.5), "1.500001");
         assert_eq!(figures_apart(40.0, 35.0), "40");
-        assert_eq!(figures_apart(-1e-9, 0.0), "-0.000000001");
+        assert_eq!(figures_apart(-1e-9, 0.0), "-1e-9");
+        assert_eq!(six_figures(1e14), "1e14");
+        assert_eq!(six_figures(1e300), "1e300");
+        assert_eq!(six_figures(2.5e8), "2.5e8");
+        assert_eq!(six_figures(1_000_000.0), "1000000");
     }
 }

@@ -115,7 +115,8 @@ pub struct Tvms {
 pub enum TvmsError {
     /// The potential energy model here is for spur gears.
     #[error(
-        "the mesh stiffness model is for spur gears: helix angle {helix_angle_deg}° must be 0"
+        "the mesh stiffness model is for spur gears: helix angle {}° must be 0",
+        crate::units::six_figures(*helix_angle_deg)
     )]
     NotSpur {
         /// The helix angle, degrees.
