@@ -2,7 +2,9 @@
 //!
 //! Every file the program writes goes to a temporary file in the same folder first, is flushed
 //! to disk, then renamed over the target: a crash or a full disk never leaves a half-written
-//! report, and an existing file is replaced only by a complete one.
+//! report, and an existing file is replaced only by a complete one, with its permissions. A
+//! symbolic link is written through to its target; a device or a pipe is written into, never
+//! replaced.
 
 use std::io::Write;
 use std::path::Path;
@@ -17,29 +19,148 @@ pub fn csv_text(w: csv::Writer<Vec<u8>>) -> Result<String, csv::Error> {
     Ok(String::from_utf8_lossy(&bytes).into_owned())
 }
 
+/// The longest file name the temporary name may take, bytes (the usual file-system limit).
+const NAME_MAX: usize = 255;
+
 /// Writes `bytes` to `path` atomically (temporary file, fsync, rename).
+///
+/// What is at `path` stays the user's: a symbolic link is written through (its target
+/// replaced, the link kept); an existing file's permissions are kept; a device or a pipe
+/// (`/dev/stdout`, a FIFO) is written into, never replaced; a folder is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
+    let cannot = || format!("cannot write {}", path.display());
+    let mut target = path.to_path_buf();
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
+        target = std::fs::canonicalize(path).with_context(|| {
+            format!(
+                "cannot write {}: it is a symbolic link to a missing file",
+                path.display()
+            )
+        })?;
+    }
+    let existing = std::fs::metadata(&target).ok();
+    if let Some(m) = &existing {
+        if m.is_dir() {
+            anyhow::bail!("cannot write {}: it is a folder", path.display());
+        }
+        if !m.is_file() {
+            // A device or a pipe: written into, not replaced (nothing to make atomic).
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .with_context(cannot)?;
+            return f.write_all(bytes).with_context(cannot);
+        }
+    }
+    let dir = match target.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => Path::new(".").to_path_buf(),
     };
-    let name = path
+    let name = target
         .file_name()
-        .with_context(|| format!("{} is not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+        .with_context(|| format!("{} is not a file name", path.display()))?
+        .to_string_lossy()
+        .into_owned();
+    let tmp = dir.join(temporary_name(&name, std::process::id()));
     let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
         f.write_all(bytes)?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        if let Some(m) = &existing {
+            std::fs::set_permissions(&tmp, m.permissions())?;
+        }
+        std::fs::rename(&tmp, &target)
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
+        return Err(e).with_context(cannot);
     }
     Ok(())
+}
+
+/// The temporary name for `name` in process `pid`: hidden, beside it, within [`NAME_MAX`]
+/// bytes (a long name is shortened at a character boundary).
+fn temporary_name(name: &str, pid: u32) -> String {
+    let suffix = format!(".{pid}.tmp");
+    let room = NAME_MAX - 1 - suffix.len();
+    let mut end = name.len().min(room);
+    while !name.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!(".{}{suffix}", &name[..end])
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::*;
+
+    fn dir(name: &str) -> std::path::PathBuf {
+        let d = std::env::temp_dir().join(format!("hcr-write-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).expect("temp dir");
+        d
+    }
+
+    #[test]
+    fn a_file_is_replaced_whole_with_its_permissions() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = dir("perm");
+        let f = d.join("out.csv");
+        std::fs::write(&f, "old").expect("write");
+        std::fs::set_permissions(&f, std::fs::Permissions::from_mode(0o600)).expect("chmod");
+        write_atomic(&f, b"new").expect("write_atomic");
+        assert_eq!(std::fs::read_to_string(&f).expect("read"), "new");
+        let mode = std::fs::metadata(&f).expect("meta").permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
+        // No temporary file left beside it.
+        assert_eq!(std::fs::read_dir(&d).expect("dir").count(), 1);
+    }
+
+    #[test]
+    fn a_link_is_written_through_and_kept() {
+        let d = dir("link");
+        let target = d.join("real.csv");
+        std::fs::write(&target, "old").expect("write");
+        let link = d.join("link.csv");
+        std::os::unix::fs::symlink(&target, &link).expect("symlink");
+        write_atomic(&link, b"new").expect("write_atomic");
+        assert!(std::fs::symlink_metadata(&link)
+            .expect("meta")
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read_to_string(&target).expect("read"), "new");
+        // A link to nothing is refused with its reason.
+        let dangling = d.join("dangling.csv");
+        std::os::unix::fs::symlink(d.join("missing/x.csv"), &dangling).expect("symlink");
+        let e = write_atomic(&dangling, b"x").expect_err("refused");
+        assert!(format!("{e:#}").contains("symbolic link"), "{e:#}");
+    }
+
+    #[test]
+    fn a_device_is_written_into_and_a_folder_refused() {
+        use std::os::unix::fs::FileTypeExt;
+        write_atomic(Path::new("/dev/null"), b"x").expect("into /dev/null");
+        assert!(std::fs::metadata("/dev/null")
+            .expect("meta")
+            .file_type()
+            .is_char_device());
+        let d = dir("folder");
+        let e = write_atomic(&d, b"x").expect_err("a folder");
+        assert!(format!("{e:#}").contains("folder"), "{e:#}");
+    }
+
+    #[test]
+    fn a_long_name_fits_its_temporary_name() {
+        let d = dir("long");
+        let name = "é".repeat(100) + &"a".repeat(54); // 254 bytes
+        assert_eq!(name.len(), 254);
+        let f = d.join(&name);
+        write_atomic(&f, b"x").expect("write_atomic");
+        assert_eq!(std::fs::read(&f).expect("read"), b"x");
+        let t = temporary_name(&name, u32::MAX);
+        assert!(t.len() <= NAME_MAX, "{}", t.len());
+    }
 }
