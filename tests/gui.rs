@@ -731,3 +731,37 @@ fn kittest_relief_sliders_and_optimise_drive_the_loaded_contact() {
     let back = h.state().app.editor.loaded.clone().unwrap();
     assert_eq!(back.ste.peak_to_peak, plain.ste.peak_to_peak);
 }
+
+#[test]
+fn a_custom_design_is_kept_while_a_study_design_is_shown() {
+    // The tester's case: α set to 16° on a custom design, then HCR, then Custom again: the
+    // custom design comes back as it was (it came back as HCR's 18° before).
+    let mut a = app("HCR");
+    a.editor.params.pressure_angle_deg = 16.0;
+    a.apply(Intent::DesignEdited { restart: true });
+    assert_eq!(a.editor.choice, DesignChoice::Custom);
+    let hcr = a
+        .study
+        .designs
+        .iter()
+        .position(|d| d.name == "HCR")
+        .unwrap();
+    a.apply(Intent::SelectDesign(hcr));
+    assert_eq!(a.editor.params.pressure_angle_deg, 18.0);
+    a.apply(Intent::SelectCustom);
+    assert_eq!(a.editor.choice, DesignChoice::Custom);
+    assert_eq!(a.editor.params.pressure_angle_deg, 16.0);
+    assert!(
+        a.editor
+            .geometry
+            .as_ref()
+            .is_ok_and(|g| (g.spec.pressure_angle - 16f64.to_radians()).abs() < 1e-12),
+        "the custom geometry is the one validated"
+    );
+    // An edit that starts from a study design starts a new custom design from it.
+    a.apply(Intent::SelectDesign(hcr));
+    a.editor.params.addendum_coefficient = 1.2;
+    a.apply(Intent::DesignEdited { restart: true });
+    assert_eq!(a.editor.params.pressure_angle_deg, 18.0);
+    assert_eq!(a.editor.params.addendum_coefficient, 1.2);
+}

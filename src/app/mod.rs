@@ -117,6 +117,8 @@ pub struct DesignEditor {
     pub harris: Option<HarrisMap>,
     /// Why the relief cannot be used (too long for the path), if so.
     pub relief_error: Option<String>,
+    /// The custom design while a study design is shown: "Custom" brings it back.
+    pub custom: Option<PairConfig>,
 }
 
 impl DesignEditor {
@@ -450,6 +452,7 @@ impl App {
                 loaded: None,
                 harris: None,
                 relief_error: None,
+                custom: None,
             },
             compare,
             sweep: SweepView {
@@ -601,11 +604,21 @@ impl App {
         self.compare.sweep_id = Some(self.sweeps_started);
     }
 
+    /// Makes the design shown the start of a custom one.
+    fn begin_custom(&mut self) {
+        self.editor.choice = DesignChoice::Custom;
+        self.editor.params.name = format!("custom from {}", self.editor.params.name);
+    }
+
     /// Acts on an intent: the one place that does. Returns what needs the renderer.
     pub fn apply(&mut self, intent: Intent) -> Followup {
         match intent {
             Intent::SelectDesign(i) => {
                 if let Some(d) = self.study.designs.get(i) {
+                    if self.editor.choice == DesignChoice::Custom {
+                        // Kept for "Custom" to bring back.
+                        self.editor.custom = Some(self.editor.params.clone());
+                    }
                     self.editor.choice = DesignChoice::Study(i);
                     self.editor.params = d.config.clone();
                     self.editor.revalidate(&self.study, false);
@@ -616,13 +629,24 @@ impl App {
             }
             Intent::SelectCustom => {
                 if self.editor.choice != DesignChoice::Custom {
-                    self.editor.choice = DesignChoice::Custom;
-                    self.editor.params.name = format!("custom from {}", self.editor.params.name);
+                    match self.editor.custom.take() {
+                        // The custom design the user left: back as it was, and running.
+                        Some(c) => {
+                            self.editor.choice = DesignChoice::Custom;
+                            self.editor.params = c;
+                            self.editor.revalidate(&self.study, false);
+                            self.reconfigure();
+                            self.editor.reload(self.study.gearbox.input_torque, true);
+                        }
+                        None => self.begin_custom(),
+                    }
                 }
             }
             Intent::DesignEdited { restart } => {
                 if let DesignChoice::Study(_) = self.editor.choice {
-                    self.apply(Intent::SelectCustom);
+                    // A new custom design from the one shown (it replaces a kept one).
+                    self.editor.custom = None;
+                    self.begin_custom();
                 }
                 // The stiffness plot follows a slider at once; the dynamics on release, and
                 // the Harris map (about 10 ms) once the runner has the new design.
