@@ -405,3 +405,28 @@ fn every_field_at_its_bounds_is_accepted() {
         }
     }
 }
+
+#[test]
+fn a_toml_error_in_a_crlf_file_names_the_right_pair_in_one_line() {
+    // Windows line ends (two bytes each) and non-ASCII text (Ø, –) before the error: the
+    // line, the column and the pair are still the right ones.
+    let text = hcr_explorer::study::DEFAULT_STUDY_TOML
+        .replacen(
+            "addendum_coefficient = 1.3283",
+            "addendum_coeficient = 1.3283",
+            1,
+        )
+        .replace('\n', "\r\n");
+    let e = Study::from_toml_str(&text, std::path::Path::new("crlf.toml"))
+        .unwrap_err()
+        .to_string();
+    let line = hcr_explorer::study::DEFAULT_STUDY_TOML
+        .lines()
+        .position(|l| l.starts_with("addendum_coefficient = 1.3283"))
+        .unwrap()
+        + 1;
+    assert_eq!(e.lines().count(), 1, "{e}");
+    assert!(e.contains(&format!("line {line}, column 1")), "{e}");
+    assert!(e.contains("pair \"HCR\""), "{e}");
+    assert!(e.contains("unknown field `addendum_coeficient`"), "{e}");
+}

@@ -397,7 +397,11 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     for p in designs {
         let t = crate::study::designs::tvms(&study, p)?;
-        let lines = ProgressLines::new("stability", "damping ratios", !terminal);
+        let lines = ProgressLines::new(
+            format!("stability of {}", p.name),
+            "damping ratios",
+            !terminal,
+        );
         let chart = stability_chart(
             &p.name,
             &study.gearbox,
@@ -459,7 +463,7 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
 /// Progress as lines on a standard error that is not a terminal: one at each tenth of the
 /// work, with the time so far.
 struct ProgressLines {
-    what: &'static str,
+    what: String,
     unit: &'static str,
     on: bool,
     tenths: std::sync::atomic::AtomicUsize,
@@ -467,9 +471,9 @@ struct ProgressLines {
 }
 
 impl ProgressLines {
-    fn new(what: &'static str, unit: &'static str, on: bool) -> Self {
+    fn new(what: impl Into<String>, unit: &'static str, on: bool) -> Self {
         Self {
-            what,
+            what: what.into(),
             unit,
             on,
             tenths: std::sync::atomic::AtomicUsize::new(0),

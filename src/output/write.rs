@@ -63,10 +63,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         .into_owned();
     let tmp = dir.join(temporary_name(&name, std::process::id()));
     let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::OpenOptions::new()
-            .write(true)
-            .create_new(true)
-            .open(&tmp)?;
+        let create = || {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&tmp)
+        };
+        let mut f = match create() {
+            // Left by a run of the same process id that was killed: ours to replace.
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                std::fs::remove_file(&tmp)?;
+                create()?
+            }
+            other => other?,
+        };
         f.write_all(bytes)?;
         f.sync_all()?;
         if let Some(m) = &existing {
@@ -150,6 +160,20 @@ mod tests {
         let d = dir("folder");
         let e = write_atomic(&d, b"x").expect_err("a folder");
         assert!(format!("{e:#}").contains("folder"), "{e:#}");
+    }
+
+    #[test]
+    fn a_stale_temporary_file_does_not_block_the_write() {
+        let d = dir("stale");
+        let f = d.join("out.csv");
+        std::fs::write(
+            d.join(temporary_name("out.csv", std::process::id())),
+            "stale",
+        )
+        .expect("stale");
+        write_atomic(&f, b"new").expect("write_atomic");
+        assert_eq!(std::fs::read_to_string(&f).expect("read"), "new");
+        assert_eq!(std::fs::read_dir(&d).expect("dir").count(), 1);
     }
 
     #[test]

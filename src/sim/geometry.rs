@@ -171,8 +171,8 @@ pub enum GeometryError {
     },
     /// A centre distance so large that the tips never meet along the line of action.
     #[error(
-        "the gears do not mesh at centre distance {center_distance_mm:.4} mm: the tips do not \
-         reach each other's path of contact (the tip radii add up to {tips_mm:.4} mm)"
+        "the gears do not mesh at centre distance {center_distance_mm:.4} mm: their tips never \
+         meet on the line of action (tip radii r_a1 + r_a2 = {tips_mm:.4} mm)"
     )]
     NoMesh {
         /// The operating centre distance, mm.

@@ -347,11 +347,12 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
     let line = before.matches('\n').count() + 1;
     let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     // The last table header at or before the error, and for a pair its name.
+    // Byte offsets of each line's start (a CRLF line is two bytes longer than its text).
     let headers: Vec<(usize, &str)> = text
-        .lines()
+        .split_inclusive('\n')
         .scan(0usize, |at, l| {
             let start = *at;
-            *at += l.len() + 1;
+            *at += l.len();
             Some((start, l.trim()))
         })
         .filter(|(_, l)| l.starts_with('['))
@@ -366,7 +367,9 @@ fn toml_message(text: &str, e: &toml::de::Error) -> String {
                 .rev()
                 .find(|(start, l)| *start <= at && l.starts_with("[[pair]]"))
                 .map_or(0, |(start, _)| *start);
-            let name = text[pair_start..]
+            let name = text
+                .get(pair_start..)
+                .unwrap_or_default()
                 .lines()
                 .skip(1)
                 .take_while(|l| !l.trim().starts_with("[[pair]]"))

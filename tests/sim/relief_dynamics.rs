@@ -365,3 +365,69 @@ fn the_full_model_carries_the_relief_as_the_reduced_one_does() {
         .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(apart > 0.2 * swing, "{apart} N");
 }
+
+#[test]
+fn without_backlash_the_per_pair_law_is_the_plain_one_too() {
+    // b = 0: the back flanks' threshold is a gapless pair's, and a crossing passes both (no
+    // zero-width free flight in between). With every gap 0 the per-pair law is the plain
+    // law of zero backlash (F = k δ + c δ̇ on both sides), on the reduced model and on the
+    // full model's Newmark path, at 4,000 rpm where 100 µm of backlash lets the teeth part.
+    use hcr_explorer::sim::geometry::GearPair;
+    let pair = {
+        let mut spec = paper_pairs()[0].spec.clone();
+        spec.backlash = Some(0.0);
+        GearPair::new(spec).unwrap()
+    };
+    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
+    let mut spec = GearboxSpec::reference();
+    spec.contact = hcr_explorer::sim::gearbox::ContactLaw::Nonlinear;
+    let build = |lookup| {
+        PreparedDesign::new("b0", GearboxModel::new(&spec, &pair, lookup).unwrap()).unwrap()
+    };
+    let plain = build(t.lookup());
+    let per_pair = build(t.lookup_with_relief(&Relief::NONE));
+    let s = RunSettings::default();
+    let rpm = 4000.0;
+    let (rp, rq) = (
+        plain.reduced(&s, rpm).unwrap(),
+        per_pair.reduced(&s, rpm).unwrap(),
+    );
+    let a = nonlinear_steady_state(&rp, &plain.modes, rpm, &s, None, false).unwrap();
+    let b = nonlinear_steady_state(&rq, &per_pair.modes, rpm, &s, None, false).unwrap();
+    assert_eq!(a.state.contact.unwrap().events, 0);
+    assert_eq!(
+        b.state.contact.unwrap().free_fraction,
+        0.0,
+        "no free flight"
+    );
+    // The per-pair law calls δ < 0 the back flanks (8 % of the period here) and splits the
+    // step where δ crosses 0; the force is the same on both sides, so the split moves the
+    // answer only by the step's own error (measured 2e-7).
+    assert!(rel(b.state.dmf.rms, a.state.dmf.rms) < 1e-6);
+    assert!(rel(b.state.dmf.pp, a.state.dmf.pp) < 1e-6);
+    // The Newmark transient from the static state: its splits at δ = 0 change the discrete
+    // answer by far less than the step itself does (measured at the tenth period: 1.9 N apart,
+    // while halving the step moves the plain answer by 135 N; the gap then shrinks 6 and 10
+    // times per halving, to the same limit).
+    let run = |d: &PreparedDesign, refine: usize| {
+        use hcr_explorer::sim::gearbox::{Newmark, NewmarkParams};
+        let grid = s
+            .grid(&d.modes, &d.model.mesh.stiffness, d.model.teeth[0], rpm)
+            .refined(refine);
+        let steps = grid.steps();
+        let mut nm = Newmark::new(d.model.system(), grid, NewmarkParams::default()).unwrap();
+        let mut st = nm.initial_state(d.static_state.u.clone()).unwrap();
+        let mut last = 0.0;
+        for _ in 0..10 * steps {
+            last = nm.step(&mut st).unwrap().force;
+        }
+        last
+    };
+    let (p1, p2) = (run(&plain, 1), run(&plain, 2));
+    let (q1, q2) = (run(&per_pair, 1), run(&per_pair, 2));
+    assert!(
+        (q1 - p1).abs() < 0.05 * (p2 - p1).abs(),
+        "{q1} vs {p1} ({p2})"
+    );
+    assert!((q2 - p2).abs() < 0.5 * (q1 - p1).abs(), "{q2} vs {p2}");
+}

@@ -77,6 +77,9 @@ pub struct State {
     /// With tip relief, the force offset P of the loaded pairs (F = K δ + P + c_m δ̇,
     /// P = −Σ k_j e_j) the acceleration belongs to, N; 0 otherwise.
     pub preload: f64,
+    /// With tip relief, the per-pair law the acceleration belongs to (and the next step
+    /// starts under).
+    pub level: Law,
 }
 
 /// Why a run failed.
@@ -371,6 +374,7 @@ impl<'m> Newmark<'m> {
                 steps: 0,
                 stiffness: 0.0,
                 preload: 0.0,
+                level: Law::DRIVE,
             },
         })
     }
@@ -428,12 +432,13 @@ impl<'m> Newmark<'m> {
         let delta = sys.mesh.deflection(&u0);
         let ddelta = sys.mesh.deflection(&v0);
         let mut f0 = k0 * delta + sys.mesh.damping * ddelta;
+        let mut level = Law::DRIVE;
         if self.level.is_some() {
             // The per-pair law of the state (the first step starts under it).
             let pairs = self.pairs(0, 0.0);
-            let law = pairs.law_at_deflection(delta, sys.mesh.backlash);
-            (k0, preload) = pairs.mesh(law, sys.mesh.backlash);
-            f0 = self.relieved_force(law, (k0, preload), delta, ddelta);
+            level = pairs.law_at_deflection(delta, sys.mesh.backlash);
+            (k0, preload) = pairs.mesh(level, sys.mesh.backlash);
+            f0 = self.relieved_force(level, (k0, preload), delta, ddelta);
         }
         for (&i, vi) in sys.mesh.dofs.iter().zip(&sys.mesh.v) {
             r[i] -= f0 * vi;
@@ -447,6 +452,7 @@ impl<'m> Newmark<'m> {
             steps: 0,
             stiffness: k0,
             preload,
+            level,
         })
     }
 
@@ -472,7 +478,7 @@ impl<'m> Newmark<'m> {
         let delta = mesh.deflection(&s.u);
         let k = s.stiffness;
         let force = match self.level {
-            Some(level) => self.relieved_force(level, (k, s.preload), delta, mesh.deflection(&s.v)),
+            Some(_) => self.relieved_force(s.level, (k, s.preload), delta, mesh.deflection(&s.v)),
             None => self.force_of(self.law, k, delta, mesh.deflection(&s.v)),
         };
         StepOutput {
@@ -493,9 +499,10 @@ impl<'m> Newmark<'m> {
     /// observe the sample after a jump.
     pub fn node_output(&mut self, s: &mut State) -> StepOutput {
         let (_, p, i) = self.position(s);
-        if let Some(level) = self.level {
+        if self.level.is_some() {
             // The pairs change at a piece's start: the law of the state with the new pairs,
             // and ü moved by the force's change.
+            let level = s.level;
             if i == 0 {
                 let mesh = self.sys.mesh;
                 let (delta, rate) = (mesh.deflection(&s.u), mesh.deflection(&s.v));
@@ -508,6 +515,7 @@ impl<'m> Newmark<'m> {
                     *a -= mv * jump;
                 }
                 (s.stiffness, s.preload) = m;
+                s.level = law;
                 self.level = Some(law);
                 self.law = law.contact();
             }
@@ -672,9 +680,7 @@ impl<'m> Newmark<'m> {
         extra_force: Option<&[f64]>,
     ) -> Result<StepOutput, SimError> {
         let (period, p, i) = self.position(s);
-        let Some(law) = self.level else {
-            return self.step_forced(s, extra_force);
-        };
+        let law = s.level;
         let b = self.sys.mesh.backlash;
         self.saved.clone_from(s);
         let t1 = self.grid.time(period, p, i + 1);
@@ -720,16 +726,15 @@ impl<'m> Newmark<'m> {
                 let pairs = self.pairs(p, i as f64 + tau);
                 let c0 = pairs.deflection_threshold(lower, b);
                 let same = |x: f64| (x - c0).abs() <= 1e-12 * c0.abs() + 1e-18;
+                // Without backlash the back flanks' threshold is a gapless pair's.
                 let mut next = next;
-                if lower >= Law::FREE {
-                    if next > lower {
-                        while same(pairs.deflection_threshold(next, b)) {
-                            next = next.up();
-                        }
-                    } else {
-                        while next > Law::FREE && same(pairs.deflection_threshold(next.down(), b)) {
-                            next = next.down();
-                        }
+                if next > lower {
+                    while same(pairs.deflection_threshold(next, b)) {
+                        next = next.up();
+                    }
+                } else {
+                    while next > Law::BACK && same(pairs.deflection_threshold(next.down(), b)) {
+                        next = next.down();
                     }
                 }
                 event = Some((tau, next));
@@ -774,6 +779,7 @@ impl<'m> Newmark<'m> {
             current = ended;
         }
         self.level = Some(current);
+        s.level = current;
         self.law = current.contact();
         out.force = self.relieved_force(current, m_fin, out.delta, rate);
         out.stiffness = m_fin.0;

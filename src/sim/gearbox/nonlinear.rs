@@ -152,7 +152,8 @@ pub struct Point<'a> {
     pub z: &'a [f64],
     /// fᵀy.
     pub fy: f64,
-    /// Mesh stiffness of the pairs carrying load here (k(θ) without relief), N/m.
+    /// Mesh stiffness of the pairs carrying load here (k(θ) without relief; every pair's in
+    /// free flight and on the back flanks), N/m.
     pub k: f64,
     /// The force offset P of the law (F = k δ + P + c_m δ̇): −Σ k_j e_j of the loaded pairs
     /// with relief, k b on the back flanks, 0 otherwise, N.
@@ -175,8 +176,8 @@ pub struct MeshValues {
 struct Tangent<'m> {
     m: &'m mut DMatrix<f64>,
     readouts: Vec<f64>,
-    /// Whether the read-outs are free flight's (Some(true)) or contact's (Some(false)).
-    free: Option<bool>,
+    /// The flanks whose read-outs the columns carry (free flight's differ from contact's).
+    contact: Option<Contact>,
 }
 
 /// The pairs a relieved mesh has at one point: stiffness and gap, sorted by gap.
@@ -421,6 +422,11 @@ impl<'r> NonlinearPeriod<'r> {
         (self.threshold_at(lower, p, s1) - self.threshold_at(lower, p, s0)) / ((s1 - s0) * piece.dt)
     }
 
+    /// Whether the per-pair law of tip relief is in force.
+    pub fn relieved(&self) -> bool {
+        self.relieved
+    }
+
     /// The flanks in contact of block state `z` at the start of the period.
     pub fn law_of(&self, z: &[f64]) -> Contact {
         self.law_at(self.red.modal_deflection(z) + self.red.basis().d(), 0, 0.0)
@@ -477,11 +483,12 @@ impl<'r> NonlinearPeriod<'r> {
             contact => {
                 let kt = k - red.mean_stiffness;
                 let den = 1.0 + kt * red.residual_compliance;
-                let delta = (x - red.residual_compliance * offset) / den;
-                let elastic = if contact == Contact::Back {
-                    k * (delta + self.backlash)
+                let (delta, elastic) = if contact == Contact::Back {
+                    let delta = (x - red.residual_compliance * k * self.backlash) / den;
+                    (delta, k * (delta + self.backlash))
                 } else {
-                    k * delta + offset
+                    let delta = (x - red.residual_compliance * offset) / den;
+                    (delta, k * delta + offset)
                 };
                 MeshValues {
                     delta,
@@ -594,17 +601,16 @@ impl<'r> NonlinearPeriod<'r> {
         t: &mut Tangent<'_>,
     ) -> Result<(), FloquetError> {
         let n = t.m.nrows();
-        let free = law.contact() == Contact::Free;
-        let out = if free {
+        let out = if law.contact() == Contact::Free {
             &self.f_free[..]
         } else {
             self.red.basis().f()
         };
-        if t.free != Some(free) {
+        if t.contact != Some(law.contact()) {
             for (r, col) in t.readouts.iter_mut().zip(t.m.as_slice().chunks_exact(n)) {
                 *r = dot(out, col);
             }
-            t.free = Some(free);
+            t.contact = Some(law.contact());
         }
         for (r, col) in t
             .readouts
@@ -629,7 +635,7 @@ impl<'r> NonlinearPeriod<'r> {
         moving: f64,
         tangent: &mut Tangent<'_>,
     ) {
-        tangent.free = None;
+        tangent.contact = None;
         let tangent = &mut *tangent.m;
         let before = self.values_of(from, z, fy, before).sigma;
         let after = self.values_of(to, z, fy, after).sigma;
@@ -687,7 +693,7 @@ impl<'r> NonlinearPeriod<'r> {
         let mut tangent = tangent.map(|m| Tangent {
             readouts: vec![0.0; m.ncols()],
             m,
-            free: None,
+            contact: None,
         });
         let d = self.red.basis().d();
         let mut fy = self.red.modal_deflection(z);
@@ -697,8 +703,13 @@ impl<'r> NonlinearPeriod<'r> {
         for (p, piece) in self.grid.pieces.iter().enumerate() {
             if self.relieved {
                 // The pairs change at a piece's start (one enters or leaves contact): the
-                // law is that of the state with the new pairs.
-                law = self.law_at(fy + d, p, 0.0);
+                // law is that of the state with the new pairs (counted as an event where it
+                // changes).
+                let new = self.law_at(fy + d, p, 0.0);
+                if p > 0 && new.contact() != law.contact() {
+                    ev.events += 1;
+                }
+                law = new;
             }
             visit(&self.point(
                 (piece.start, 0.0, true),
@@ -805,6 +816,15 @@ impl<'r> NonlinearPeriod<'r> {
                 }
             }
         }
+        if self.relieved {
+            // Into the next period a pair enters contact: contact lost or regained there is
+            // this period's event too (a pair joining with its gap closed is the stiffness
+            // jump of the grid, not an event).
+            let wrap = self.law_at(fy + d, 0, 0.0);
+            if wrap.contact() != law.contact() {
+                ev.events += 1;
+            }
+        }
         if z.iter().any(|x| !x.is_finite()) {
             return Err(SimError::NonFinite {
                 t: self.grid.period,
@@ -816,9 +836,10 @@ impl<'r> NonlinearPeriod<'r> {
 
     /// The law just past the threshold above `lower` crossed into `next` at fractional node
     /// `s` of piece `p`: where further thresholds lie at the same x (pairs of equal gap; every
-    /// pair without relief), the level beyond all of them.
+    /// pair without relief; the back flanks' and a gapless pair's without backlash), the level
+    /// beyond all of them.
     fn beyond(&self, lower: Law, next: Law, p: usize, s: f64) -> Law {
-        if !self.relieved || lower < Law::FREE {
+        if !self.relieved {
             return next;
         }
         let c = self.threshold_at(lower, p, s);
@@ -829,7 +850,9 @@ impl<'r> NonlinearPeriod<'r> {
                 next = next.up();
             }
         } else {
-            while next > Law::FREE && same(self.threshold_at(next.down(), p, s)) {
+            // Down to the back flanks too: without backlash their threshold is the drive
+            // flanks' where a pair has no gap.
+            while next > Law::BACK && same(self.threshold_at(next.down(), p, s)) {
                 next = next.down();
             }
         }
@@ -876,8 +899,8 @@ impl<'r> NonlinearPeriod<'r> {
                 return Ok(tau);
             }
             trial.copy_from_slice(z);
-            let tau = tau.max(a + 1e-15);
-            let f = self.substep(p, i, (a, tau), law, &mut trial, fy, None)? + d - c(tau);
+            let to = tau.max(a + 1e-15);
+            let f = self.substep(p, i, (a, to), law, &mut trial, fy, None)? + d - c(to);
             if f.abs() <= 1e-14 * scale {
                 return Ok(tau);
             }
@@ -1055,7 +1078,10 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
         if res <= NEWTON_TOLERANCE {
             let reuse = jac.take().filter(|j| {
                 let near = (&j.z - &z).norm() <= 1e-8 * z.norm().max(f64::MIN_POSITIVE);
-                near || (j.events.all() == 0
+                // With relief the laws inside the period are more than the flanks at its
+                // start: only a nearby Jacobian serves.
+                near || (!period.relieved()
+                    && j.events.all() == 0
                     && events.all() == 0
                     && period.law_of(j.z.as_slice()) == period.law_of(z.as_slice()))
             });
