@@ -711,17 +711,7 @@ impl<'m> Newmark<'m> {
                 };
                 let f =
                     |x: f64| cubic(x) - self.pairs(p, i as f64 + x).deflection_threshold(lower, b);
-                let (mut a, mut c) = (lo, x);
-                let fa = f(a);
-                for _ in 0..60 {
-                    let m = 0.5 * (a + c);
-                    if (f(m) > 0.0) == (fa > 0.0) {
-                        a = m;
-                    } else {
-                        c = m;
-                    }
-                }
-                let tau = (0.5 * (a + c)).clamp(1e-9, 1.0 - 1e-9);
+                let tau = bisect(f, lo, x);
                 // Pairs of equal gap share a threshold: the crossing passes all of them.
                 let pairs = self.pairs(p, i as f64 + tau);
                 let c0 = pairs.deflection_threshold(lower, b);
@@ -880,6 +870,22 @@ enum Part<'a> {
     Own(&'a mut PieceSolver),
 }
 
+/// The root of `f` between fractions `lo` and `hi` of a step (where it changes sign) by 60
+/// bisections, kept inside the step.
+fn bisect(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    let (mut a, mut c) = (lo, hi);
+    let fa = f(a);
+    for _ in 0..60 {
+        let m = 0.5 * (a + c);
+        if (f(m) > 0.0) == (fa > 0.0) {
+            a = m;
+        } else {
+            c = m;
+        }
+    }
+    (0.5 * (a + c)).clamp(1e-9, 1.0 - 1e-9)
+}
+
 /// Where in a step (fraction τ ∈ (0, 1)) a state under `law` first leaves it, from the cubic
 /// Hermite interpolant of δ through its values and scaled rates (δ̇ Δt) at both ends, and the
 /// law after the crossing. `None` when the cubic stays under `law`.
@@ -908,18 +914,7 @@ fn event_in_step(
                 _ => Contact::Free,
             };
             let f = |x: f64| cubic(x) - threshold;
-            let (mut a, mut c) = (lo, s);
-            let fa = f(a);
-            for _ in 0..60 {
-                let m = 0.5 * (a + c);
-                if (f(m) > 0.0) == (fa > 0.0) {
-                    a = m;
-                } else {
-                    c = m;
-                }
-            }
-            let tau = (0.5 * (a + c)).clamp(1e-9, 1.0 - 1e-9);
-            return Some((tau, next));
+            return Some((bisect(f, lo, s), next));
         }
         lo = s;
     }
