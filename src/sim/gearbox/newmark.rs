@@ -652,14 +652,7 @@ impl<'m> Newmark<'m> {
         s.t = t1;
         s.steps += 1;
         s.stiffness = k1;
-        if !out.force.is_finite() || !s.a[self.sys.mesh.dofs[0]].is_finite() {
-            let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
-            return Err(SimError::NonFinite {
-                t: t1,
-                dof: Some(dof),
-            });
-        }
-        Ok(out)
+        self.finite(s, out, t1)
     }
 
     /// (k, offset) of the plain law `law` at stiffness `k`: the offset k b on the back flanks.
@@ -777,6 +770,11 @@ impl<'m> Newmark<'m> {
         s.t = t1;
         s.steps += 1;
         (s.stiffness, s.preload) = m_fin;
+        self.finite(s, out, t1)
+    }
+
+    /// `out` where the step that ended at `t1` in `s` stayed finite, the error otherwise.
+    fn finite(&self, s: &State, out: StepOutput, t1: f64) -> Result<StepOutput, SimError> {
         if !out.force.is_finite() || !s.a[self.sys.mesh.dofs[0]].is_finite() {
             let dof = s.u.iter().position(|x| !x.is_finite()).unwrap_or(0);
             return Err(SimError::NonFinite {
