@@ -1091,7 +1091,6 @@ fn ste_map_and_optimise_write_the_harris_map() {
 /// the command neither panics (exit 101) nor stops before its files are written.
 #[test]
 fn closed_pipes_neither_panic_nor_lose_the_files() {
-    use std::process::Stdio;
     let dir = tmp("closed-pipes");
     let _ = std::fs::remove_dir_all(&dir);
     for args in [
@@ -1109,18 +1108,7 @@ fn closed_pipes_neither_panic_nor_lose_the_files() {
         vec!["ste", "--map"],
         vec!["tvms"],
     ] {
-        let mut child = bin()
-            .args(&args)
-            .arg("--out-dir")
-            .arg(&dir)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        // Both read ends closed at once: every write to them fails (EPIPE).
-        drop(child.stdout.take());
-        drop(child.stderr.take());
-        let status = child.wait().unwrap();
+        let status = with_closed_pipes(bin().args(&args).arg("--out-dir").arg(&dir));
         if args[0] == "tvms" {
             // tvms takes no --out-dir: clap's refusal (exit 2), still no panic.
             assert_eq!(status.code(), Some(2), "{args:?}");
@@ -1132,15 +1120,20 @@ fn closed_pipes_neither_panic_nor_lose_the_files() {
     assert!(dir.join("stability_Standard.png").is_file());
     assert!(dir.join("harris_HCR.csv").is_file());
     // And tvms with its report on a closed pipe.
-    let mut child = bin()
-        .arg("tvms")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+    assert_eq!(with_closed_pipes(bin().arg("tvms")).code(), Some(0));
+}
+
+/// Runs `cmd` with both read ends of its output pipes closed at once, so that every write
+/// to them fails (EPIPE); returns how it ended.
+fn with_closed_pipes(cmd: &mut Command) -> std::process::ExitStatus {
+    let mut child = cmd
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
     drop(child.stdout.take());
     drop(child.stderr.take());
-    assert_eq!(child.wait().unwrap().code(), Some(0));
+    child.wait().unwrap()
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! saltation terms) that matches finite differences, and orbits that long runs converge to.
 
 use hcr_explorer::sim::gearbox::nonlinear::{
-    nonlinear_steady_state, orbit, Contact, NonlinearPeriod,
+    nonlinear_steady_state, orbit, Contact, NonlinearPeriod, PeriodEvents,
 };
 use hcr_explorer::sim::gearbox::periodic::default_grid;
 use hcr_explorer::sim::gearbox::{periodic_steady_state, PeriodGrid, ReducedModel, RunSettings};
@@ -24,21 +24,31 @@ fn setup(
     PeriodGrid,
     Vec<f64>,
 ) {
-    let s = RunSettings::default();
     let d = design(i);
-    let red = d.reduced(&s, rpm).unwrap();
-    let grid = default_grid(&red, &d.modes, rpm, &s);
-    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+    let (red, grid, start) = periodic_setup(&d, rpm);
     (d, red, grid, start)
 }
 
-fn rel(a: f64, b: f64) -> f64 {
+/// The reduced model of `d` at `rpm`, its Floquet grid and the linear mesh's periodic solution
+/// on it (a start for Newton).
+pub(super) fn periodic_setup(
+    d: &hcr_explorer::sim::gearbox::PreparedDesign,
+    rpm: f64,
+) -> (std::sync::Arc<ReducedModel>, PeriodGrid, Vec<f64>) {
+    let s = RunSettings::default();
+    let red = d.reduced(&s, rpm).unwrap();
+    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
+    (red, grid, start)
+}
+
+pub(super) fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
 }
 
 /// DMF RMS of the orbit of `period` from `start`, measured over its own grid (time averages,
-/// events as nodes).
-fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, usize) {
+/// events as nodes), and what its period did.
+pub(super) fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, PeriodEvents) {
     let o = orbit(period, start).unwrap();
     let mut z = o.z0.clone();
     let (mut t, mut s1, mut s2, mut last, mut first) = (0.0, 0.0, 0.0, 0.0, true);
@@ -55,7 +65,7 @@ fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, usize) {
         })
         .unwrap();
     let mean = s1 / t;
-    ((s2 / t - mean * mean).sqrt(), o.events.events)
+    ((s2 / t - mean * mean).sqrt(), o.events)
 }
 
 #[test]
@@ -97,7 +107,7 @@ fn contact_loss_converges_at_second_order() {
     // located inside the steps the differences fall by about 4 per halving.
     for (i, rpm) in [(0, 4000.0), (1, 4000.0), (1, 10000.0)] {
         let (_d, red, grid, start) = setup(i, rpm);
-        let x: Vec<(f64, usize)> = [2, 4, 8, 16]
+        let x: Vec<(f64, PeriodEvents)> = [2, 4, 8, 16]
             .iter()
             .map(|&r| {
                 let p = NonlinearPeriod::new(&red, &grid.refined(r), red.backlash).unwrap();
@@ -105,7 +115,7 @@ fn contact_loss_converges_at_second_order() {
             })
             .collect();
         assert!(
-            x.iter().all(|&(_, e)| e == 2),
+            x.iter().all(|(_, e)| e.events == 2),
             "{rpm} rpm: two events: {x:?}"
         );
         let d1 = (x[1].0 - x[2].0).abs();

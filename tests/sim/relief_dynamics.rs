@@ -3,11 +3,13 @@
 //! transmission error of the quasi-static load sharing (an independent computation); its pair
 //! events converge at second order; its Jacobian matches finite differences.
 
-use hcr_explorer::sim::gearbox::nonlinear::{nonlinear_steady_state, orbit, NonlinearPeriod};
-use hcr_explorer::sim::gearbox::periodic::default_grid;
-use hcr_explorer::sim::gearbox::{
-    GearboxModel, GearboxSpec, PreparedDesign, ReducedModel, RunSettings,
+use hcr_explorer::sim::gearbox::nonlinear::{
+    nonlinear_steady_state, orbit, NonlinearPeriod, PeriodEvents,
 };
+use hcr_explorer::sim::gearbox::{
+    ContactLaw, GearboxModel, GearboxSpec, PreparedDesign, RunSettings,
+};
+use hcr_explorer::sim::geometry::GearPair;
 use hcr_explorer::sim::harris::long_relief_length;
 use hcr_explorer::sim::relief::{Relief, ReliefShape};
 use hcr_explorer::sim::ste::LoadedContact;
@@ -16,21 +18,30 @@ use hcr_explorer::sim::tvms::Tvms;
 use nalgebra::DMatrix;
 
 use super::common::paper_pairs;
+use super::nonlinear::{orbit_rms, periodic_setup as setup, rel};
+
+/// `pair` in the reference gearbox with the contact law `contact`, its lookup carrying tip
+/// relief `relief` where given (the plain lookup otherwise), and its mesh stiffness.
+fn prepared(
+    pair: &GearPair,
+    contact: ContactLaw,
+    relief: Option<&Relief>,
+) -> (PreparedDesign, Tvms) {
+    let t = Tvms::compute(pair, &StiffnessOptions::default(), 128).unwrap();
+    let lookup = relief.map_or_else(|| t.lookup(), |r| t.lookup_with_relief(r));
+    let mut spec = GearboxSpec::reference();
+    spec.contact = contact;
+    let model = GearboxModel::new(&spec, pair, lookup).unwrap();
+    (PreparedDesign::new("design", model).unwrap(), t)
+}
 
 /// Design `i` of the paper in the reference gearbox with tip relief `relief` carried by its
 /// lookup, and its mesh stiffness.
 fn relieved(i: usize, relief: &Relief) -> (PreparedDesign, Tvms) {
-    let pair = paper_pairs()[i].clone();
-    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
-    let model = GearboxModel::new(
-        &GearboxSpec::reference(),
-        &pair,
-        t.lookup_with_relief(relief),
-    )
-    .unwrap();
-    (
-        PreparedDesign::new(["Standard", "HCR"][i], model).unwrap(),
-        t,
+    prepared(
+        &paper_pairs()[i],
+        GearboxSpec::reference().contact,
+        Some(relief),
     )
 }
 
@@ -39,49 +50,6 @@ fn relieved(i: usize, relief: &Relief) -> (PreparedDesign, Tvms) {
 fn long_relief(i: usize, amount: f64) -> Relief {
     let pair = &paper_pairs()[i];
     Relief::symmetric(amount, long_relief_length(pair), ReliefShape::Linear)
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
-}
-
-fn orbit_rms(period: &NonlinearPeriod<'_>, start: &[f64]) -> (f64, usize, usize) {
-    let o = orbit(period, start).unwrap();
-    let mut z = o.z0.clone();
-    let (mut t, mut s1, mut s2, mut last, mut first) = (0.0, 0.0, 0.0, 0.0, true);
-    period
-        .run(&mut z, None, |pt| {
-            let f = period.values(pt).force;
-            if !first && !pt.starts {
-                t += pt.dt;
-                s1 += 0.5 * pt.dt * (last + f);
-                s2 += 0.5 * pt.dt * (last * last + f * f);
-            }
-            first = false;
-            last = f;
-        })
-        .unwrap();
-    let mean = s1 / t;
-    (
-        (s2 / t - mean * mean).sqrt(),
-        o.events.events,
-        o.events.pair_events,
-    )
-}
-
-fn setup(
-    d: &PreparedDesign,
-    rpm: f64,
-) -> (
-    std::sync::Arc<ReducedModel>,
-    hcr_explorer::sim::gearbox::PeriodGrid,
-    Vec<f64>,
-) {
-    let s = RunSettings::default();
-    let red = d.reduced(&s, rpm).unwrap();
-    let grid = default_grid(&red, &d.modes, rpm, &s);
-    let start = red.period_map(&grid).unwrap().periodic_start().unwrap().0;
-    (red, grid, start)
 }
 
 #[test]
@@ -218,7 +186,7 @@ fn pair_events_converge_at_second_order() {
     for (i, rpm) in [(0, 2500.0), (0, 9000.0), (1, 7000.0), (1, 9000.0)] {
         let (d, _) = relieved(i, &long_relief(i, 10e-6));
         let (red, grid, start) = setup(&d, rpm);
-        let x: Vec<(f64, usize, usize)> = [2, 4, 8, 16]
+        let x: Vec<(f64, PeriodEvents)> = [2, 4, 8, 16]
             .iter()
             .map(|&r| {
                 let p = NonlinearPeriod::new(&red, &grid.refined(r), red.backlash).unwrap();
@@ -226,7 +194,7 @@ fn pair_events_converge_at_second_order() {
             })
             .collect();
         assert!(
-            x.iter().all(|&(_, _, e)| e >= 1),
+            x.iter().all(|(_, e)| e.pair_events >= 1),
             "{rpm} rpm: pair events {x:?}"
         );
         let d1 = (x[1].0 - x[2].0).abs();
@@ -285,12 +253,7 @@ fn the_jacobian_with_relief_matches_finite_differences() {
 /// Design `i` with `relief` on the nonlinear mesh (the Newmark path reads the contact law from
 /// the model).
 fn relieved_nonlinear(i: usize, relief: &Relief) -> PreparedDesign {
-    let pair = paper_pairs()[i].clone();
-    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
-    let mut spec = GearboxSpec::reference();
-    spec.contact = hcr_explorer::sim::gearbox::ContactLaw::Nonlinear;
-    let model = GearboxModel::new(&spec, &pair, t.lookup_with_relief(relief)).unwrap();
-    PreparedDesign::new(["Standard", "HCR"][i], model).unwrap()
+    prepared(&paper_pairs()[i], ContactLaw::Nonlinear, Some(relief)).0
 }
 
 /// The mesh force at the end of each of `periods` mesh periods of the full model's Newmark
@@ -319,14 +282,7 @@ fn the_full_model_carries_the_relief_as_the_reduced_one_does() {
     // transient from the static state follows the reduced model's (a different model: every
     // mode, no static correction) period by period.
     let rpm = 3000.0;
-    let plain = {
-        let pair = paper_pairs()[0].clone();
-        let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
-        let mut spec = GearboxSpec::reference();
-        spec.contact = hcr_explorer::sim::gearbox::ContactLaw::Nonlinear;
-        let model = GearboxModel::new(&spec, &pair, t.lookup()).unwrap();
-        PreparedDesign::new("Standard", model).unwrap()
-    };
+    let plain = prepared(&paper_pairs()[0], ContactLaw::Nonlinear, None).0;
     let a = newmark_forces(&plain, 4000.0, 10);
     let b = newmark_forces(&relieved_nonlinear(0, &Relief::NONE), 4000.0, 10);
     for (x, y) in a.iter().zip(&b) {
@@ -372,20 +328,13 @@ fn without_backlash_the_per_pair_law_is_the_plain_one_too() {
     // zero-width free flight in between). With every gap 0 the per-pair law is the plain
     // law of zero backlash (F = k δ + c δ̇ on both sides), on the reduced model and on the
     // full model's Newmark path, at 4,000 rpm where 100 µm of backlash lets the teeth part.
-    use hcr_explorer::sim::geometry::GearPair;
     let pair = {
         let mut spec = paper_pairs()[0].spec.clone();
         spec.backlash = Some(0.0);
         GearPair::new(spec).unwrap()
     };
-    let t = Tvms::compute(&pair, &StiffnessOptions::default(), 128).unwrap();
-    let mut spec = GearboxSpec::reference();
-    spec.contact = hcr_explorer::sim::gearbox::ContactLaw::Nonlinear;
-    let build = |lookup| {
-        PreparedDesign::new("b0", GearboxModel::new(&spec, &pair, lookup).unwrap()).unwrap()
-    };
-    let plain = build(t.lookup());
-    let per_pair = build(t.lookup_with_relief(&Relief::NONE));
+    let plain = prepared(&pair, ContactLaw::Nonlinear, None).0;
+    let per_pair = prepared(&pair, ContactLaw::Nonlinear, Some(&Relief::NONE)).0;
     let s = RunSettings::default();
     let rpm = 4000.0;
     let (rp, rq) = (

@@ -658,8 +658,8 @@ impl<'r> NonlinearPeriod<'r> {
         }
     }
 
-    /// The point of `z` at fractional node `s` of piece `p` under `law`.
-    #[allow(clippy::too_many_arguments)]
+    /// The point of block state `z` at time `t` (`dt` since the last, `starts` where a step
+    /// starts there) under `law` with stiffness and force offset `(k, preload)`.
     fn point<'z>(
         &self,
         (t, dt, starts): (f64, f64, bool),
@@ -751,13 +751,17 @@ impl<'r> NonlinearPeriod<'r> {
                     } else {
                         (law.down(), law.down())
                     };
-                    let c0 = self.threshold_at(lower, p, at(a));
-                    let c1 = self.threshold_at(lower, p, at(end));
                     // A usable bracket: x on the law's side at the start, beyond the threshold
                     // at the end. Without one (a bounce back right after an event, or the
-                    // events per step used up) the rest of the step is taken whole.
-                    let bracket = (fy + d - c0) * (x_end - c1) < 0.0;
-                    if beyond == law || events_here == EVENTS_PER_STEP || !bracket {
+                    // events per step used up) the rest of the step is taken whole. (Looked
+                    // at only where the law changed: with relief each threshold costs the
+                    // pairs' stiffness and gaps.)
+                    let bracket = || {
+                        let c0 = self.threshold_at(lower, p, at(a));
+                        let c1 = self.threshold_at(lower, p, at(end));
+                        (fy + d - c0) * (x_end - c1) < 0.0
+                    };
+                    if beyond == law || events_here == EVENTS_PER_STEP || !bracket() {
                         // No event in the rest of the step: the trial is the step (the
                         // tangent follows it).
                         z.copy_from_slice(&trial);
