@@ -134,7 +134,10 @@ pub fn figures_apart(value: f64, bound: f64) -> String {
 
 /// `x` to `figures` significant figures, trailing zeros dropped; beyond 10⁷ and below 10⁻⁶ in
 /// powers of ten (1e14, not a fifteen-digit integer; 2.5e-9, not nine zeros).
-fn significant(x: f64, figures: i32) -> String {
+pub fn significant(x: f64, figures: i32) -> String {
+    if !x.is_finite() {
+        return format!("{x}");
+    }
     if x == 0.0 {
         return "0".into();
     }

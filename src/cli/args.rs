@@ -37,8 +37,68 @@ pub enum Command {
     /// Loaded tooth contact: the static transmission error and load sharing under torque, with
     /// tip relief; the Harris map (--map) and the relief that minimises the STE (--optimise).
     Ste(SteArgs),
+    /// A design map: every cell of a grid over two fields of a pair (e.g. pressure angle ×
+    /// addendum coefficient) with its contact ratio, tip thickness, failing checks, mesh
+    /// stiffness, loaded STE and dynamics over speed: CSV, heat-map PNGs, the best cells.
+    Map(MapArgs),
     /// Render the explorer without a window (no X server) to a PNG, once at steady state.
     Screenshot(ScreenshotArgs),
+}
+
+/// `hcr-explorer map`.
+#[derive(Debug, clap::Args)]
+pub struct MapArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Horizontal axis: a pair's field as written in a study file, its first and last value
+    /// and the number of values, e.g. pressure_angle_deg=16:28:25.
+    #[arg(
+        long,
+        value_name = "FIELD=FROM:TO:COUNT",
+        required_unless_present = "merge"
+    )]
+    pub x: Option<String>,
+    /// Vertical axis, e.g. addendum_coefficient=1.0:1.5:26.
+    #[arg(
+        long,
+        value_name = "FIELD=FROM:TO:COUNT",
+        required_unless_present = "merge"
+    )]
+    pub y: Option<String>,
+    /// Geometry and mesh stiffness metrics only (no dynamics): seconds instead of minutes.
+    #[arg(long = "static")]
+    pub static_only: bool,
+    /// Speeds of the dynamics, rpm, FROM:TO:STEP (default: the study's sweep, 1000:15000:100).
+    #[arg(long, value_name = "FROM:TO:STEP", conflicts_with = "static_only")]
+    pub speeds: Option<String>,
+    /// The base design every other value comes from (default: the study's HCR pair, else its
+    /// first).
+    #[arg(long, value_name = "BASE")]
+    pub pair: Option<String>,
+    /// Smallest tip thickness of a feasible cell, × the module.
+    #[arg(long, value_name = "× m", default_value_t = crate::study::map::DEFAULT_MIN_TIP, allow_negative_numbers = true)]
+    pub min_tip: f64,
+    /// Grid refinement of the steady states (overrides the study's [simulation] refinement,
+    /// 16): 4 makes a dynamic map about 1.4× faster; docs/maps.md gives the error it costs.
+    #[arg(long, value_name = "R", allow_negative_numbers = true)]
+    pub refinement: Option<f64>,
+    /// Compute only shard K of N (every N-th cell from cell K − 1) into
+    /// map_shard_K_of_N.csv in --out-dir; a rerun computes only the cells not yet there.
+    #[arg(long, value_name = "K/N")]
+    pub shard: Option<String>,
+    /// Merge the shard files in DIR into one map (the same CSV and plots one run would give).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["x", "y", "shard", "speeds", "static_only"])]
+    pub merge: Option<PathBuf>,
+    /// Folder for map.csv, map.json and the heat maps (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "map-output")]
+    pub out_dir: PathBuf,
+    /// Output format of the summary on standard output.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Table)]
+    pub format: ReportFormat,
+    /// Do not draw the heat maps.
+    #[arg(long)]
+    pub no_plots: bool,
 }
 
 /// `hcr-explorer screenshot`.

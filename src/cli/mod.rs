@@ -1,4 +1,4 @@
-//! The command line's commands: `tvms`, `modes`, `run`, `sweep`, `stability`, `ste`, and their
+//! The command line's commands: `tvms`, `modes`, `run`, `sweep`, `stability`, `ste`, `map`, and their
 //! reports. The explorer's window and screenshot are launched by the binary (`src/main.rs`):
 //! the command line and the explorer both stand on the study layer and neither imports the
 //! other.
@@ -34,6 +34,7 @@ macro_rules! say {
 }
 
 pub mod args;
+pub mod map_report;
 pub mod modes_report;
 pub mod stability_report;
 pub mod ste_report;
@@ -70,6 +71,7 @@ pub fn run(command: &Command) -> anyhow::Result<ExitCode> {
         Command::Sweep(args) => sweep_cmd(args),
         Command::Stability(args) => stability_cmd(args),
         Command::Ste(args) => ste_report::ste_cmd(args),
+        Command::Map(args) => map_report::map_cmd(args),
         Command::Screenshot(_) => {
             anyhow::bail!("the screenshot is rendered by the explorer, not the command line")
         }
@@ -462,7 +464,7 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
 
 /// Progress as lines on a standard error that is not a terminal: one at each tenth of the
 /// work, with the time so far.
-struct ProgressLines {
+pub(crate) struct ProgressLines {
     what: String,
     unit: &'static str,
     on: bool,
@@ -471,7 +473,7 @@ struct ProgressLines {
 }
 
 impl ProgressLines {
-    fn new(what: impl Into<String>, unit: &'static str, on: bool) -> Self {
+    pub(crate) fn new(what: impl Into<String>, unit: &'static str, on: bool) -> Self {
         Self {
             what: what.into(),
             unit,
@@ -482,7 +484,7 @@ impl ProgressLines {
     }
 
     /// `done` of `total` finished (called from any thread).
-    fn report(&self, done: usize, total: usize) {
+    pub(crate) fn report(&self, done: usize, total: usize) {
         if !self.on || total == 0 {
             return;
         }

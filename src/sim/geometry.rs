@@ -305,6 +305,16 @@ pub struct GearGeometry {
     pub min_profile_shift: f64,
 }
 
+/// A pair's geometry with every check that fails ([`GearPair::assess`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessed {
+    /// The derived geometry: valid only when `failed` is empty.
+    pub pair: GearPair,
+    /// The checks that fail, most fundamental first (the first is what [`GearPair::new`]
+    /// reports).
+    pub failed: Vec<GeometryError>,
+}
+
 /// A validated spur gear pair.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct GearPair {
@@ -424,8 +434,21 @@ pub fn backlash_at(p_b: f64, rb: [f64; 2], psi_b: [f64; 2], alpha_w: f64) -> f64
 }
 
 impl GearPair {
-    /// Validates `spec` and derives the geometry, or says which check fails and why.
+    /// Validates `spec` and derives the geometry, or says which check fails and why (the first,
+    /// most fundamental one: [`GearPair::assess`] lists them all).
     pub fn new(spec: GearPairSpec) -> Result<Self, GeometryError> {
+        let Assessed { pair, failed } = Self::assess(spec)?;
+        match failed.into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(pair),
+        }
+    }
+
+    /// Derives the geometry of `spec` and runs every check, collecting the ones that fail in
+    /// order (most fundamental first) instead of stopping at the first: a design map reports
+    /// the contact ratio and tip thicknesses of a design that fails. An error only where the
+    /// geometry cannot be derived at all (an input outside the formulas' domain).
+    pub fn assess(spec: GearPairSpec) -> Result<Assessed, GeometryError> {
         // The domain of the formulas (the study file's ranges, narrower, are checked where it
         // is read): a pressure angle and helix angle below 90°, a positive module and width,
         // teeth enough for an involute, finite shifts and bores.
@@ -582,15 +605,16 @@ impl GearPair {
         let gears = [make(0), make(1)];
 
         // Checks, most fundamental first.
+        let mut failed = Vec::new();
         for (g, form_len, sap_len) in &gears {
             if g.tip_thickness <= 0.0 {
-                return Err(GeometryError::PointedTip {
+                failed.push(GeometryError::PointedTip {
                     member: g.member,
                     tip_thickness_mm: mm(g.tip_thickness),
                 });
             }
             if *form_len < 0.0 {
-                return Err(GeometryError::Undercut {
+                failed.push(GeometryError::Undercut {
                     member: g.member,
                     profile_shift: g.profile_shift,
                     min_profile_shift: g.min_profile_shift,
@@ -598,7 +622,7 @@ impl GearPair {
                 });
             }
             if *sap_len < 0.0 {
-                return Err(GeometryError::BeyondTangentPoint {
+                failed.push(GeometryError::BeyondTangentPoint {
                     member: g.member,
                     overshoot_mm: mm(-*sap_len),
                 });
@@ -606,17 +630,19 @@ impl GearPair {
         }
         for i in 0..2 {
             // The Sainsot foundation needs a rim: the bore must lie inside the root circle.
-            check_range(
+            if let Err(e) = check_range(
                 ["bore_radius[0]", "bore_radius[1]"][i],
                 spec.bore_radius[i],
                 1e-4,
                 rf[i] / 1.05,
-            )?;
+            ) {
+                failed.push(e);
+            }
         }
         let clearance = [a_w - ra[0] - rf[1], a_w - ra[1] - rf[0]];
         for (i, member) in Member::BOTH.into_iter().enumerate() {
             if clearance[i] <= 0.0 {
-                return Err(GeometryError::NoTipClearance {
+                failed.push(GeometryError::NoTipClearance {
                     member,
                     clearance_mm: mm(clearance[i]),
                 });
@@ -624,18 +650,17 @@ impl GearPair {
         }
         if eps.is_nan() || eps <= 0.0 {
             // The tip circles do not reach each other's path: the gears do not mesh at all.
-            return Err(GeometryError::NoMesh {
+            failed.push(GeometryError::NoMesh {
                 center_distance_mm: mm(a_w),
                 tips_mm: mm(ra[0] + ra[1]),
             });
-        }
-        if eps < 1.0 {
-            return Err(GeometryError::ContactRatioBelowOne { contact_ratio: eps });
+        } else if eps < 1.0 {
+            failed.push(GeometryError::ContactRatioBelowOne { contact_ratio: eps });
         }
         for (g, _, _) in &gears {
             // A relative tolerance absorbs round-off where SAP and form circle coincide.
             if g.sap_radius < g.form_radius * (1.0 - 1e-12) {
-                return Err(GeometryError::Interference {
+                failed.push(GeometryError::Interference {
                     member: g.member,
                     sap_radius_mm: mm(g.sap_radius),
                     form_radius_mm: mm(g.form_radius),
@@ -664,33 +689,33 @@ impl GearPair {
             alpha_w,
         );
         let backlash = match (spec.backlash, spec.center_distance) {
-            (Some(_), Some(_)) => {
-                return Err(GeometryError::BacklashTwice {
-                    derived_um: derived * 1e6,
-                })
-            }
-            (Some(b), None) => {
-                check_range("backlash", b, 0.0, f64::MAX)?;
-                b
-            }
-            (None, None) => DEFAULT_BACKLASH,
+            (Some(_), Some(_)) => Err(GeometryError::BacklashTwice {
+                derived_um: derived * 1e6,
+            }),
+            (Some(b), None) => check_range("backlash", b, 0.0, f64::MAX).map(|()| b),
+            (None, None) => Ok(DEFAULT_BACKLASH),
             (None, Some(a)) => {
                 if derived < -1e-12 * p_b {
                     let inv_w =
                         involute(alpha_t) + 2.0 * (x[0] + x[1]) * alpha_n.tan() / (z[0] + z[1]);
                     let aw0 = inverse_involute(inv_w.max(1e-12));
-                    return Err(GeometryError::NegativeBacklash {
+                    Err(GeometryError::NegativeBacklash {
                         center_distance_mm: mm(a),
                         overlap_um: -derived * 1e6,
                         zero_backlash_mm: mm((r[0] + r[1]) * alpha_t.cos() / aw0.cos()),
-                    });
+                    })
+                } else {
+                    Ok(derived.max(0.0))
                 }
-                derived.max(0.0)
             }
         };
+        let backlash = backlash.unwrap_or_else(|e| {
+            failed.push(e);
+            DEFAULT_BACKLASH
+        });
 
         let [(g0, _, _), (g1, _, _)] = gears;
-        Ok(Self {
+        let pair = Self {
             spec,
             gears: [g0, g1],
             transverse_pressure_angle: alpha_t,
@@ -704,7 +729,8 @@ impl GearPair {
             tip_clearance: clearance,
             backlash,
             warnings,
-        })
+        };
+        Ok(Assessed { pair, failed })
     }
 
     /// The pinion (gear 1).

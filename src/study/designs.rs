@@ -2,7 +2,9 @@
 //! carries it, its modes and static state; and the critical speeds the reports mark.
 
 use super::{Design, Study};
-use crate::sim::gearbox::{CriticalSpeed, GearboxModel, ModelError, PreparedDesign, SimError};
+use crate::sim::gearbox::{
+    CriticalSpeed, GearboxModel, GearboxSpec, ModelError, PreparedDesign, SimError,
+};
 use crate::sim::tvms::{Tvms, TvmsError};
 
 /// Why a design could not be prepared.
@@ -98,6 +100,16 @@ pub fn optimal_relief(
 /// `design` in the study's gearbox, with its modes and static state.
 pub fn prepare(study: &Study, design: &Design) -> Result<PreparedDesign, DesignError> {
     let t = tvms(study, design)?;
+    prepare_with(&study.gearbox, design, &t)
+}
+
+/// `design`, its mesh stiffness `t` already computed, in `gearbox` (a design map's cell: the
+/// study's gearbox, or one with another torque), with its modes and static state.
+pub fn prepare_with(
+    gearbox: &GearboxSpec,
+    design: &Design,
+    t: &Tvms,
+) -> Result<PreparedDesign, DesignError> {
     // With tip relief the lookup carries it: the nonlinear mesh loads each pair only where its
     // gap is closed (the linear mesh and every total stay those of the unmodified pair).
     let lookup = if design.relief.is_none() {
@@ -105,12 +117,11 @@ pub fn prepare(study: &Study, design: &Design) -> Result<PreparedDesign, DesignE
     } else {
         t.lookup_with_relief(&design.relief)
     };
-    let model = GearboxModel::new(&study.gearbox, &design.pair, lookup).map_err(|source| {
-        DesignError::Model {
+    let model =
+        GearboxModel::new(gearbox, &design.pair, lookup).map_err(|source| DesignError::Model {
             design: design.name.clone(),
             source,
-        }
-    })?;
+        })?;
     PreparedDesign::new(&design.name, model).map_err(|source| DesignError::Sim {
         design: design.name.clone(),
         source,

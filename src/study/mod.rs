@@ -3,7 +3,8 @@
 //! - [`file`]: the study file as written (TOML, engineering units) and its conversion to SI;
 //! - [`fields`]: every number's key, unit and allowed range, in one table;
 //! - [`paper`]: the paper's printed results, looked up by a design's role;
-//! - [`designs`]: designs prepared for the dynamics (mesh stiffness, gearbox model, modes).
+//! - [`designs`]: designs prepared for the dynamics (mesh stiffness, gearbox model, modes);
+//! - [`map`]: design maps, a grid of designs over two of a pair's fields and their metrics.
 //!
 //! A [`Study`] holds validated [`Design`]s: each has its own name and, where it stands for one
 //! of the paper's two designs, that role as a typed field ([`PaperRole`]). Comparisons and
@@ -12,6 +13,7 @@
 pub mod designs;
 pub mod fields;
 pub mod file;
+pub mod map;
 pub mod paper;
 
 use std::path::{Path, PathBuf};
@@ -20,7 +22,7 @@ use crate::sim::gearbox::{check_structure, GearboxSpec, ModelError, RunSettings}
 use crate::sim::geometry::{GearPair, GeometryError};
 use crate::sim::relief::Relief;
 
-pub use designs::{prepare, prepare_all, prepare_named, DesignError, PrepareError};
+pub use designs::{prepare, prepare_all, prepare_named, prepare_with, DesignError, PrepareError};
 pub use fields::{Field, RangeError};
 pub use file::{
     FieldError, GearboxConfig, MeshStiffnessConfig, PairConfig, PaperRole, PaperTable2,
