@@ -1,7 +1,8 @@
 //! Frame time of the explorer rendered offscreen at 1280×800 (the software adapter in CI) with
 //! the simulation running, drawn as the window draws on this adapter; the same with a speed
 //! sweep running in the background; the cost of feathering measured side by side (alternate
-//! frames with and without); a tip relief slider dragged; and the time from a slider release to the first frame of the new
+//! frames with and without); a tip relief slider dragged; the design map window while its grid
+//! fills and its dynamics run; and the time from a slider release to the first frame of the new
 //! run, to its steady state and to the new steady-state table (a design slider and the speed
 //! slider, ten releases each). Prints a table; see the README for the numbers.
 //!
@@ -188,6 +189,42 @@ fn main() -> anyhow::Result<()> {
     line(
         "speed slider release to the run's steady state at the new speed",
         &speed_steady,
+    );
+
+    // The design map window opened: frames while its static grid fills, then while its
+    // dynamics run in the background, against plain frames just before.
+    let plain: Vec<f64> = (0..frames).map(|_| timed_frame(&mut h)).collect();
+    let _ = h.app.apply(Intent::MapOpen(true));
+    let t0 = Instant::now();
+    let mut filling = Vec::new();
+    while h.app.map.cells.is_empty() && t0.elapsed() < Duration::from_secs(60) {
+        filling.push(timed_frame(&mut h));
+    }
+    let fill_ms = t0.elapsed().as_secs_f64() * 1e3;
+    // Alternate frames: the static metric (the fine grid drawn) and a dynamic one (the coarse
+    // grid), the dynamics computing in the background all along.
+    let (mut fine, mut coarse) = (Vec::new(), Vec::new());
+    for k in 0..frames {
+        let _ = h
+            .app
+            .apply(Intent::MapMetric(if k % 2 == 0 { 0 } else { 5 }));
+        let t = timed_frame(&mut h);
+        if k % 2 == 0 {
+            fine.push(t)
+        } else {
+            coarse.push(t)
+        }
+    }
+    let landed = h.app.map.dynamic_done();
+    let ((mp, pp), (mf, _), (mfi, pfi), (mc, pc)) = (
+        stats(plain),
+        stats(filling.clone()),
+        stats(fine),
+        stats(coarse),
+    );
+    println!(
+        "design map: plain frames median {mp:.1} ms (p95 {pp:.1}); its static grid filled in {fill_ms:.0} ms over {} frames (median {mf:.1} ms); with its dynamics running ({landed} cells landed), alternate frames: the fine grid shown median {mfi:.1} ms (p95 {pfi:.1}), the coarse grid {mc:.1} ms (p95 {pc:.1})",
+        filling.len()
     );
     Ok(())
 }

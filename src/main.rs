@@ -69,6 +69,7 @@ fn screenshot(args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
         [args.width, args.height],
         &args.out,
         !args.no_sweep,
+        args.map.as_deref(),
     )?;
     let _ = writeln!(std::io::stderr(), "wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)

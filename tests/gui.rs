@@ -765,3 +765,78 @@ fn a_custom_design_is_kept_while_a_study_design_is_shown() {
     assert_eq!(a.editor.params.pressure_angle_deg, 18.0);
     assert_eq!(a.editor.params.addendum_coefficient, 1.2);
 }
+
+/// The design map: opened, it fills the static grid about the edited design; a cell loaded into
+/// the editor is that cell's design (its ε) and only moves the marker; a change of another
+/// field (the teeth) starts the map again about the new design; its dynamics land cell by cell.
+#[test]
+fn the_design_map_fills_and_a_clicked_cell_is_loaded_into_the_editor() {
+    use hcr_explorer::app::design_map::{COARSE_CELLS, FINE_CELLS};
+    use hcr_explorer::study::map::CellStatus;
+    let mut a = app("HCR");
+    let wait = |a: &mut App, done: &dyn Fn(&App) -> bool| {
+        let start = std::time::Instant::now();
+        while !done(a) {
+            assert!(
+                start.elapsed() < Duration::from_secs(600),
+                "the map did not fill"
+            );
+            a.pump();
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    };
+    a.apply(Intent::MapOpen(true));
+    wait(&mut a, &|a| !a.map.cells.is_empty());
+    assert_eq!(a.map.cells.len(), FINE_CELLS * FINE_CELLS);
+    let spec = a.map.fine.clone().unwrap();
+    // The map is about the design: α and ha* lie inside it.
+    assert!(spec.x.from < 18.0 && spec.x.to > 18.0);
+    assert!(spec.y.from < 1.3283 && spec.y.to > 1.3283);
+    let (i, cell) = a
+        .map
+        .cells
+        .iter()
+        .enumerate()
+        .find(|(i, c)| c.status == CellStatus::Ok && i % FINE_CELLS == 7)
+        .map(|(i, c)| (i, c.clone()))
+        .unwrap();
+    let intent = Intent::MapLoadCell {
+        alpha_deg: cell.x,
+        addendum: cell.y,
+    };
+    a.apply(intent);
+    assert_eq!(a.editor.choice, DesignChoice::Custom);
+    let eps = a.editor.geometry.as_ref().unwrap().contact_ratio;
+    assert!(
+        (eps - cell.contact_ratio).abs() < 1e-12,
+        "cell {i}: {eps} vs {}",
+        cell.contact_ratio
+    );
+    assert_eq!(
+        a.map.fine.as_ref(),
+        Some(&spec),
+        "a design on the map moves only its marker"
+    );
+    assert!(!a.map.cells.is_empty());
+    // Another number of teeth: a map about the new design.
+    a.editor.params.teeth[0] = 34;
+    a.apply(Intent::DesignEdited { restart: true });
+    assert!(
+        a.map.cells.is_empty(),
+        "the map of the old teeth is dropped"
+    );
+    wait(&mut a, &|a| !a.map.cells.is_empty());
+    assert_eq!(a.map.cells.len(), FINE_CELLS * FINE_CELLS);
+    // The dynamics land one cell at a time, each with its sweep over the speeds.
+    wait(&mut a, &|a| a.map.dynamic_done() >= 2);
+    let d = a
+        .map
+        .dynamic
+        .iter()
+        .flatten()
+        .find(|c| c.dynamics.is_some());
+    assert!(d.is_some_and(|c| c.dynamics.unwrap().dmf_rms_max > 0.0));
+    assert_eq!(a.map.dynamic.len(), COARSE_CELLS * COARSE_CELLS);
+    a.apply(Intent::MapOpen(false));
+    assert!(!a.map.open);
+}

@@ -165,7 +165,9 @@ impl FrameRenderer {
                         app.study.designs.iter().map(|d| d.name.clone()).collect();
                     intents.extend(editor_ui(&mut app.editor, &mut app.study.gearbox, &names, ui));
                     ui.separator();
+
                     intents.extend(view_ui(&mut app.view, ui));
+                    intents.extend(super::map_panel::map_toggle_ui(&app.map, ui));
                     ui.separator();
                     intents.extend(export_ui(&mut app.export, ui));
                     let alive = app.runner.as_ref().is_some_and(|r| r.is_alive());
@@ -252,6 +254,9 @@ impl FrameRenderer {
                     intents.push(Intent::ResetCamera);
                 }
             });
+            // The design map floats over the 3D view's right side.
+            let at = egui::pos2(view_rect.right() - 356.0, view_rect.top() + 34.0);
+            intents.extend(super::map_panel::map_window(&app.map, &app.editor, ui.ctx(), at));
         });
 
         // The 3D view's viewport in pixels, inside the target.

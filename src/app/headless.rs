@@ -171,9 +171,36 @@ pub fn screenshot_of(
     size: [u32; 2],
     out: &Path,
     sweep: bool,
+    map: Option<&str>,
 ) -> anyhow::Result<()> {
-    let app = App::new(study, Some(design), speed_rpm, None)?;
-    screenshot(app, size[0], size[1], out, sweep)
+    let mut app = App::new(study, Some(design), speed_rpm, None)?;
+    let mut dynamic = false;
+    if let Some(key) = map {
+        let metrics = crate::study::map::METRICS;
+        let i = metrics.iter().position(|m| m.key == key).ok_or_else(|| {
+            anyhow::anyhow!(
+                "--map = \"{key}\" is not a metric of the design map; the metrics are: {}",
+                metrics.iter().map(|m| m.key).collect::<Vec<_>>().join(", ")
+            )
+        })?;
+        dynamic = metrics[i].dynamic;
+        let _ = app.apply(super::Intent::MapMetric(i));
+        let _ = app.apply(super::Intent::MapOpen(true));
+    }
+    let mut h = Headless::new(app, size[0], size[1])?;
+    if map.is_some() {
+        // The static metrics, and with a dynamic metric every cell of the coarse grid.
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(600) {
+            h.frame();
+            let m = &h.app.map;
+            if m.error.is_some() || (!m.cells.is_empty() && (!dynamic || m.done)) {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+    shoot(h, out, sweep)
 }
 
 /// Renders `app` headless once the run has reached steady state and writes a PNG.
@@ -184,7 +211,13 @@ pub fn screenshot(
     out: &Path,
     sweep: bool,
 ) -> anyhow::Result<()> {
-    let mut h = Headless::new(app, width, height)?;
+    shoot(Headless::new(app, width, height)?, out, sweep)
+}
+
+/// Writes a PNG of `h` once the run has reached steady state (and, with `sweep`, once the
+/// speed sweep is done).
+fn shoot(mut h: Headless, out: &Path, sweep: bool) -> anyhow::Result<()> {
+    let [width, height] = h.size();
     eprintln!("adapter: {}", h.gpu.adapter_name());
     if sweep {
         let _ = h.app.apply(super::Intent::StartSweep);

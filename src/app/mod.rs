@@ -7,8 +7,10 @@
 //! ([`panels`]) draw a part and return intents; [`App::apply`] is the one place that acts on
 //! them, exhaustively. Nothing in a panel computes physics.
 
+pub mod design_map;
 pub mod gfx;
 pub mod headless;
+pub mod map_panel;
 pub mod panels;
 pub mod window;
 
@@ -76,6 +78,18 @@ pub enum Intent {
     },
     /// Set the editor's relief to the one that minimises the STE peak to peak at the torque.
     OptimiseRelief,
+    /// The design map panel was opened (the map is computed) or closed.
+    MapOpen(bool),
+    /// Show metric `i` of [`crate::study::map::METRICS`] on the design map.
+    MapMetric(usize),
+    /// Load the design map's cell at this pressure angle (°) and addendum coefficient into
+    /// the editor.
+    MapLoadCell {
+        /// Pressure angle, degrees.
+        alpha_deg: f64,
+        /// Addendum coefficient.
+        addendum: f64,
+    },
 }
 
 /// What the frame's owner must do after [`App::apply`] (what needs the renderer).
@@ -377,8 +391,12 @@ pub struct App {
     pub export: ExportState,
     /// The runner.
     pub runner: Option<RunnerHandle>,
+    /// The design map of the edited design's neighbourhood.
+    pub map: design_map::MapView,
     /// Sweep ids handed out so far (the runner numbers them in order).
     sweeps_started: u64,
+    /// Tells the window that something arrived (the runner's and the map's threads call it).
+    waker: Arc<dyn Fn() + Send + Sync>,
 }
 
 impl std::fmt::Debug for App {
@@ -420,7 +438,9 @@ impl App {
             .designs
             .get(index)
             .ok_or_else(|| anyhow::anyhow!("the study has no pairs"))?;
-        let runner = RunnerHandle::spawn(waker.unwrap_or_else(waker_none))?;
+        let waker: Arc<dyn Fn() + Send + Sync> = Arc::from(waker.unwrap_or_else(waker_none));
+        let w = waker.clone();
+        let runner = RunnerHandle::spawn(Box::new(move || w()))?;
         let compare = Comparison {
             baseline: crate::study::baseline(&study.designs, |d| d.role)
                 .and_then(|b| study.designs.iter().position(|d| d.name == b.name))
@@ -478,7 +498,9 @@ impl App {
                 status: String::new(),
             },
             runner: Some(runner),
+            map: design_map::MapView::default(),
             sweeps_started: 0,
+            waker,
             study,
         };
         app.sweep.critical = critical_speed_marks(&app.study);
@@ -625,6 +647,7 @@ impl App {
                     self.reconfigure();
                     // The Harris map (about 10 ms) once the runner has the new design.
                     self.editor.reload(self.study.gearbox.input_torque, true);
+                    self.refresh_map(false);
                 }
             }
             Intent::SelectCustom => {
@@ -637,6 +660,7 @@ impl App {
                             self.editor.revalidate(&self.study, false);
                             self.reconfigure();
                             self.editor.reload(self.study.gearbox.input_torque, true);
+                            self.refresh_map(false);
                         }
                         None => self.begin_custom(),
                     }
@@ -654,6 +678,7 @@ impl App {
                 if restart {
                     self.reconfigure();
                     self.editor.reload(self.study.gearbox.input_torque, true);
+                    self.refresh_map(false);
                 }
             }
             Intent::RunEdited { restart } => {
@@ -688,6 +713,27 @@ impl App {
                 }
             }
             Intent::OptimiseRelief => self.optimise_relief(),
+            Intent::MapOpen(open) => {
+                if open {
+                    self.map.open = true;
+                    self.refresh_map(false);
+                } else {
+                    self.map.close();
+                }
+            }
+            Intent::MapMetric(i) => {
+                if i < crate::study::map::METRICS.len() {
+                    self.map.metric = i;
+                }
+            }
+            Intent::MapLoadCell {
+                alpha_deg,
+                addendum,
+            } => {
+                self.editor.params.pressure_angle_deg = alpha_deg;
+                self.editor.params.addendum_coefficient = addendum;
+                return self.apply(Intent::DesignEdited { restart: true });
+            }
             Intent::SetRunning(r) => {
                 self.view.running = r;
                 self.send(Command::SetRunning(r));
@@ -786,7 +832,8 @@ impl App {
 
     fn restart_runner(&mut self) {
         self.runner = None;
-        match RunnerHandle::spawn(waker_none()) {
+        let w = self.waker.clone();
+        match RunnerHandle::spawn(Box::new(move || w())) {
             Ok(r) => {
                 self.runner = Some(r);
                 self.live.error = None;
@@ -797,8 +844,32 @@ impl App {
         }
     }
 
+    /// Starts the design map about the edited design where the panel is open and the map
+    /// shown is not about it (another value of its two variables only moves the marker).
+    fn refresh_map(&mut self, force: bool) {
+        let design = match &self.editor.geometry {
+            Ok(pair) => self
+                .editor
+                .params
+                .relief_of(pair, std::path::Path::new("explorer"))
+                .ok()
+                .map(|relief| crate::study::Design {
+                    name: self.editor.params.name.clone(),
+                    role: None,
+                    pair: pair.clone(),
+                    relief,
+                    paper: None,
+                    config: self.editor.params.clone(),
+                }),
+            Err(_) => None,
+        };
+        self.map
+            .refresh(&self.study, &self.editor.params, design, &self.waker, force);
+    }
+
     /// Takes what the runner sent: events (stale ones dropped by run id) and the newest frame.
     pub fn pump(&mut self) {
+        self.map.pump();
         let Some(runner) = &self.runner else { return };
         let current = runner.current_run();
         let events = runner.drain_events();

@@ -126,6 +126,11 @@ pub struct ScreenshotArgs {
     /// waits for it too, a few seconds, so that the sweep plot is filled).
     #[arg(long)]
     pub no_sweep: bool,
+    /// Open the design map window on this metric (a column of `map.csv`, e.g. contact_ratio or
+    /// dmf_rms_max_n) and wait for it: the static metrics take a second, the dynamics a few
+    /// minutes.
+    #[arg(long, value_name = "METRIC")]
+    pub map: Option<String>,
 }
 
 /// Options of the window (no subcommand).

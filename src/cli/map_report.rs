@@ -45,7 +45,7 @@ pub struct MapDefinition {
     pub min_tip: f64,
     /// Grid refinement of the steady states.
     pub refinement: usize,
-    /// The study file's name.
+    /// The study file's name (without its folder).
     pub study_file: String,
     /// The study file's text.
     pub study_text: String,
@@ -175,8 +175,10 @@ fn definition(
     speeds: Option<String>,
 ) -> anyhow::Result<MapDefinition> {
     let (study_file, study_text) = match &args.study.config {
+        // The name alone: shards run on machines that mount the study at other paths merge.
         Some(p) => (
-            p.display().to_string(),
+            p.file_name()
+                .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into()),
             std::fs::read_to_string(p).with_context(|| format!("cannot read {}", p.display()))?,
         ),
         None => (

@@ -58,6 +58,71 @@ pub fn scale_colour(t: f64) -> RGBColor {
     RGBColor(lerp(a.0, b.0), lerp(a.1, b.1), lerp(a.2, b.2))
 }
 
+/// How values map onto the colour scale: linear, or logarithmic where the values are all
+/// positive and span more than a factor of [`LOG_RATIO`] (a resonance's DMF beside the quiet
+/// designs' would otherwise leave every other cell the darkest colour).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ColourScale {
+    /// Smallest value.
+    pub lo: f64,
+    /// Largest value.
+    pub hi: f64,
+    /// Logarithmic.
+    pub log: bool,
+}
+
+/// The ratio of the largest to the smallest value beyond which the scale is logarithmic.
+pub const LOG_RATIO: f64 = 30.0;
+
+impl ColourScale {
+    /// The scale of `values` (NaN ignored).
+    pub fn of(values: impl Iterator<Item = f64>) -> Self {
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for v in values.filter(|v| v.is_finite()) {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        Self {
+            lo,
+            hi,
+            log: lo > 0.0 && hi / lo > LOG_RATIO,
+        }
+    }
+
+    /// Where `v` lies on the scale, 0 … 1.
+    pub fn position(&self, v: f64) -> f64 {
+        let (f, lo, hi) = if self.log {
+            (v.ln(), self.lo.ln(), self.hi.ln())
+        } else {
+            (v, self.lo, self.hi)
+        };
+        if hi > lo {
+            ((f - lo) / (hi - lo)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        }
+    }
+
+    /// Round levels inside the range: 1, 2, 5 × powers of ten on a log scale.
+    pub fn levels(&self, n: usize) -> Vec<f64> {
+        if !self.log {
+            return nice_levels(self.lo, self.hi, n);
+        }
+        let mut out = Vec::new();
+        let mut p = 10f64.powf(self.lo.log10().floor());
+        while p < self.hi && out.len() < 40 {
+            for m in [1.0, 2.0, 5.0] {
+                let v = m * p;
+                if v > self.lo && v < self.hi {
+                    out.push(v);
+                }
+            }
+            p *= 10.0;
+        }
+        out
+    }
+}
+
 /// `c` washed towards white (an infeasible cell's colour).
 fn washed(c: RGBColor) -> RGBColor {
     let w = |v: u8| (f64::from(v) * 0.35 + 255.0 * 0.65).round() as u8;
@@ -199,16 +264,8 @@ pub fn render_heatmap_png(map: &HeatMap, width: u32, height: u32) -> anyhow::Res
         if dx == 0.0 { 1.0 } else { dx },
         if dy == 0.0 { 1.0 } else { dy },
     );
-    let finite: Vec<f64> = map
-        .values
-        .iter()
-        .copied()
-        .filter(|v| v.is_finite())
-        .collect();
-    let lo = finite.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = finite.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let span = if hi > lo { hi - lo } else { 1.0 };
-    let t = |v: f64| (v - lo) / span;
+    let scale = ColourScale::of(map.values.iter().copied());
+    let t = |v: f64| scale.position(v);
     let err = |e: &dyn std::fmt::Debug| anyhow::anyhow!("heat map: {e:?}");
 
     let mut rgb = vec![255u8; (width * height * 3) as usize];
@@ -281,11 +338,22 @@ pub fn render_heatmap_png(map: &HeatMap, width: u32, height: u32) -> anyhow::Res
             .zip(&map.feasible)
             .map(|(v, ok)| if *ok { *v } else { f64::NAN })
             .collect();
-        let levels = nice_levels(lo, hi, 6);
+        let levels = scale.levels(6);
+        // On a log scale the contours follow the logarithm.
+        let contoured: Vec<f64> = if scale.log {
+            feasible_values.iter().map(|v| v.ln()).collect()
+        } else {
+            feasible_values
+        };
+        let contour_levels: Vec<f64> = if scale.log {
+            levels.iter().map(|v| v.ln()).collect()
+        } else {
+            levels.clone()
+        };
         let to_data = |p: (f64, f64)| (map.xs[0] + p.0 * dx, map.ys[0] + p.1 * dy);
         chart
             .draw_series(
-                contour_segments(&feasible_values, nx, ny, &levels)
+                contour_segments(&contoured, nx, ny, &contour_levels)
                     .into_iter()
                     .map(|(a, b)| {
                         PathElement::new(
@@ -357,7 +425,7 @@ pub fn render_heatmap_png(map: &HeatMap, width: u32, height: u32) -> anyhow::Res
                 )))
                 .map_err(|e| err(&e))?;
         }
-        colour_bar(&bar, lo, hi, &levels, &map.value_label)?;
+        colour_bar(&bar, &scale, &levels, &map.value_label)?;
         whole.present().map_err(|e| err(&e))?;
     }
     encode_png(&rgb, width, height, 3).context("heat map")
@@ -366,8 +434,7 @@ pub fn render_heatmap_png(map: &HeatMap, width: u32, height: u32) -> anyhow::Res
 /// The colour bar: the scale from `lo` (bottom) to `hi` (top), the contour levels labelled.
 fn colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
-    lo: f64,
-    hi: f64,
+    scale: &ColourScale,
     levels: &[f64],
     label: &str,
 ) -> anyhow::Result<()>
@@ -381,6 +448,11 @@ where
     let font = ("sans-serif", 14).into_font();
     area.draw(&Text::new(label.to_string(), (2, 10), font.clone()))
         .map_err(err)?;
+    let (lo, hi) = (scale.lo, scale.hi);
+    if scale.log {
+        area.draw(&Text::new("(log scale)".to_string(), (2, 24), font.clone()))
+            .map_err(err)?;
+    }
     if !(lo.is_finite() && hi.is_finite()) {
         area.draw(&Text::new("no values".to_string(), (x0, top), font))
             .map_err(err)?;
@@ -395,13 +467,7 @@ where
         ))
         .map_err(err)?;
     }
-    let at = |v: f64| {
-        if hi > lo {
-            bottom - ((v - lo) / (hi - lo) * f64::from(span)).round() as i32
-        } else {
-            bottom
-        }
-    };
+    let at = |v: f64| bottom - (scale.position(v) * f64::from(span)).round() as i32;
     let mut ticks = vec![lo, hi];
     ticks.extend_from_slice(levels);
     for v in ticks {
@@ -417,6 +483,17 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scale_over_decades_is_logarithmic() {
+        let s = ColourScale::of([2000.0, 20000.0, 310000.0, f64::NAN].into_iter());
+        assert!(s.log);
+        assert!((s.position(20000.0) - (10f64.ln() / 155f64.ln())).abs() < 1e-12);
+        assert_eq!(s.levels(6)[..3], [5000.0, 10000.0, 20000.0]);
+        let l = ColourScale::of([1.5, 2.9].into_iter());
+        assert!(!l.log);
+        assert!((l.position(2.2) - 0.5).abs() < 1e-12);
+    }
 
     #[test]
     fn levels_are_round_and_inside() {

@@ -13,8 +13,10 @@
 //! slice, and answers commands between slices. Steady-state statistics (RMS, P-P) of a run and
 //! speed sweeps are computed at full speed on worker threads and reported as events. The runner
 //! knows nothing of egui, winit or wgpu: a waker closure tells the UI that something arrived.
+//! The explorer's design map runs as its own background job ([`map`]).
 
 mod cache;
+pub mod map;
 mod thread;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

@@ -515,7 +515,7 @@ fn start_stats(
 /// Lowers the calling thread's scheduling priority (nice 10 on Linux, a per-thread value there):
 /// a background sweep then yields the cores to the window's drawing, which on a software
 /// rasteriser needs both. Elsewhere a no-op.
-fn lower_priority_of_this_thread() {
+pub(super) fn lower_priority_of_this_thread() {
     #[cfg(target_os = "linux")]
     // SAFETY: gettid and setpriority take plain integers and touch no memory of ours; a failure
     // (e.g. a sandbox that forbids it) leaves the priority as it was, which is harmless.
@@ -528,7 +528,7 @@ fn lower_priority_of_this_thread() {
 /// The threads of the user's speed sweeps: as many as cores, at a lower priority
 /// ([`lower_priority_of_this_thread`]). `None` if the pool cannot be built (the sweep then
 /// runs in rayon's global pool).
-fn background_pool() -> Option<&'static rayon::ThreadPool> {
+pub(super) fn background_pool() -> Option<&'static rayon::ThreadPool> {
     static POOL: std::sync::OnceLock<Option<rayon::ThreadPool>> = std::sync::OnceLock::new();
     POOL.get_or_init(|| {
         rayon::ThreadPoolBuilder::new()
