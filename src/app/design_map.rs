@@ -101,6 +101,10 @@ impl MapView {
         let basis = without_axes(params);
         let (alpha, ha) = (params.pressure_angle_deg, params.addendum_coefficient);
         if !force && self.basis.as_ref() == Some(&basis) && self.covers(alpha, ha) {
+            // The map shown is this design's (an error of an invalid edit in between is gone).
+            if self.job.is_some() {
+                self.error = None;
+            }
             return;
         }
         let Some(mut design) = design else {

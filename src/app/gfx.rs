@@ -255,7 +255,7 @@ impl FrameRenderer {
                 }
             });
             // The design map floats over the 3D view's right side.
-            let at = egui::pos2(view_rect.right() - 356.0, view_rect.top() + 34.0);
+            let at = egui::pos2(view_rect.right() - 372.0, view_rect.top() + 34.0);
             intents.extend(super::map_panel::map_window(&app.map, &app.editor, ui.ctx(), at));
         });
 

@@ -98,7 +98,7 @@ pub fn map_window(
     egui::Window::new("Design map (α × ha*)")
         .open(&mut open)
         .default_pos(at)
-        .default_width(MAP_WIDTH + 50.0)
+        .default_width(MAP_WIDTH + 62.0)
         .resizable(false)
         .collapsible(true)
         .show(ctx, |ui| body(map, editor, ui, &mut out));
@@ -142,12 +142,22 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
         .iter()
         .map(|c| c.map_or(f64::NAN, |c| (metric.value)(c)))
         .collect();
-    let scale = ColourScale::of(values.iter().copied());
+    let feasible = |i: usize| {
+        cells[i].is_some_and(|c| matches!(c.status, CellStatus::Ok | CellStatus::Failed))
+    };
+    // The scale of the feasible cells (a pointed tip's negative thickness would stretch it).
+    let scale = ColourScale::of(
+        values
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| feasible(*i))
+            .map(|(_, v)| *v),
+    );
     let (lo, hi) = (scale.lo, scale.hi);
 
     let w = MAP_WIDTH;
     let (outer, response) =
-        ui.allocate_exact_size(egui::vec2(w + 40.0, w * 0.75 + 34.0), Sense::click());
+        ui.allocate_exact_size(egui::vec2(w + 52.0, w * 0.75 + 34.0), Sense::click());
     let rect =
         egui::Rect::from_min_size(outer.min + egui::vec2(40.0, 4.0), egui::vec2(w, w * 0.75));
     let painter = ui.painter_at(outer);
@@ -169,9 +179,6 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
             to_screen(x - dx / 2.0, y - dy / 2.0),
             to_screen(x + dx / 2.0, y + dy / 2.0),
         )
-    };
-    let feasible = |i: usize| {
-        cells[i].is_some_and(|c| matches!(c.status, CellStatus::Ok | CellStatus::Failed))
     };
     // The cells as one texture (a texel each, drawn unfiltered): a 60 × 60 grid of
     // rectangles costs the software rasteriser several milliseconds a frame, the texture
@@ -197,17 +204,25 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
         })
         .collect();
     let id = ui.scope_id().with("design-map-texture");
-    let cached: Option<(Vec<Color32>, egui::TextureHandle)> = ui.ctx().data(|d| d.get_temp(id));
+    let key = {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (nx, ny).hash(&mut h);
+        for p in &pixels {
+            p.to_array().hash(&mut h);
+        }
+        h.finish()
+    };
+    let cached: Option<(u64, egui::TextureHandle)> = ui.ctx().data(|d| d.get_temp(id));
     let texture = match cached {
-        Some((p, t)) if p == pixels => t,
+        Some((k, t)) if k == key => t,
         _ => {
             let t = ui.ctx().load_texture(
                 "design-map",
-                egui::ColorImage::new([nx, ny], pixels.clone()),
+                egui::ColorImage::new([nx, ny], pixels),
                 egui::TextureOptions::NEAREST,
             );
-            ui.ctx()
-                .data_mut(|d| d.insert_temp(id, (pixels, t.clone())));
+            ui.ctx().data_mut(|d| d.insert_temp(id, (key, t.clone())));
             t
         }
     };
@@ -296,8 +311,8 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
         );
     }
     let clicked = response.clicked();
-    let response = response.on_hover_ui_at_pointer(|ui| {
-        match hovered.and_then(|(ix, iy)| cells[iy * nx + ix]) {
+    let response = match hovered {
+        Some((ix, iy)) => response.on_hover_ui_at_pointer(|ui| match cells[iy * nx + ix] {
             Some(c) => {
                 ui.label(cell_text(c));
                 ui.label(RichText::new("click: load this design into the editor").italics());
@@ -305,8 +320,9 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
             None => {
                 ui.label("not computed yet");
             }
-        }
-    });
+        }),
+        None => response,
+    };
     if clicked {
         if let Some((ix, iy)) = hovered {
             out.push(Intent::MapLoadCell {

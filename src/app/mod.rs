@@ -707,6 +707,10 @@ impl App {
             }
             Intent::ReliefEdited { map } => {
                 self.editor.reload(self.study.gearbox.input_torque, map);
+                if map {
+                    // The design map's STE and dynamics carry the relief.
+                    self.refresh_map(false);
+                }
                 // On release the nonlinear mesh's run restarts with the new relief.
                 if map && self.study.gearbox.contact == crate::sim::gearbox::ContactLaw::Nonlinear {
                     self.reconfigure();
@@ -795,6 +799,7 @@ impl App {
                 c.gear_length_mm = c.gear_length_mm.min(path_mm);
                 self.editor.params.relief = Some(c);
                 self.editor.reload(torque, true);
+                self.refresh_map(false);
             }
             Err(e) => self.editor.relief_error = Some(e.to_string()),
         }

@@ -121,7 +121,7 @@ pub fn map_cmd(args: &MapArgs) -> anyhow::Result<ExitCode> {
         }
         None => {
             let cells: Vec<usize> = (0..map.spec().cells()).collect();
-            let results = compute(&map, &cells, &|_| {});
+            let results = compute(&map, &cells, &|_| {}, &|| false);
             let mut text = csv_header(map.spec())?;
             for r in &results {
                 text.push_str(&csv_line(map.spec(), r)?);
@@ -206,7 +206,12 @@ fn definition(
 }
 
 /// Computes `cells` with progress on standard error; `each` sees every cell as it lands.
-fn compute(map: &Map<'_>, cells: &[usize], each: &(dyn Fn(&CellResult) + Sync)) -> Vec<CellResult> {
+fn compute(
+    map: &Map<'_>,
+    cells: &[usize],
+    each: &(dyn Fn(&CellResult) + Sync),
+    stop: &(dyn Fn() -> bool + Sync),
+) -> Vec<CellResult> {
     let total = cells.len();
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let bar = if terminal {
@@ -224,12 +229,13 @@ fn compute(map: &Map<'_>, cells: &[usize], each: &(dyn Fn(&CellResult) + Sync)) 
     let lines = ProgressLines::new("map", "cells", !terminal);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let started = std::time::Instant::now();
-    let results = map.run(cells, &|r| {
+    let observe = |r: &CellResult| {
         each(r);
         let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         bar.set_position(n as u64);
         lines.report(n, total);
-    });
+    };
+    let results = map.run_until(cells, &observe, stop);
     bar.finish_and_clear();
     note!(
         "computed {total} cells{} in {:.1} s",
@@ -430,18 +436,17 @@ fn run_shard(
     let header = csv_header(map.spec())?;
     let mut present = BTreeMap::new();
     if csv_path.exists() {
-        let old: ShardManifest = std::fs::read_to_string(&manifest_path)
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok())
-            .ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{} exists without its {} (remove it, or use another --out-dir)",
-                    csv_path.display(),
-                    manifest_path.display()
-                )
-            })?;
+        // Compared as written: the same map writes the same text (a number read back from JSON
+        // may differ in its last bit from the one computed).
+        let old = std::fs::read_to_string(&manifest_path).map_err(|_| {
+            anyhow::anyhow!(
+                "{} exists without its {} (remove it, or use another --out-dir)",
+                csv_path.display(),
+                manifest_path.display()
+            )
+        })?;
         anyhow::ensure!(
-            old == manifest,
+            old == serde_json::to_string_pretty(&manifest)?,
             "{} holds shard {k}/{n} of a different map (other axes, speeds, study or options); \
              remove it or use another --out-dir",
             csv_path.display()
@@ -483,24 +488,33 @@ fn run_shard(
     let file = Mutex::new(file);
     let failed: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let spec = map.spec().clone();
-    compute(map, &todo, &|r| {
-        // Each cell's line in one write, flushed: a node that fails loses only the cells it
-        // was computing.
-        let line = csv_line(&spec, r);
-        let written = line.and_then(|l| {
-            let mut f = file
-                .lock()
-                .map_err(|_| anyhow::anyhow!("the shard file's lock was poisoned"))?;
-            f.write_all(l.as_bytes())?;
-            f.flush()?;
-            Ok(())
-        });
-        if let Err(e) = written {
-            if let Ok(mut slot) = failed.lock() {
-                slot.get_or_insert(e);
+    let stop = || failed.lock().map_or(true, |f| f.is_some());
+    compute(
+        map,
+        &todo,
+        &|r| {
+            // Each cell's line in one write, flushed: a node that fails loses only the cells it
+            // was computing. After a failed write (a full disk) no new cell starts.
+            if stop() {
+                return;
             }
-        }
-    });
+            let line = csv_line(&spec, r);
+            let written = line.and_then(|l| {
+                let mut f = file
+                    .lock()
+                    .map_err(|_| anyhow::anyhow!("the shard file's lock was poisoned"))?;
+                f.write_all(l.as_bytes())?;
+                f.flush()?;
+                Ok(())
+            });
+            if let Err(e) = written {
+                if let Ok(mut slot) = failed.lock() {
+                    slot.get_or_insert(e);
+                }
+            }
+        },
+        &stop,
+    );
     if let Some(e) = failed.into_inner().ok().flatten() {
         return Err(e.context(format!("cannot write {}", csv_path.display())));
     }
@@ -564,6 +578,13 @@ fn merge(dir: &Path, args: &MapArgs) -> anyhow::Result<ExitCode> {
                 .with_context(|| format!("cannot read {}", manifest_path.display()))?,
         )
         .with_context(|| format!("{} is not a shard manifest", manifest_path.display()))?;
+        anyhow::ensure!(
+            m.shard == [*k, n] && (1..=n).contains(k),
+            "{} says it is shard {}/{}, not {k}/{n} as its name",
+            manifest_path.display(),
+            m.shard[0],
+            m.shard[1]
+        );
         match &definition {
             None => definition = Some(m.definition.clone()),
             Some(d) => anyhow::ensure!(

@@ -146,7 +146,8 @@ pub fn nice_levels(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     let mut out = Vec::new();
     while v < hi - 1e-9 * step && out.len() < 4 * n {
         // Round-off of the multiples (0.30000000000000004) cleaned to the step's digits.
-        out.push((v / step).round() * step);
+        let k = (v / step).round() * step;
+        out.push(format!("{k:.11e}").parse().unwrap_or(k));
         v += step;
     }
     out
@@ -264,7 +265,19 @@ pub fn render_heatmap_png(map: &HeatMap, width: u32, height: u32) -> anyhow::Res
         if dx == 0.0 { 1.0 } else { dx },
         if dy == 0.0 { 1.0 } else { dy },
     );
-    let scale = ColourScale::of(map.values.iter().copied());
+    // The scale of the feasible cells (a pointed tip's negative thickness, or the ε of gears
+    // that do not mesh, would stretch it); where none is, of every cell.
+    let feasible_only = map
+        .values
+        .iter()
+        .zip(&map.feasible)
+        .filter(|(_, ok)| **ok)
+        .map(|(v, _)| *v);
+    let scale = if map.feasible.iter().any(|ok| *ok) {
+        ColourScale::of(feasible_only)
+    } else {
+        ColourScale::of(map.values.iter().copied())
+    };
     let t = |v: f64| scale.position(v);
     let err = |e: &dyn std::fmt::Debug| anyhow::anyhow!("heat map: {e:?}");
 

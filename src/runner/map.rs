@@ -72,7 +72,9 @@ impl MapJob {
                     Err(e) => return send(MapUpdate::Failed(e.to_string())),
                 };
                 let cells: Vec<usize> = (0..map.spec().cells()).collect();
-                let run = || map.run(&cells, &|_| {});
+                // A newer map (a slider released again) stops this one between cells.
+                let stopped = || stop.load(Ordering::Relaxed);
+                let run = || map.run_until(&cells, &|_| {}, &stopped);
                 let all = match super::thread::background_pool() {
                     Some(pool) => pool.install(run),
                     None => run(),

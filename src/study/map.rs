@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::fields::{self as f, Field};
 use super::{Design, GearboxConfig, PairConfig, ReliefConfig, Study};
-use crate::sim::gearbox::{sweep, ContactLaw, SteadyState};
+use crate::sim::gearbox::{sweep, SteadyState};
 use crate::sim::geometry::{GearPair, GeometryError, GeometryWarning, Member};
 use crate::sim::iso6336::iso6336;
 use crate::sim::ste::LoadedContact;
@@ -117,6 +117,18 @@ impl Variable {
             "input_torque_nm" => V::Torque,
             _ => return None,
         })
+    }
+
+    /// True when `other` sets some of what this one sets (the same field, or one gear's relief
+    /// and the relief of both).
+    pub fn overlaps(self, other: Variable) -> bool {
+        use Variable as V;
+        match (self, other) {
+            (V::ReliefAmount(a), V::ReliefAmount(b)) | (V::ReliefLength(a), V::ReliefLength(b)) => {
+                a == b || a == Gears::Both || b == Gears::Both
+            }
+            _ => self == other,
+        }
     }
 
     /// Its name as written in a study file (and in the map's CSV header).
@@ -302,6 +314,14 @@ pub enum AxisError {
         /// The value and range.
         source: super::RangeError,
     },
+    /// Values that are not equal steps (whole teeth), or one value asked for several times.
+    #[error("{option}: {why}")]
+    Steps {
+        /// The option.
+        option: &'static str,
+        /// What is wrong.
+        why: String,
+    },
     /// A count outside 1 … [`MAX_AXIS_COUNT`].
     #[error("{option}: the count {count} must be a whole number from 1 to {MAX_AXIS_COUNT}")]
     Count {
@@ -344,6 +364,23 @@ impl Axis {
         let count: usize = count.parse().map_err(|_| bad_count())?;
         if !(1..=MAX_AXIS_COUNT).contains(&count) {
             return Err(bad_count());
+        }
+        if count > 1 && from == to {
+            return Err(AxisError::Steps {
+                option,
+                why: format!("FROM = TO = {from} gives one value: COUNT must be 1"),
+            });
+        }
+        if let Variable::Teeth(_) = variable {
+            let step = (to - from) / (count.max(2) - 1) as f64;
+            if from.fract() != 0.0 || to.fract() != 0.0 || (count > 1 && step.fract() != 0.0) {
+                return Err(AxisError::Steps {
+                    option,
+                    why: format!(
+                        "teeth from {from} to {to} in {count} values are not whole, equal steps"
+                    ),
+                });
+            }
         }
         Ok(Self {
             variable,
@@ -557,6 +594,9 @@ pub enum MapError {
     /// Both axes vary the same thing.
     #[error("--x and --y both vary {0}: a map needs two different fields")]
     SameVariable(&'static str),
+    /// An axis with no values or too many.
+    #[error("an axis has {0} values: from 1 to {MAX_AXIS_COUNT}")]
+    Count(usize),
     /// A smallest tip thickness outside its range.
     #[error("--min-tip = {0} must be a finite number from 0 to 2 (× the module)")]
     MinTip(f64),
@@ -573,8 +613,13 @@ pub struct Map<'a> {
 impl<'a> Map<'a> {
     /// Checks `spec` against `study`.
     pub fn new(study: &'a Study, spec: MapSpec) -> Result<Self, MapError> {
-        if spec.x.variable == spec.y.variable {
+        if spec.x.variable.overlaps(spec.y.variable) {
             return Err(MapError::SameVariable(spec.x.variable.name()));
+        }
+        for a in [&spec.x, &spec.y] {
+            if !(1..=MAX_AXIS_COUNT).contains(&a.count) {
+                return Err(MapError::Count(a.count));
+            }
         }
         if !(spec.min_tip.is_finite() && (0.0..=2.0).contains(&spec.min_tip)) {
             return Err(MapError::MinTip(spec.min_tip));
@@ -682,7 +727,13 @@ impl<'a> Map<'a> {
             Err(e) => return r.fail(CellStatus::Failed, e),
         };
         self.stiffness_metrics(&mut r, &design, &tvms);
-        let torque = gearbox_config.input_torque_nm;
+        // The study's torque as it holds it (the explorer's slider edits the SI gearbox), unless
+        // the torque is an axis: the same torque as the dynamics below.
+        let torque = if self.varies(Variable::Torque) {
+            gearbox_config.input_torque_nm
+        } else {
+            self.study.gearbox.input_torque
+        };
         match LoadedContact::compute(pair, &tvms, &design.relief, torque) {
             Ok(c) => r.ste_pp = c.ste.peak_to_peak,
             Err(e) => return r.fail(CellStatus::Failed, format!("loaded contact: {e}")),
@@ -690,9 +741,7 @@ impl<'a> Map<'a> {
         if self.spec.is_static() {
             return r;
         }
-        let gearbox = if self.spec.x.variable == Variable::Torque
-            || self.spec.y.variable == Variable::Torque
-        {
+        let gearbox = if self.varies(Variable::Torque) {
             match gearbox_config.to_spec() {
                 Ok(g) => g,
                 Err(e) => return r.fail(CellStatus::Invalid, e),
@@ -711,7 +760,7 @@ impl<'a> Map<'a> {
             &|_: usize, _: usize| {},
         );
         let points = swept.first().map(|s| s.points.as_slice()).unwrap_or(&[]);
-        match dynamics(&self.spec.speeds, points, prepared.model.spec.contact) {
+        match dynamics(&self.spec.speeds, points) {
             Some(d) => r.dynamics = Some(d),
             None => {
                 let why = points
@@ -744,17 +793,37 @@ impl<'a> Map<'a> {
         }
     }
 
+    /// True when one of the axes varies `v`.
+    fn varies(&self, v: Variable) -> bool {
+        self.spec.x.variable == v || self.spec.y.variable == v
+    }
+
     /// Computes the cells `cells` (in parallel), telling `observer` of each as it lands;
     /// the results in the order of `cells`.
     pub fn run(&self, cells: &[usize], observer: &(dyn Fn(&CellResult) + Sync)) -> Vec<CellResult> {
-        cells
+        self.run_until(cells, observer, &|| false)
+    }
+
+    /// [`Map::run`] that stops starting cells once `stop` says so: the cells computed by
+    /// then, in the order of `cells`.
+    pub fn run_until(
+        &self,
+        cells: &[usize],
+        observer: &(dyn Fn(&CellResult) + Sync),
+        stop: &(dyn Fn() -> bool + Sync),
+    ) -> Vec<CellResult> {
+        let done: Vec<Option<CellResult>> = cells
             .par_iter()
             .map(|&i| {
+                if stop() {
+                    return None;
+                }
                 let r = self.cell(i);
                 observer(&r);
-                r
+                Some(r)
             })
-            .collect()
+            .collect();
+        done.into_iter().flatten().collect()
     }
 }
 
@@ -762,7 +831,6 @@ impl<'a> Map<'a> {
 fn dynamics(
     speeds: &[f64],
     points: &[Result<SteadyState, crate::sim::gearbox::SimError>],
-    contact: ContactLaw,
 ) -> Option<CellDynamics> {
     let mut n = 0usize;
     let (mut sum, mut max, mut worst) = (0.0, f64::NEG_INFINITY, f64::NAN);
@@ -778,9 +846,10 @@ fn dynamics(
         if p.floquet.as_ref().is_some_and(|f| f.max_multiplier > 1.0) {
             unstable += 1;
         }
-        let apart = match (&p.contact, contact) {
-            (Some(c), _) => c.free_fraction > 0.0,
-            (None, _) => p.separated_steps > 0,
+        // The nonlinear mesh: free flight on the orbit; the linear one: F_m < 0 somewhere.
+        let apart = match &p.contact {
+            Some(c) => c.free_fraction > 0.0,
+            None => p.separated_steps > 0,
         };
         if apart {
             separating += 1;
@@ -1000,6 +1069,19 @@ mod tests {
         assert!(Axis::parse("--x", "addendum_coefficient=1:1.4:0").is_err());
         assert!(Axis::parse("--x", "addendum_coefficient=1:1.4").is_err());
         assert!(Axis::parse("--x", "addendum_coefficient=1:nan:3").is_err());
+        // Whole, equal steps of teeth only; one value asked for several times is refused.
+        assert!(Axis::parse("--x", "teeth[0]=20:30:4").is_err());
+        assert_eq!(
+            Axis::parse("--x", "teeth[0]=20:30:6").unwrap().values(),
+            vec![20.0, 22.0, 24.0, 26.0, 28.0, 30.0]
+        );
+        assert!(Axis::parse("--x", "addendum_coefficient=1.2:1.2:3").is_err());
+        assert!(Variable::parse("relief_um")
+            .unwrap()
+            .overlaps(Variable::parse("relief.gear_um").unwrap()));
+        assert!(!Variable::parse("relief.pinion_um")
+            .unwrap()
+            .overlaps(Variable::parse("relief.gear_um").unwrap()));
     }
 
     #[test]
