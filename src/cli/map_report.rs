@@ -111,6 +111,17 @@ pub fn map_cmd(args: &MapArgs) -> anyhow::Result<ExitCode> {
         min_tip: args.min_tip,
     };
     let map = Map::new(&study, spec)?;
+    if !map.spec().is_static()
+        && study.run_settings.method == crate::sim::gearbox::SteadyMethod::Newmark
+    {
+        note!(
+            "note: --method newmark integrates the full model at every speed of every cell (tens \
+             of seconds each, against milliseconds for the periodic solver, the default): a map \
+             of {} cells × {} speeds takes hours",
+            map.spec().cells(),
+            map.spec().speeds.len()
+        );
+    }
     let definition = definition(args, &study, &map, speeds_text)?;
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
