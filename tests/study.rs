@@ -430,3 +430,161 @@ fn a_toml_error_in_a_crlf_file_names_the_right_pair_in_one_line() {
     assert!(e.contains("pair \"HCR\""), "{e}");
     assert!(e.contains("unknown field `addendum_coeficient`"), "{e}");
 }
+
+/// Every number of the full study (path from the top, in document order), for the fuzzer.
+fn numeric_paths(v: &Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    match v {
+        Value::Integer(_) | Value::Float(_) => out.push(at.clone()),
+        Value::Table(t) => {
+            for (k, x) in t {
+                at.push(k.clone());
+                numeric_paths(x, at, out);
+                at.pop();
+            }
+        }
+        Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                at.push(format!("#{i}"));
+                numeric_paths(x, at, out);
+                at.pop();
+            }
+        }
+        _ => {}
+    }
+}
+
+fn set_path(doc: &mut Value, path: &[String], v: Value) {
+    let mut at = doc;
+    for (i, k) in path.iter().enumerate() {
+        let last = i + 1 == path.len();
+        let next = match k.strip_prefix('#') {
+            Some(j) => {
+                let j: usize = j.parse().unwrap();
+                &mut at.as_array_mut().unwrap()[j]
+            }
+            None => at.as_table_mut().unwrap().get_mut(k).unwrap(),
+        };
+        if last {
+            *next = v;
+            return;
+        }
+        at = next;
+    }
+}
+
+/// What a fuzz case does to the full study: set a number to a hostile value, lengthen an
+/// array, or damage the text itself.
+#[derive(Debug, Clone)]
+enum Damage {
+    Value { path: usize, value: Value },
+    ExtraElement { path: usize },
+    Text { at: usize, edit: u8 },
+}
+
+fn hostile_value() -> impl proptest::strategy::Strategy<Value = Value> {
+    use proptest::prelude::*;
+    prop_oneof![
+        Just(Value::Float(f64::NAN)),
+        Just(Value::Float(f64::INFINITY)),
+        Just(Value::Float(f64::NEG_INFINITY)),
+        Just(Value::Float(0.0)),
+        Just(Value::Float(-0.0)),
+        Just(Value::Float(1e300)),
+        Just(Value::Float(-1e300)),
+        Just(Value::Float(1e-300)),
+        Just(Value::Integer(0)),
+        Just(Value::Integer(-1)),
+        Just(Value::Integer(i64::MAX)),
+        Just(Value::String("12".into())),
+        Just(Value::Boolean(true)),
+        (-30.0f64..30.0).prop_map(|e| Value::Float(10f64.powf(e))),
+        (-30.0f64..30.0).prop_map(|e| Value::Float(-(10f64.powf(e)))),
+        (0.0f64..2.0).prop_map(Value::Float),
+        (0i64..2000).prop_map(Value::Integer),
+    ]
+}
+
+fn damage() -> impl proptest::strategy::Strategy<Value = Damage> {
+    use proptest::prelude::*;
+    prop_oneof![
+        6 => (any::<usize>(), hostile_value()).prop_map(|(path, value)| Damage::Value { path, value }),
+        1 => any::<usize>().prop_map(|path| Damage::ExtraElement { path }),
+        3 => (any::<usize>(), any::<u8>()).prop_map(|(at, edit)| Damage::Text { at, edit }),
+    ]
+}
+
+/// Applies `d` to the full study's text.
+fn damaged(d: &Damage) -> String {
+    let mut doc = full_study();
+    let mut paths = Vec::new();
+    numeric_paths(&doc, &mut Vec::new(), &mut paths);
+    match d {
+        Damage::Value { path, value } => {
+            set_path(&mut doc, &paths[path % paths.len()], value.clone());
+            toml::to_string(&doc).unwrap()
+        }
+        Damage::ExtraElement { path } => {
+            // The array that holds the number, one element longer.
+            let p = &paths[path % paths.len()];
+            if let Some(pos) = p.iter().rposition(|k| k.starts_with('#')) {
+                let mut at = &mut doc;
+                for k in &p[..pos] {
+                    at = match k.strip_prefix('#') {
+                        Some(j) => &mut at.as_array_mut().unwrap()[j.parse::<usize>().unwrap()],
+                        None => at.as_table_mut().unwrap().get_mut(k).unwrap(),
+                    };
+                }
+                let a = at.as_array_mut().unwrap();
+                let extra = a[0].clone();
+                a.push(extra);
+            }
+            toml::to_string(&doc).unwrap()
+        }
+        Damage::Text { at, edit } => {
+            let text = toml::to_string(&doc).unwrap();
+            let mut b = text.into_bytes();
+            let i = at % b.len();
+            match edit % 6 {
+                0 => {
+                    b.remove(i);
+                }
+                1 => b.insert(i, b'['),
+                2 => b.insert(i, b'='),
+                3 => b.insert(i, b'"'),
+                4 => b.truncate(i),
+                _ => b[i] = b'\n',
+            }
+            String::from_utf8_lossy(&b).into_owned()
+        }
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 10_000, .. proptest::prelude::ProptestConfig::default() })]
+
+    /// 10,000 damaged study files: each is refused in one line that names the file, or gives a
+    /// study whose designs have a finite geometry and a mesh stiffness that is finite or a
+    /// typed error. Never a panic.
+    #[test]
+    fn a_damaged_study_file_is_refused_in_one_line_or_gives_finite_designs(d in damage()) {
+        let text = damaged(&d);
+        match Study::from_toml_str(&text, std::path::Path::new("fuzzed.toml")) {
+            Err(e) => {
+                let m = e.to_string();
+                proptest::prop_assert!(!m.trim().is_empty() && !m.trim().contains('\n'), "{d:?}: {m}");
+                proptest::prop_assert!(m.contains("fuzzed.toml"), "{d:?}: {m}");
+            }
+            Ok(study) => {
+                for design in &study.designs {
+                    let p = &design.pair;
+                    proptest::prop_assert!(p.contact_ratio.is_finite() && p.contact_ratio >= 1.0, "{d:?}");
+                    proptest::prop_assert!(p.gears.iter().all(|g| g.tip_thickness.is_finite() && g.tip_thickness > 0.0), "{d:?}");
+                    if let Ok(t) = hcr_explorer::study::designs::tvms(&study, design) {
+                        let s = t.total_stats;
+                        proptest::prop_assert!(s.mean.is_finite() && s.mean > 0.0 && s.max.is_finite(), "{d:?}");
+                    }
+                }
+            }
+        }
+    }
+}
