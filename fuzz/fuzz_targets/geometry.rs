@@ -17,7 +17,7 @@ fuzz_target!(|data: &[u8]| {
         f64::from_le_bytes(b)
     });
     let mut next = || words.next().unwrap_or(0.0);
-    let mut option = |v: f64| (v.to_bits() & 1 == 1).then_some(v);
+    let option = |v: f64| (v.to_bits() & 1 == 1).then_some(v);
     let spec = GearPairSpec {
         module: next(),
         teeth: [next() as u32, next() as u32],
@@ -34,17 +34,14 @@ fuzz_target!(|data: &[u8]| {
         backlash: option(next()),
         helix_angle: next(),
     };
-    let first = GearPair::new(spec.clone()).err();
+    // Compared as written: an error that carries the NaN it was given is not equal to itself.
+    let first = GearPair::new(spec.clone()).err().map(|e| e.to_string());
     match GearPair::assess(spec) {
         Err(e) => {
-            assert_eq!(first.as_ref(), Some(&e));
-            let _ = e.to_string();
+            assert_eq!(first, Some(e.to_string()));
         }
         Ok(a) => {
-            assert_eq!(first.as_ref(), a.failed.first());
-            for e in &a.failed {
-                let _ = e.to_string();
-            }
+            assert_eq!(first, a.failed.first().map(ToString::to_string));
             if a.failed.is_empty() {
                 let p = &a.pair;
                 assert!(p.contact_ratio.is_finite() && p.contact_ratio >= 1.0);
