@@ -13,8 +13,14 @@ use hcr_explorer::cli::{self, Cli, Command};
 fn main() -> ExitCode {
     let args = Cli::parse();
     let result = match &args.command {
-        None => window(&args),
-        Some(Command::Screenshot(s)) => screenshot(s),
+        None => {
+            quiet_graphics_stack();
+            window(&args)
+        }
+        Some(Command::Screenshot(s)) => {
+            quiet_graphics_stack();
+            screenshot(s)
+        }
         Some(c) => {
             // Still one thread. Not for the window: it builds its scene's buffers every frame,
             // and a fixed threshold maps and unmaps them each time.
@@ -28,6 +34,28 @@ fn main() -> ExitCode {
             // A broken stderr has nowhere left to say so: the exit code still does.
             let _ = writeln!(std::io::stderr(), "error: {}", message(&e));
             ExitCode::from(2)
+        }
+    }
+}
+
+/// Without `XDG_RUNTIME_DIR` (a plain `ssh` or `su` session, CI, a container) the graphics
+/// stack's Wayland probe prints "error: XDG_RUNTIME_DIR is invalid or not set" twice before
+/// falling back, on every start, although nothing is wrong. Where it is unset, a private folder
+/// (mode 700) of the temporary directory stands in. Called first, while the program has one
+/// thread.
+fn quiet_graphics_stack() {
+    #[cfg(all(target_os = "linux", feature = "gui"))]
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+        // SAFETY: getuid has no preconditions and touches no memory.
+        let uid = unsafe { libc::getuid() };
+        let dir = std::env::temp_dir().join(format!("hcr-explorer-runtime-{uid}"));
+        let made = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+        // Only a folder of ours that no one else can enter: otherwise the probe just says its line.
+        let ours = std::fs::symlink_metadata(&dir)
+            .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.mode() & 0o077 == 0);
+        if (made.is_ok() || dir.exists()) && ours {
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
         }
     }
 }

@@ -555,12 +555,16 @@ fn screenshot_renders_the_explorer_with_its_sweep_and_refuses_a_bad_size() {
         cmd.args(["screenshot", "--design", "Standard", "--out"])
             .arg(&out_png);
         cmd.args(flag);
+        // As from a plain ssh session: the graphics stack's probe says nothing of it.
+        cmd.env_remove("XDG_RUNTIME_DIR");
         let out = cmd.output().unwrap();
         assert!(
             out.status.success(),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("XDG_RUNTIME_DIR"), "{err}");
         let decoder = png::Decoder::new(std::io::BufReader::new(
             std::fs::File::open(&out_png).unwrap(),
         ));
