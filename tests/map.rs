@@ -363,3 +363,64 @@ fn bad_axes_are_refused_with_the_field_and_its_range() {
         }
     }
 }
+
+/// A folder another run is writing into is refused in one line, not mixed into: a whole map
+/// and a sweep while the folder is held, a shard while its file is held.
+#[test]
+fn a_second_run_into_a_held_folder_or_shard_is_refused() {
+    let dir = tmp("held");
+    let claim = hcr_explorer::output::write::claim_dir(&dir).unwrap();
+    for args in [
+        vec![
+            "map",
+            "--x",
+            "pressure_angle_deg=16:22:3",
+            "--y",
+            "addendum_coefficient=1.1:1.4:3",
+            "--static",
+        ],
+        vec!["sweep", "--from", "3000", "--to", "3200", "--no-plots"],
+    ] {
+        let out = bin()
+            .args(&args)
+            .arg("--out-dir")
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(
+            err.contains("another hcr-explorer run is writing into"),
+            "{err}"
+        );
+        assert!(!dir.join("map.csv").exists() && !dir.join("sweep.csv").exists());
+    }
+    drop(claim);
+    let shard = |dir: &std::path::Path| {
+        bin()
+            .args([
+                "map",
+                "--x",
+                "pressure_angle_deg=16:22:3",
+                "--y",
+                "addendum_coefficient=1.1:1.4:3",
+            ])
+            .args(["--static", "--shard", "1/2", "--out-dir"])
+            .arg(dir)
+            .output()
+            .unwrap()
+    };
+    assert!(shard(&dir).status.success());
+    let csv = dir.join("map_shard_1_of_2.csv");
+    let held = std::fs::OpenOptions::new().append(true).open(&csv).unwrap();
+    hcr_explorer::output::write::lock_file(&held, &csv).unwrap();
+    let out = shard(&dir);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("another hcr-explorer run"));
+    drop(held);
+    assert!(
+        shard(&dir).status.success(),
+        "free again once the other run ends"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -125,6 +125,11 @@ pub fn map_cmd(args: &MapArgs) -> anyhow::Result<ExitCode> {
     let definition = definition(args, &study, &map, speeds_text)?;
     std::fs::create_dir_all(&args.out_dir)
         .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    // One map at a time in a folder (shards share theirs: each holds its own file).
+    let _claim = match &args.shard {
+        Some(_) => None,
+        None => Some(crate::output::write::claim_dir(&args.out_dir)?),
+    };
     match &args.shard {
         Some(s) => {
             let (k, n) = parse_shard(s)?;
@@ -445,41 +450,50 @@ fn run_shard(
         shard: [k, n],
     };
     let header = csv_header(map.spec())?;
-    let mut present = BTreeMap::new();
-    if csv_path.exists() {
-        // Compared as written: the same map writes the same text (a number read back from JSON
-        // may differ in its last bit from the one computed).
-        let old = std::fs::read_to_string(&manifest_path).map_err(|_| {
-            anyhow::anyhow!(
-                "{} exists without its {} (remove it, or use another --out-dir)",
-                csv_path.display(),
-                manifest_path.display()
-            )
-        })?;
-        anyhow::ensure!(
-            old == serde_json::to_string_pretty(&manifest)?,
-            "{} holds shard {k}/{n} of a different map (other axes, speeds, study or options); \
-             remove it or use another --out-dir",
-            csv_path.display()
-        );
-        let table = Table::parse(&std::fs::read_to_string(&csv_path)?)?;
-        anyhow::ensure!(
-            table.text()?.starts_with(&header),
-            "{} has other columns than this map's; remove it or use another --out-dir",
-            csv_path.display()
-        );
-        present = table.rows;
+    let manifest_text = serde_json::to_string_pretty(&manifest)?;
+    if !csv_path.exists() {
+        write_atomic(&manifest_path, manifest_text.as_bytes())?;
+        write_atomic(&csv_path, header.as_bytes())?;
     }
-    // Rewritten whole (without a line a stopped run left half written), then appended to.
-    let kept = Table {
-        header: columns(map.spec()),
-        rows: present,
-    };
-    write_atomic(
-        &manifest_path,
-        serde_json::to_string_pretty(&manifest)?.as_bytes(),
-    )?;
-    write_atomic(&csv_path, kept.text()?.as_bytes())?;
+    // The shard file is held for the whole run: a second process of the same shard (the same
+    // task submitted twice) is refused instead of writing into it too.
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .append(true)
+        .open(&csv_path)
+        .with_context(|| format!("cannot open {}", csv_path.display()))?;
+    crate::output::write::lock_file(&file, &csv_path)?;
+    // Compared as written: the same map writes the same text (a number read back from JSON
+    // may differ in its last bit from the one computed).
+    let old = std::fs::read_to_string(&manifest_path).map_err(|_| {
+        anyhow::anyhow!(
+            "{} exists without its {} (remove it, or use another --out-dir)",
+            csv_path.display(),
+            manifest_path.display()
+        )
+    })?;
+    anyhow::ensure!(
+        old == manifest_text,
+        "{} holds shard {k}/{n} of a different map (other axes, speeds, study or options); \
+         remove it or use another --out-dir",
+        csv_path.display()
+    );
+    let mut text = String::new();
+    std::io::Read::read_to_string(&mut file, &mut text)
+        .with_context(|| format!("cannot read {}", csv_path.display()))?;
+    let table = Table::parse(&text)?;
+    anyhow::ensure!(
+        text.starts_with(&header),
+        "{} has other columns than this map's; remove it or use another --out-dir",
+        csv_path.display()
+    );
+    // A line a stopped run left half written is cut off (the file is this shard's own).
+    let whole = text.rfind('\n').map_or(0, |i| i + 1);
+    if whole < text.len() {
+        file.set_len(whole as u64)
+            .with_context(|| format!("cannot write {}", csv_path.display()))?;
+    }
+    let kept = table;
     let todo: Vec<usize> = shard_cells(map.spec().cells(), k, n)
         .into_iter()
         .filter(|c| !kept.rows.contains_key(c))
@@ -492,10 +506,6 @@ fn run_shard(
             todo.len()
         );
     }
-    let file = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&csv_path)
-        .with_context(|| format!("cannot append to {}", csv_path.display()))?;
     let file = Mutex::new(file);
     let failed: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let spec = map.spec().clone();
@@ -634,8 +644,7 @@ fn merge(dir: &Path, args: &MapArgs) -> anyhow::Result<ExitCode> {
         dir.display(),
         cells - have
     );
-    std::fs::create_dir_all(&args.out_dir)
-        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    let _claim = crate::output::write::claim_dir(&args.out_dir)?;
     write_outputs(&definition, &table.text()?, args)
 }
 

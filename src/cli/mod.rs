@@ -325,8 +325,8 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
         designs.len(),
         started.elapsed().as_secs_f64()
     );
-    std::fs::create_dir_all(&args.out_dir)
-        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    // Held until the files are written: a second run into the same folder is refused.
+    let _claim = crate::output::write::claim_dir(&args.out_dir)?;
     let csv_path = args.out_dir.join("sweep.csv");
     write_atomic(&csv_path, sweep_csv(&results, linear, &designs)?.as_bytes())?;
     note!("wrote {}", csv_path.display());
@@ -392,8 +392,8 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         .collect();
     let designs = study.select(&args.range.pair)?;
     note_relief_in_dynamics(&study, &designs);
-    std::fs::create_dir_all(&args.out_dir)
-        .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+    // Held until the files are written: a second run into the same folder is refused.
+    let _claim = crate::output::write::claim_dir(&args.out_dir)?;
     let started = std::time::Instant::now();
     let mut charts = Vec::new();
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());

@@ -74,8 +74,8 @@ pub fn ste_cmd(args: &SteArgs) -> anyhow::Result<ExitCode> {
     };
     emit(&text, args.out.as_ref())?;
     if args.map || args.optimise {
-        std::fs::create_dir_all(&args.out_dir)
-            .with_context(|| format!("cannot create {}", args.out_dir.display()))?;
+        // Held until the files are written: a second run into the same folder is refused.
+        let _claim = crate::output::write::claim_dir(&args.out_dir)?;
         for r in &results {
             let Some(map) = &r.map else { continue };
             let stem = file_stem(&r.name);

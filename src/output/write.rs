@@ -4,12 +4,57 @@
 //! to disk, then renamed over the target: a crash or a full disk never leaves a half-written
 //! report, and an existing file is replaced only by a complete one, with its permissions. A
 //! symbolic link is written through to its target; a device or a pipe is written into, never
-//! replaced.
+//! replaced. An output folder is held for the run that writes into it ([`claim_dir`]): a
+//! second run into it is refused, so the files of two runs never mix.
 
 use std::io::Write;
 use std::path::Path;
 
 use anyhow::Context;
+
+/// An output folder held by this run ([`claim_dir`]); the hold ends with the value, or with
+/// the process however it ends (the lock is the kernel's).
+#[derive(Debug)]
+pub struct Claim {
+    _dir: std::fs::File,
+}
+
+/// Creates the output folder `dir` if missing and holds it for this run: a second run that
+/// asks for the same folder while this one writes is refused with a clear line, rather than
+/// mixing its files with this run's.
+pub fn claim_dir(dir: &Path) -> anyhow::Result<Claim> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let file =
+        std::fs::File::open(dir).with_context(|| format!("cannot open {}", dir.display()))?;
+    lock(&file, dir, "--out-dir")?;
+    Ok(Claim { _dir: file })
+}
+
+/// Holds the open file `file` (at `path`) for as long as it stays open: a second run that
+/// asks for it is refused.
+pub fn lock_file(file: &std::fs::File, path: &Path) -> anyhow::Result<()> {
+    lock(file, path, "shard")
+}
+
+fn lock(file: &std::fs::File, path: &Path, other: &str) -> anyhow::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: flock takes the descriptor of a file open for the whole call, and no memory.
+        let r = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+        if r != 0 && std::io::Error::last_os_error().kind() == std::io::ErrorKind::WouldBlock {
+            anyhow::bail!(
+                "another hcr-explorer run is writing into {}: wait for it to finish, or choose \
+                 another {other}",
+                path.display()
+            );
+        }
+        // Another failure (a file system without locks) leaves the run unguarded, not refused.
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = (file, path, other);
+    Ok(())
+}
 
 /// The text a CSV writer into memory holds (its buffer flushed).
 pub fn csv_text(w: csv::Writer<Vec<u8>>) -> Result<String, csv::Error> {
