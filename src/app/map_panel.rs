@@ -7,7 +7,7 @@ use egui::{Color32, Pos2, RichText, Sense, Stroke};
 use super::design_map::MapView;
 use super::{DesignEditor, Intent};
 use crate::output::heatmap::{scale_colour, ColourScale};
-use crate::study::map::{CellResult, CellStatus, MapSpec, METRICS};
+use crate::study::map::{CellResult, MapSpec, METRICS};
 use crate::units::significant;
 
 /// Width of the heat map, points.
@@ -142,9 +142,7 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
         .iter()
         .map(|c| c.map_or(f64::NAN, |c| (metric.value)(c)))
         .collect();
-    let feasible = |i: usize| {
-        cells[i].is_some_and(|c| matches!(c.status, CellStatus::Ok | CellStatus::Failed))
-    };
+    let feasible = |i: usize| cells[i].is_some_and(|c| c.status.is_feasible());
     // The scale of the feasible cells (a pointed tip's negative thickness would stretch it).
     let scale = ColourScale::of(
         values

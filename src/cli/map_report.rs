@@ -17,7 +17,7 @@ use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
 use super::args::{MapArgs, ReportFormat};
-use super::{check_option, ProgressLines};
+use super::check_option;
 use crate::output::heatmap::{render_heatmap_png, HeatMap};
 use crate::output::write::{csv_text, write_atomic};
 use crate::sim::gearbox::speed_grid;
@@ -229,20 +229,7 @@ fn compute(
     stop: &(dyn Fn() -> bool + Sync),
 ) -> Vec<CellResult> {
     let total = cells.len();
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let bar = if terminal {
-        indicatif::ProgressBar::new(total as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:40}] {pos}/{len} cells, {elapsed_precise} elapsed, ~{eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_message("map");
-    let lines = ProgressLines::new("map", "cells", !terminal);
+    let (bar, lines) = super::progress("map", "cells", total);
     let done = std::sync::atomic::AtomicUsize::new(0);
     let started = std::time::Instant::now();
     let observe = |r: &CellResult| {
@@ -716,8 +703,8 @@ fn write_outputs(
     if !args.no_plots {
         for m in metrics(dynamic) {
             let file = format!("map_{}.png", m.key);
-            let png =
-                render_heatmap_png(&heat_map(definition, &table, &x, &y, m, &best), 1100, 820)?;
+            let map = heat_map(definition, &table, &statuses, (&x, &y), m, &best);
+            let png = render_heatmap_png(&map, 1100, 820)?;
             write_atomic(&dir.join(&file), &png)?;
             files.push(file);
         }
@@ -762,13 +749,12 @@ fn write_outputs(
 fn heat_map(
     definition: &MapDefinition,
     table: &Table,
-    x: &Axis,
-    y: &Axis,
+    statuses: &[Option<CellStatus>],
+    (x, y): (&Axis, &Axis),
     m: &Metric,
     best: &[BestJson],
 ) -> HeatMap {
     let cells = x.count * y.count;
-    let statuses = table.statuses(cells);
     let best = best.iter().find(|b| b.metric == m.key).map(|b| (b.x, b.y));
     let direction = if m.larger_is_better {
         "larger is better"
@@ -800,7 +786,7 @@ fn heat_map(
         values: table.values(m.key, cells),
         feasible: statuses
             .iter()
-            .map(|s| matches!(s, Some(CellStatus::Ok | CellStatus::Failed)))
+            .map(|s| s.is_some_and(CellStatus::is_feasible))
             .collect(),
         markers: definition.designs.clone(),
         best,

@@ -284,21 +284,7 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     note_relief_in_dynamics(&study, &selected);
     let designs = prepare_all(&study, &selected)?;
     let total = speeds.len() * designs.len();
-    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let bar = if terminal {
-        indicatif::ProgressBar::new(total as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    // Without a terminal (a log, a pipe) a line at each tenth of the work instead of the bar.
-    let lines = ProgressLines::new("sweep", "runs", !terminal);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{msg} [{bar:40}] {pos}/{len} runs, {elapsed_precise} elapsed, ~{eta} left",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_message("sweep");
+    let (bar, lines) = progress("sweep", "runs", total);
     let started = std::time::Instant::now();
     let results = sweep(&designs, &speeds, &study.run_settings, &|done, total| {
         bar.set_length(total as u64);
@@ -460,6 +446,29 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         started.elapsed().as_secs_f64()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The progress of `total` pieces of work (`unit`: "runs", "cells"): a bar on a terminal's
+/// standard error; without a terminal (a log, a pipe) a line at each tenth of the work instead.
+pub(crate) fn progress(
+    what: &'static str,
+    unit: &'static str,
+    total: usize,
+) -> (indicatif::ProgressBar, ProgressLines) {
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let bar = if terminal {
+        indicatif::ProgressBar::new(total as u64)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{elapsed_precise}} elapsed, ~{{eta}} left"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar.set_message(what);
+    (bar, ProgressLines::new(what, unit, !terminal))
 }
 
 /// Progress as lines on a standard error that is not a terminal: one at each tenth of the

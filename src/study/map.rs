@@ -468,6 +468,12 @@ pub enum CellStatus {
 }
 
 impl CellStatus {
+    /// True when the geometry checks pass (a cell whose solver failed is still a feasible
+    /// design).
+    pub fn is_feasible(self) -> bool {
+        matches!(self, CellStatus::Ok | CellStatus::Failed)
+    }
+
     /// As in the CSV.
     pub fn key(self) -> &'static str {
         match self {
