@@ -255,8 +255,7 @@ impl FrameRenderer {
                 }
             });
             // The design map floats over the 3D view's right side.
-            let at = egui::pos2(view_rect.right() - 372.0, view_rect.top() + 34.0);
-            intents.extend(super::map_panel::map_window(&app.map, &app.editor, ui.ctx(), at));
+            intents.extend(super::map_panel::map_window(&app.map, &app.editor, ui.ctx(), view_rect));
         });
 
         // The 3D view's viewport in pixels, inside the target.

@@ -10,8 +10,15 @@ use crate::output::heatmap::{scale_colour, ColourScale};
 use crate::study::map::{CellResult, MapSpec, METRICS};
 use crate::units::significant;
 
-/// Width of the heat map, points.
+/// Width of the heat map, points, where the 3D view is tall enough; a shorter view (a small
+/// window) gets a smaller map, so that the window fits inside the view and leaves the plots.
 const MAP_WIDTH: f32 = 290.0;
+
+/// The heat map's width for a 3D view `view_height` points tall: its window (the map is
+/// ¾ as tall as wide, the rest about 170 points) within the view.
+fn map_width(view_height: f32) -> f32 {
+    ((view_height - 200.0) / 0.75).clamp(140.0, MAP_WIDTH)
+}
 
 /// The cells a metric is shown on: the fine grid (static metrics) or the coarse one
 /// (dynamics, as they land).
@@ -82,33 +89,35 @@ pub fn map_toggle_ui(map: &MapView, ui: &mut egui::Ui) -> Vec<Intent> {
     }
 }
 
-/// The map window over the 3D view (while open). Returns the intents (closed, metric, a cell
-/// to load).
+/// The map window over the 3D view `view` (while open), at its top right. Returns the
+/// intents (closed, metric, a cell to load).
 pub fn map_window(
     map: &MapView,
     editor: &DesignEditor,
     ctx: &egui::Context,
-    at: Pos2,
+    view: egui::Rect,
 ) -> Vec<Intent> {
     let mut out = Vec::new();
     if !map.open {
         return out;
     }
+    let w = map_width(view.height());
+    let at = Pos2::new(view.right() - w - 82.0, view.top() + 34.0);
     let mut open = true;
     egui::Window::new("Design map (α × ha*)")
         .open(&mut open)
         .default_pos(at)
-        .default_width(MAP_WIDTH + 62.0)
+        .default_width(w + 62.0)
         .resizable(false)
         .collapsible(true)
-        .show(ctx, |ui| body(map, editor, ui, &mut out));
+        .show(ctx, |ui| body(map, editor, w, ui, &mut out));
     if !open {
         out.push(Intent::MapOpen(false));
     }
     out
 }
 
-fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<Intent>) {
+fn body(map: &MapView, editor: &DesignEditor, w: f32, ui: &mut egui::Ui, out: &mut Vec<Intent>) {
     let metric = &METRICS[map.metric.min(METRICS.len() - 1)];
     let label = |m: &crate::study::map::Metric| {
         if m.unit.is_empty() {
@@ -119,7 +128,7 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
     };
     egui::ComboBox::from_id_salt("map-metric")
         .selected_text(label(metric))
-        .width(MAP_WIDTH + 30.0)
+        .width(w + 30.0)
         .show_ui(ui, |ui| {
             for (i, m) in METRICS.iter().enumerate() {
                 if ui.selectable_label(i == map.metric, label(m)).clicked() {
@@ -153,7 +162,6 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
     );
     let (lo, hi) = (scale.lo, scale.hi);
 
-    let w = MAP_WIDTH;
     let (outer, response) =
         ui.allocate_exact_size(egui::vec2(w + 52.0, w * 0.75 + 34.0), Sense::click());
     let rect =
@@ -287,7 +295,7 @@ fn body(map: &MapView, editor: &DesignEditor, ui: &mut egui::Ui, out: &mut Vec<I
     painter.text(
         Pos2::new(rect.center().x, rect.bottom() + 16.0),
         egui::Align2::CENTER_TOP,
-        "pressure angle α (°)  ·  vertical: addendum coefficient ha*",
+        "α (°) across, ha* up",
         font.clone(),
         ink,
     );
