@@ -575,28 +575,95 @@ impl<'b> PeriodMap<'b> {
     }
 
     /// The monodromy matrix Φ of one period, in block coordinates.
+    ///
+    /// All n columns are carried at once, stored by rows (`rows[i·n + c]` = Φ_ic) so that each
+    /// part of a step (the read-out f̂ᵀ Pm z of every column, the block-diagonal Pm, the rank-one
+    /// update) is a pass along contiguous rows that the compiler vectorises across the columns.
+    /// Each column sees exactly the operations of [`Stepper::step`] in the same order, so Φ is
+    /// the same to the last bit as stepping the columns one by one.
     pub fn monodromy(&self) -> Result<DMatrix<f64>, FloquetError> {
         let n = self.basis.len();
-        let mut z = DMatrix::<f64>::identity(n, n);
+        let p = self.basis.pairs.len();
+        let mut rows = vec![0.0; n * n];
+        for i in 0..n {
+            rows[i * n + i] = 1.0;
+        }
         // fᵀy of every column: f̂ᵀ I = f̂ᵀ.
         let mut fy: Vec<f64> = self.basis.f.clone();
+        let mut fr = vec![0.0; n];
+        let mut acc = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut coef = vec![0.0; n];
         let mut step_index = 0;
         for seg in &self.segments {
+            let st = &seg.stepper;
+            let h = st.h;
             for i in 0..seg.steps() {
                 let (k0, k1) = (seg.kappa[i], seg.kappa[i + 1]);
-                for (c, zs) in z.as_mut_slice().chunks_exact_mut(n).enumerate() {
-                    fy[c] = seg
-                        .stepper
-                        .step(zs, fy[c], k0, k1, false)
-                        .map_err(|_| FloquetError::SingularStep(step_index))?;
+                let den = 1.0 - h * k1 * st.gamma;
+                if den.abs() < 1e-12 {
+                    return Err(FloquetError::SingularStep(step_index));
+                }
+                // fr_c = f̂pᵀ z_c + γ a1_c, the sum over the rows in the order of `dot`.
+                for a in &mut acc {
+                    a.fill(0.0);
+                }
+                let full = 4 * (n / 4);
+                let pairs_of_rows = st.fp.iter().zip(rows.chunks_exact(n));
+                for (i, (fp, row)) in pairs_of_rows.clone().take(full).enumerate() {
+                    for (s, x) in acc[i % 4].iter_mut().zip(row) {
+                        *s += fp * x;
+                    }
+                }
+                for (c, f) in fr.iter_mut().enumerate() {
+                    *f = (acc[0][c] + acc[1][c]) + (acc[2][c] + acc[3][c]);
+                }
+                for (fp, row) in pairs_of_rows.skip(full) {
+                    for (s, x) in fr.iter_mut().zip(row) {
+                        *s += fp * x;
+                    }
+                }
+                for ((fr, coef), fy) in fr.iter_mut().zip(coef.iter_mut()).zip(fy.iter_mut()) {
+                    let a1 = h * (k0 * *fy);
+                    *fr += st.gamma * a1;
+                    let s = h * k1 * *fr / den;
+                    *coef = a1 + s;
+                    *fy = *fr + s * st.gamma;
+                }
+                // z ← Pm z + coef g, the pairs two rows at a time.
+                let (pair_rows, real_rows) = rows.split_at_mut(2 * p * n);
+                for ((c, g), two) in st
+                    .pm_pairs
+                    .iter()
+                    .zip(st.g.chunks_exact(2))
+                    .zip(pair_rows.chunks_exact_mut(2 * n))
+                {
+                    let (x1, x2) = two.split_at_mut(n);
+                    let (x1, x2, k) = (&mut x1[..n], &mut x2[..n], &coef[..n]);
+                    let (cr, ci, g0, g1) = (c.re, c.im, g[0], g[1]);
+                    for j in 0..n {
+                        let (u, v) = (x1[j], x2[j]);
+                        x1[j] = (cr * u - ci * v) + k[j] * g0;
+                        x2[j] = (ci * u + cr * v) + k[j] * g1;
+                    }
+                }
+                for ((r, g), row) in st
+                    .pm_reals
+                    .iter()
+                    .zip(&st.g[2 * p..])
+                    .zip(real_rows.chunks_exact_mut(n))
+                {
+                    let (r, g) = (*r, *g);
+                    for (x, k) in row.iter_mut().zip(&coef) {
+                        *x = *x * r + k * g;
+                    }
                 }
                 step_index += 1;
             }
         }
-        if z.iter().any(|x| !x.is_finite()) {
+        if rows.iter().any(|x| !x.is_finite()) {
             return Err(FloquetError::NonFinite);
         }
-        Ok(z)
+        Ok(DMatrix::from_row_slice(n, n, &rows))
     }
 
     /// The periodic steady state of this (fine) map, found with the factors of I − Φ_c of a
@@ -721,7 +788,23 @@ pub fn multipliers(phi: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError
     Ok(mu)
 }
 
+/// aᵀb with four partial sums (elements 4k + j into sum j, then (s₀ + s₁) + (s₂ + s₃), then
+/// the last len mod 4 elements in order): a step's read-out is one such sum over the state, and
+/// four independent chains run about three times faster than one. [`PeriodMap::monodromy`]
+/// sums its columns in exactly this order.
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        for j in 0..4 {
+            acc[j] += x[j] * y[j];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
 }

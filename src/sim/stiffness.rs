@@ -197,15 +197,44 @@ pub fn cantilever_integrals(
     alpha1: f64,
     b: f64,
 ) -> (f64, f64) {
-    let (s1, c1) = alpha1.sin_cos();
-    let mut bending = 0.0;
-    let mut inv_area = 0.0;
-    for BeamSection { h, y, dy } in sections {
-        let arm = (y_p - y) * c1 - h_p * s1;
-        bending += arm * arm * 3.0 / (2.0 * h * h * h * b) * dy;
-        inv_area += dy / (2.0 * h * b);
+    let mut sum = CantileverSum::new((y_p, h_p), alpha1.sin_cos(), b);
+    for s in sections {
+        sum.add(s);
     }
-    (bending, inv_area)
+    (sum.bending, sum.inv_area)
+}
+
+/// The running sums of [`cantilever_integrals`], one section at a time.
+#[derive(Debug, Clone, Copy)]
+struct CantileverSum {
+    /// Load point (y_P, h_P), m.
+    load: (f64, f64),
+    /// sin α₁, cos α₁.
+    angle: (f64, f64),
+    /// Face width, m.
+    b: f64,
+    bending: f64,
+    inv_area: f64,
+}
+
+impl CantileverSum {
+    fn new(load: (f64, f64), angle: (f64, f64), b: f64) -> Self {
+        Self {
+            load,
+            angle,
+            b,
+            bending: 0.0,
+            inv_area: 0.0,
+        }
+    }
+
+    #[inline]
+    fn add(&mut self, BeamSection { h, y, dy }: BeamSection) {
+        let ((y_p, h_p), (s1, c1), b) = (self.load, self.angle, self.b);
+        let arm = (y_p - y) * c1 - h_p * s1;
+        self.bending += arm * arm * 3.0 / (2.0 * h * h * h * b) * dy;
+        self.inv_area += dy / (2.0 * h * b);
+    }
 }
 
 /// Precomputed integrals over the part of the tooth below the involute.
@@ -252,7 +281,7 @@ impl ToothModel {
         let rb = g.base_radius;
         let rf = g.root_radius;
         let alpha2 = g.half_tooth_angle_base;
-        let fillet_gauss = GaussLegendre::new(options.fillet_points);
+        let fillet_gauss = GaussLegendre::of(options.fillet_points);
         let mut root = RootMoments::default();
         let mut add = |h: f64, y: f64, dy: f64| {
             let yt = y - rf;
@@ -306,7 +335,7 @@ impl ToothModel {
             face_width: b,
             uf: options.uf,
             root,
-            gauss: GaussLegendre::new(options.involute_points),
+            gauss: GaussLegendre::of(options.involute_points),
         }
     }
 
@@ -342,21 +371,18 @@ impl ToothModel {
         let mut inv_area = self.root.a;
 
         // The involute, a ∈ [a_P, a_start], dy = r_b (α₂ − a) cos a da.
-        let sections = self
-            .gauss
-            .mapped(a_p, self.involute_start_angle)
-            .map(|(a, w)| {
+        let mut sum = CantileverSum::new((y_p, h_p), (s1, c1), b);
+        self.gauss
+            .for_each_angle(a_p, self.involute_start_angle, |a, w, sa, ca| {
                 let t = alpha2 - a;
-                let (sa, ca) = a.sin_cos();
-                BeamSection {
+                sum.add(BeamSection {
                     h: rb * (sa + t * ca),
                     y: rb * (ca - t * sa),
                     dy: w * rb * t * ca,
-                }
+                });
             });
-        let (b_inv, a_inv) = cantilever_integrals(sections, y_p, h_p, alpha1, b);
-        bending += b_inv;
-        inv_area += a_inv;
+        bending += sum.bending;
+        inv_area += sum.inv_area;
 
         let [l, m, p, q] = self.sainsot;
         let s_f = 2.0 * self.clamp_radius * self.clamp_half_angle;

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::fields::{self as f, Field};
 use super::{Design, GearboxConfig, PairConfig, ReliefConfig, Study};
-use crate::sim::gearbox::{sweep, SteadyState};
+use crate::sim::gearbox::{sweep, RunSettings, SteadyState};
 use crate::sim::geometry::{GearPair, GeometryError, GeometryWarning, Member};
 use crate::sim::iso6336::iso6336;
 use crate::sim::ste::LoadedContact;
@@ -759,10 +759,15 @@ impl<'a> Map<'a> {
             Ok(p) => p,
             Err(e) => return r.fail(CellStatus::Failed, e),
         };
+        // The map reports the multipliers' moduli only: no mode names (an eigenvector each).
+        let settings = RunSettings {
+            name_floquet_modes: false,
+            ..self.study.run_settings
+        };
         let swept = sweep(
             std::slice::from_ref(&prepared),
             &self.spec.speeds,
-            &self.study.run_settings,
+            &settings,
             &|_: usize, _: usize| {},
         );
         let points = swept.first().map(|s| s.points.as_slice()).unwrap_or(&[]);

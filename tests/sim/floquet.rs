@@ -268,3 +268,56 @@ fn damped_meissner_growth_rate_converges_at_second_order_to_the_closed_form() {
     }
     assert!(errors[3] < 1e-3 * exact, "{errors:?} vs {exact}");
 }
+
+#[test]
+fn monodromy_columns_are_exactly_the_homogeneous_runs_of_the_unit_vectors() {
+    // Two complex pairs and two real eigenvalues (a damped 2-DOF system plus two first-order
+    // lags), two segments of different step sizes: the batched monodromy must give each
+    // column exactly what stepping that column alone gives.
+    let a0 = DMatrix::from_row_slice(
+        6,
+        6,
+        &[
+            0.0, 0.0, 1.0, 0.0, 0.0, 0.0, //
+            0.0, 0.0, 0.0, 1.0, 0.0, 0.0, //
+            -4.0e4, 1.0e4, -20.0, 5.0, 1.0, 0.0, //
+            1.0e4, -2.5e4, 5.0, -15.0, 0.0, 2.0, //
+            0.0, 0.0, 0.0, 0.0, -300.0, 0.0, //
+            0.0, 0.0, 0.0, 0.0, 0.0, -700.0,
+        ],
+    );
+    let sys = RankOneSystem {
+        a0,
+        e: DVector::from_row_slice(&[0.0, 0.0, -1.0, 1.0, 0.5, 0.0]),
+        f: DVector::from_row_slice(&[1.0, -1.0, 0.0, 0.0, 0.0, 1.0]),
+        b0: DVector::zeros(6),
+        d: 0.0,
+    };
+    let basis = BlockBasis::new(&sys).unwrap();
+    let kappa = |n: usize, phase: f64| -> Vec<f64> {
+        (0..=n)
+            .map(|i| 3.0e3 * (phase + 3.0 * i as f64 / n as f64).sin())
+            .collect()
+    };
+    let map = PeriodMap::new(
+        &basis,
+        vec![
+            Segment::new(&basis, 1e-4, kappa(37, 0.0)).unwrap(),
+            Segment::new(&basis, 3e-4, kappa(23, 3.0)).unwrap(),
+        ],
+    )
+    .unwrap();
+    let phi = map.monodromy().unwrap();
+    let n = basis.len();
+    for c in 0..n {
+        let mut z = vec![0.0; n];
+        z[c] = 1.0;
+        map.run(&mut z, false, |_, _, _, _| {}).unwrap();
+        for (r, x) in z.iter().enumerate() {
+            // Equal values (a zero's sign aside, which == ignores).
+            assert_eq!(phi[(r, c)], *x, "Φ[{r}, {c}]");
+        }
+    }
+    // And it is not the identity: the period did something.
+    assert!((phi.clone() - DMatrix::identity(n, n)).norm() > 0.1);
+}

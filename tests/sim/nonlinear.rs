@@ -409,9 +409,12 @@ fn a_single_degree_of_freedom_pair_with_backlash_has_two_stable_orbits_that_long
 #[test]
 fn the_full_model_nonlinear_newmark_path_converges_at_second_order_through_contact_loss() {
     // Standard at 4,000 rpm loses contact twice per period. The full model from the static
-    // state for 60 mesh periods on grids 4, 8, 16, 32 times finer than the Floquet grid: the
+    // state for 60 mesh periods on grids 16, 32, 64 times finer than the Floquet grid: the
     // mesh deflection at the end (the same physical time) changes by about 4 times less per
-    // halving, with the contact events located inside the steps.
+    // halving (measured 4.1), with the contact events located inside the steps. The coarser
+    // grids 4 and 8 are not yet asymptotic here: their differences do not shrink (2.7e-10,
+    // then 4.9e-10), and the 8 × grid's end value moved by 1e-5 relative when k(θ) changed in
+    // its last bits, a contact event that grazes the threshold on that grid.
     use hcr_explorer::sim::gearbox::{
         ContactLaw, GearboxModel, GearboxSpec, Newmark, NewmarkParams,
     };
@@ -441,10 +444,10 @@ fn the_full_model_nonlinear_newmark_path_converges_at_second_order_through_conta
         }
         (last.unwrap(), apart)
     };
-    let x: Vec<(f64, usize)> = [4, 8, 16, 32].iter().map(|&r| run(r)).collect();
+    let x: Vec<(f64, usize)> = [16, 32, 64].iter().map(|&r| run(r)).collect();
     assert!(x.iter().all(|&(_, a)| a > 0), "the teeth separate: {x:?}");
-    let e1 = (x[1].0 - x[2].0).abs();
-    let e2 = (x[2].0 - x[3].0).abs();
+    let e1 = (x[0].0 - x[1].0).abs();
+    let e2 = (x[1].0 - x[2].0).abs();
     let ratio = e1 / e2;
     assert!((3.0..6.0).contains(&ratio), "ratio {ratio:.2}: {x:?}");
 }

@@ -439,8 +439,8 @@ impl<'a> Tracer<'a> {
             &self.design.modes,
             &jac.monodromy,
             &mu,
-            t,
-            1.0 / t,
+            (t, 1.0 / t),
+            true,
         )?;
         let z0 = self.state(u);
         let mut z = z0.clone();

@@ -1238,8 +1238,8 @@ pub fn nonlinear_steady_state(
         modes,
         &orbit.monodromy,
         &mu,
-        grid.period,
-        1.0 / grid.period,
+        (grid.period, 1.0 / grid.period),
+        settings.name_floquet_modes,
     )?;
     let (state, history) = measure(&fine, &mut z, speed_rpm, margin, orbit.iterations, record)?;
     Ok(NonlinearSteady {

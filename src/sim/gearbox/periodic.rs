@@ -72,25 +72,34 @@ pub fn default_grid(
 }
 
 /// The stability margin of the monodromy matrix `phi` (multipliers `mu`, largest first) of one
-/// mesh period `period` (s) at mesh frequency `f_mesh` (Hz).
+/// mesh period `period` (s) at mesh frequency `f_mesh` (Hz); `name`: name the least stable
+/// mode from its eigenvector (otherwise its name is empty).
 pub fn margin(
     red: &ReducedModel,
     modes: &Modes,
     phi: &nalgebra::DMatrix<f64>,
     mu: &[Complex<f64>],
-    period: f64,
-    f_mesh: f64,
+    (period, f_mesh): (f64, f64),
+    name: bool,
 ) -> Result<FloquetMargin, SimError> {
     let rigid = rigid_index(red, phi, mu, period)?;
     let rigid_multiplier = rigid.map(|i| mu[i].norm());
-    let found = least_stable(phi, mu, rigid.as_slice())?;
+    let found = if name {
+        least_stable(phi, mu, rigid.as_slice())?.map(|(_, m, x)| (m, Some(x)))
+    } else {
+        (0..mu.len())
+            .find(|i| rigid != Some(*i))
+            .map(|i| (mu[i], None))
+    };
     Ok(match found {
-        Some((_, m, x)) => {
+        Some((m, x)) => {
             let max = m.norm();
             FloquetMargin {
                 max_multiplier: max,
                 growth_rate_per_s: max.ln() / period,
-                mode: name_floquet_mode(&red.shares(&x), m, modes, f_mesh),
+                mode: x.map_or_else(String::new, |x| {
+                    name_floquet_mode(&red.shares(&x), m, modes, f_mesh)
+                }),
                 rigid_multiplier,
             }
         }
@@ -211,7 +220,14 @@ pub fn floquet_on(
     let map = red.period_map(grid)?;
     let phi = map.monodromy()?;
     let mu = multipliers(&phi)?;
-    let margin = margin(red, modes, &phi, &mu, grid.period, 1.0 / grid.period)?;
+    let margin = margin(
+        red,
+        modes,
+        &phi,
+        &mu,
+        (grid.period, 1.0 / grid.period),
+        true,
+    )?;
     Ok(FloquetResult {
         speed_rpm,
         multipliers: mu,
@@ -231,7 +247,14 @@ pub fn periodic_steady_state(
 ) -> Result<(SteadyState, Option<History>), SimError> {
     check_speed(speed_rpm)?;
     let grid = default_grid(red, modes, speed_rpm, settings);
-    periodic_steady_state_on(red, modes, speed_rpm, &grid, settings.refinement, record)
+    orbit_on(
+        red,
+        modes,
+        speed_rpm,
+        &grid,
+        (settings.refinement, settings.name_floquet_modes),
+        record,
+    )
 }
 
 /// The periodic steady state of the reduced model at `speed_rpm`: the monodromy matrix and the
@@ -244,6 +267,18 @@ pub fn periodic_steady_state_on(
     speed_rpm: f64,
     grid: &PeriodGrid,
     refinement: usize,
+    record: bool,
+) -> Result<(SteadyState, Option<History>), SimError> {
+    orbit_on(red, modes, speed_rpm, grid, (refinement, true), record)
+}
+
+/// [`periodic_steady_state_on`], the least stable Floquet mode named when `name`.
+fn orbit_on(
+    red: &ReducedModel,
+    modes: &Modes,
+    speed_rpm: f64,
+    grid: &PeriodGrid,
+    (refinement, name): (usize, bool),
     record: bool,
 ) -> Result<(SteadyState, Option<History>), SimError> {
     let coarse = red.period_map(grid)?;
@@ -271,7 +306,14 @@ pub fn periodic_steady_state_on(
         (z, phi, fine_grid)
     };
     let mu = multipliers(&phi)?;
-    let margin = margin(red, modes, &phi, &mu, grid.period, 1.0 / grid.period)?;
+    let margin = margin(
+        red,
+        modes,
+        &phi,
+        &mu,
+        (grid.period, 1.0 / grid.period),
+        name,
+    )?;
     let map = red.period_map(&fine_grid)?;
     let mut h = record.then(|| History::new(red.channels()));
     let w = measure_period(red, &fine_grid, &map, &mut z, 0, h.as_mut())?;

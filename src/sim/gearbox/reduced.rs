@@ -472,7 +472,7 @@ impl ReducedModel {
     pub fn sample(&self, z: &[f64], fy: f64, k: f64) -> ReducedSample {
         let kt = k - self.mean_stiffness;
         let delta = (fy + self.basis.d()) / (1.0 + kt * self.residual_compliance);
-        let vel: f64 = self.vel_row.iter().zip(z).map(|(a, b)| a * b).sum();
+        let vel = crate::sim::floquet::dot(&self.vel_row, z);
         ReducedSample {
             delta,
             stiffness: k,
@@ -514,6 +514,6 @@ impl ReducedModel {
 
     /// Modal mesh deflection fᵀy of block state `z`.
     pub fn modal_deflection(&self, z: &[f64]) -> f64 {
-        self.basis.f().iter().zip(z).map(|(a, b)| a * b).sum()
+        crate::sim::floquet::dot(self.basis.f(), z)
     }
 }

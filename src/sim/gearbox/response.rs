@@ -102,6 +102,16 @@ pub struct RunSettings {
     /// the speed (the mesh harmonics that drive the modes).
     #[serde(default = "default_cutoff_mesh_factor")]
     pub cutoff_mesh_factor: f64,
+    /// Name the least stable Floquet mode from its eigenvector (one complex LU factorisation
+    /// per speed). A design map, which reports only the multipliers' moduli, turns it off; it
+    /// is not a study-file setting.
+    #[serde(skip, default = "default_name_floquet_modes")]
+    pub name_floquet_modes: bool,
+}
+
+/// Modes are named unless a caller says otherwise.
+fn default_name_floquet_modes() -> bool {
+    true
 }
 
 /// 16: the default grid's O(Δt²) error (up to 6 % at resonances) divided by 256.
@@ -147,6 +157,7 @@ impl Default for RunSettings {
             refinement: default_refinement(),
             cutoff_mode_factor: default_cutoff_mode_factor(),
             cutoff_mesh_factor: default_cutoff_mesh_factor(),
+            name_floquet_modes: true,
         }
     }
 }
