@@ -12,6 +12,8 @@ use hcr_explorer::cli::{self, Cli, Command};
 
 fn main() -> ExitCode {
     let args = Cli::parse();
+    // Ctrl-C or SIGTERM removes this run's temporary files before it exits.
+    hcr_explorer::output::write::remove_temporaries_on_signal();
     let result = match &args.command {
         None => {
             quiet_graphics_stack();

@@ -1188,3 +1188,91 @@ fn relief_enters_the_dynamics_with_the_nonlinear_mesh() {
     assert_eq!(rms(&none), rms(&plain));
     assert!(linear["contact"].is_null());
 }
+
+#[test]
+fn a_signal_at_any_moment_leaves_no_temporary_file_and_no_half_written_set() {
+    // SIGINT or SIGTERM at pseudo-random moments of a short sweep: half the trials signal
+    // 0–3 ms after the first temporary file of its output set appears (the writing), the others
+    // at a random moment of the run. Afterwards no temporary file is left, and the set of
+    // outputs (the CSV and its four plots) is there whole or not at all.
+    let seed = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as u64;
+    let mut state = seed | 1;
+    let mut random = move |n: u64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state % n
+    };
+    let set = [
+        "sweep.csv",
+        "dmf_rms.png",
+        "dmf_pp.png",
+        "m1x_rms.png",
+        "m4y_rms.png",
+    ];
+    let (mut during_writing, mut signalled) = (0, 0);
+    for trial in 0..16 {
+        let dir = tmp(&format!("signal-{trial}"));
+        let _ = std::fs::remove_dir_all(&dir);
+        let mut child = bin()
+            .args(["sweep", "--from", "1000", "--to", "1400", "--step", "100"])
+            .arg("--out-dir")
+            .arg(&dir)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let temporary = |d: &std::path::Path| -> bool {
+            std::fs::read_dir(d).is_ok_and(|entries| {
+                entries
+                    .flatten()
+                    .any(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            })
+        };
+        let at_writing = trial % 2 == 0;
+        let deadline = std::time::Instant::now()
+            + std::time::Duration::from_millis(if at_writing { 60_000 } else { random(1500) });
+        let mut sent = false;
+        while child.try_wait().unwrap().is_none() {
+            let now = std::time::Instant::now();
+            let seen = at_writing && temporary(&dir);
+            if seen || now >= deadline {
+                if seen {
+                    std::thread::sleep(std::time::Duration::from_micros(random(3000)));
+                    during_writing += 1;
+                }
+                let sig = if trial % 4 < 2 {
+                    libc::SIGINT
+                } else {
+                    libc::SIGTERM
+                };
+                // SAFETY: kill takes a process id and a signal number, and no memory.
+                unsafe { libc::kill(child.id() as i32, sig) };
+                sent = true;
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        let status = child.wait().unwrap();
+        assert!(
+            !temporary(&dir),
+            "trial {trial}: a temporary file is left (seed {seed})"
+        );
+        let present: Vec<bool> = set.iter().map(|f| dir.join(f).exists()).collect();
+        assert!(
+            present.iter().all(|&p| p) || present.iter().all(|&p| !p),
+            "trial {trial}: a half-written set {present:?} (seed {seed})"
+        );
+        if sent && !status.success() {
+            signalled += 1;
+            assert_eq!(status.code(), Some(130), "trial {trial} (seed {seed})");
+        }
+    }
+    assert!(
+        during_writing >= 4 && signalled >= 4,
+        "the trials hit the writing {during_writing} times and stopped the run {signalled} times"
+    );
+}

@@ -313,15 +313,19 @@ fn sweep_cmd(args: &SweepArgs) -> anyhow::Result<ExitCode> {
     );
     // Held until the files are written: a second run into the same folder is refused.
     let _claim = crate::output::write::claim_dir(&args.out_dir)?;
-    let csv_path = args.out_dir.join("sweep.csv");
-    write_atomic(&csv_path, sweep_csv(&results, linear, &designs)?.as_bytes())?;
-    note!("wrote {}", csv_path.display());
+    // The CSV and its plots appear together or not at all.
+    let mut files = vec![(
+        args.out_dir.join("sweep.csv"),
+        sweep_csv(&results, linear, &designs)?.into_bytes(),
+    )];
     if !args.no_plots {
         for (name, plot) in sweep_plots(&results, linear, &designs) {
-            let path = args.out_dir.join(name);
-            write_atomic(&path, &render_png(&plot, 1100, 650)?)?;
-            note!("wrote {}", path.display());
+            files.push((args.out_dir.join(name), render_png(&plot, 1100, 650)?));
         }
+    }
+    crate::output::write::write_set(&files)?;
+    for (path, _) in &files {
+        note!("wrote {}", path.display());
     }
     let text = match args.format {
         ReportFormat::Table => sweep_table(&results, linear, &speeds, &designs, &study),
@@ -382,6 +386,7 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
     let _claim = crate::output::write::claim_dir(&args.out_dir)?;
     let started = std::time::Instant::now();
     let mut charts = Vec::new();
+    let mut files = Vec::new();
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     for p in designs {
         let t = crate::study::designs::tvms(&study, p)?;
@@ -417,8 +422,7 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         let png = args
             .out_dir
             .join(format!("stability_{}.png", file_stem(&p.name)));
-        write_atomic(&png, &stability_png(&chart, 1100, 600)?)?;
-        note!("wrote {}", png.display());
+        files.push((png, stability_png(&chart, 1100, 600)?));
         match chart.contact {
             crate::sim::gearbox::ContactLaw::Linear => say!(
                 "{}: {} of {} (speed, ζ_m) points unstable (linear mesh)",
@@ -438,13 +442,16 @@ fn stability_cmd(args: &StabilityArgs) -> anyhow::Result<ExitCode> {
         }
         charts.push(chart);
     }
-    let csv_path = args.out_dir.join("stability.csv");
-    write_atomic(&csv_path, stability_csv(&charts)?.as_bytes())?;
-    note!(
-        "wrote {} ({:.1} s)",
-        csv_path.display(),
-        started.elapsed().as_secs_f64()
-    );
+    // The charts and their CSV appear together or not at all.
+    files.push((
+        args.out_dir.join("stability.csv"),
+        stability_csv(&charts)?.into_bytes(),
+    ));
+    crate::output::write::write_set(&files)?;
+    for (path, _) in &files {
+        note!("wrote {}", path.display());
+    }
+    note!("{:.1} s", started.elapsed().as_secs_f64());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -11,7 +11,6 @@ use serde::Serialize;
 use super::args::{Format, ObjectiveArg, ShapeArg, SteArgs};
 use super::{check_option, emit, file_stem};
 use crate::output::plot::{family_colour, render_png, LinePlot, Series};
-use crate::output::write::write_atomic;
 use crate::sim::harris::{
     default_bounds, harris_map, map_torques, optimise_relief, relief_family, HarrisMap, Objective,
     Optimum, MAP_RELIEFS, MAP_TORQUES,
@@ -76,17 +75,23 @@ pub fn ste_cmd(args: &SteArgs) -> anyhow::Result<ExitCode> {
     if args.map || args.optimise {
         // Held until the files are written: a second run into the same folder is refused.
         let _claim = crate::output::write::claim_dir(&args.out_dir)?;
+        // Every pair's CSV and plots appear together or not at all.
+        let mut files = Vec::new();
         for r in &results {
             let Some(map) = &r.map else { continue };
             let stem = file_stem(&r.name);
-            let csv_path = args.out_dir.join(format!("harris_{stem}.csv"));
-            write_atomic(&csv_path, harris_csv(&r.name, map)?.as_bytes())?;
-            note!("wrote {}", csv_path.display());
+            files.push((
+                args.out_dir.join(format!("harris_{stem}.csv")),
+                harris_csv(&r.name, map)?.into_bytes(),
+            ));
             for (name, plot) in harris_plots(r, torque) {
                 let path = args.out_dir.join(format!("{name}_{stem}.png"));
-                write_atomic(&path, &render_png(&plot, 1000, 620)?)?;
-                note!("wrote {}", path.display());
+                files.push((path, render_png(&plot, 1000, 620)?));
             }
+        }
+        crate::output::write::write_set(&files)?;
+        for (path, _) in &files {
+            note!("wrote {}", path.display());
         }
     }
     Ok(ExitCode::SUCCESS)

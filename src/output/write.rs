@@ -6,6 +6,12 @@
 //! symbolic link is written through to its target; a device or a pipe is written into, never
 //! replaced. An output folder is held for the run that writes into it ([`claim_dir`]): a
 //! second run into it is refused, so the files of two runs never mix.
+//!
+//! A set of files that belong together (a sweep's CSV and its plots) is written by
+//! [`write_set`]: every file is staged as a temporary file first, and only when all of them are
+//! on disk are they renamed into place, so a full disk leaves the previous set, not half of a
+//! new one. Temporary files are registered while they exist: SIGINT or SIGTERM removes them
+//! before the program exits ([`remove_temporaries_on_signal`]).
 
 use std::io::Write;
 use std::path::Path;
@@ -17,17 +23,34 @@ use anyhow::Context;
 #[derive(Debug)]
 pub struct Claim {
     _dir: std::fs::File,
+    /// The folder, when this run created it: removed again if the run leaves it empty.
+    created: Option<std::path::PathBuf>,
+}
+
+impl Drop for Claim {
+    fn drop(&mut self) {
+        if let Some(dir) = &self.created {
+            // Fails, harmlessly, unless the folder is still empty (a run that failed).
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
 }
 
 /// Creates the output folder `dir` if missing and holds it for this run: a second run that
 /// asks for the same folder while this one writes is refused with a clear line, rather than
 /// mixing its files with this run's.
 pub fn claim_dir(dir: &Path) -> anyhow::Result<Claim> {
+    let existed = dir.exists();
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let file =
         std::fs::File::open(dir).with_context(|| format!("cannot open {}", dir.display()))?;
-    lock(&file, dir, "--out-dir")?;
-    Ok(Claim { _dir: file })
+    let created = (!existed).then(|| dir.to_path_buf());
+    let claim = Claim {
+        _dir: file,
+        created,
+    };
+    lock(&claim._dir, dir, "--out-dir")?;
+    Ok(claim)
 }
 
 /// Holds the open file `file` (at `path`) for as long as it stays open: a second run that
@@ -73,6 +96,117 @@ const NAME_MAX: usize = 255;
 /// replaced, the link kept); an existing file's permissions are kept; a device or a pipe
 /// (`/dev/stdout`, a FIFO) is written into, never replaced; a folder is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    stage(path, bytes)?.commit()
+}
+
+/// Writes the files `(path, bytes)` as one set: each is staged as [`write_atomic`] stages it,
+/// and only when every one is whole on disk are they renamed into place, in order. If any
+/// fails to stage (a full disk, a refused target), none is renamed and the staged ones are
+/// removed: the folder keeps what it had.
+pub fn write_set(files: &[(std::path::PathBuf, Vec<u8>)]) -> anyhow::Result<()> {
+    let staged = files
+        .iter()
+        .map(|(path, bytes)| stage(path, bytes))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    // A signal waits for the renames to finish: the set appears whole.
+    let _committing = COMMITTING.lock();
+    for s in staged {
+        s.commit()?;
+    }
+    Ok(())
+}
+
+/// Held while a set's files are renamed into place: a signal waits for it.
+static COMMITTING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+/// A file written to its temporary name and flushed, waiting to be renamed over its target
+/// ([`Staged::commit`]); dropped uncommitted, the temporary file is removed.
+#[derive(Debug)]
+pub struct Staged {
+    /// The temporary file (None once committed, or for a device written into directly).
+    tmp: Option<std::path::PathBuf>,
+    /// Where it goes.
+    target: std::path::PathBuf,
+    /// The name the user gave, for messages.
+    shown: std::path::PathBuf,
+    /// A device or a pipe: written into at commit, not replaced.
+    direct: Option<Vec<u8>>,
+}
+
+impl Staged {
+    /// Renames the staged file over its target (or writes the device).
+    pub fn commit(mut self) -> anyhow::Result<()> {
+        let cannot = format!("cannot write {}", self.shown.display());
+        if let Some(bytes) = self.direct.take() {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&self.target)
+                .context(cannot.clone())?;
+            return f.write_all(&bytes).context(cannot);
+        }
+        if let Some(tmp) = self.tmp.take() {
+            let renamed = std::fs::rename(&tmp, &self.target);
+            unregister(&tmp);
+            if let Err(e) = renamed {
+                let _ = std::fs::remove_file(&tmp);
+                return Err(e).context(cannot);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        if let Some(tmp) = self.tmp.take() {
+            let _ = std::fs::remove_file(&tmp);
+            unregister(&tmp);
+        }
+    }
+}
+
+/// The temporary files that exist now, removed by a signal ([`remove_temporaries_on_signal`]).
+static TEMPORARIES: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn register(tmp: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.push(tmp.to_path_buf());
+    }
+}
+
+fn unregister(tmp: &Path) {
+    if let Ok(mut list) = TEMPORARIES.lock() {
+        list.retain(|p| p != tmp);
+    }
+}
+
+/// On SIGINT (Ctrl-C) or SIGTERM: removes every temporary file this process has open for
+/// writing, then exits with 130 (SIGINT's conventional status). Installed once, at start-up, by
+/// the command line and the explorer; a file already renamed into place stays, whole.
+pub fn remove_temporaries_on_signal() {
+    let installed = ctrlc::set_handler(|| {
+        // A set being renamed into place finishes first; both locks are held until the exit,
+        // so no new temporary file is registered (or created) after.
+        let _committing = COMMITTING.lock();
+        let list = TEMPORARIES.lock();
+        if let Ok(list) = &list {
+            for p in list.iter() {
+                let _ = std::fs::remove_file(p);
+            }
+        }
+        // A closed stderr has nowhere to say it: the exit status still does.
+        let _ = writeln!(
+            std::io::stderr(),
+            "interrupted: no output was left half written"
+        );
+        std::process::exit(130);
+    });
+    // A handler already set (a test harness, an embedding program) keeps its own behaviour.
+    let _ = installed;
+}
+
+/// Stages `bytes` for `path`: what [`write_atomic`] does before its rename.
+pub fn stage(path: &Path, bytes: &[u8]) -> anyhow::Result<Staged> {
     let cannot = || format!("cannot write {}", path.display());
     let mut target = path.to_path_buf();
     if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) {
@@ -90,11 +224,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         }
         if !m.is_file() {
             // A device or a pipe: written into, not replaced (nothing to make atomic).
-            let mut f = std::fs::OpenOptions::new()
-                .write(true)
-                .open(&target)
-                .with_context(cannot)?;
-            return f.write_all(bytes).with_context(cannot);
+            return Ok(Staged {
+                tmp: None,
+                target,
+                shown: path.to_path_buf(),
+                direct: Some(bytes.to_vec()),
+            });
         }
     }
     let dir = match target.parent() {
@@ -107,6 +242,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         .to_string_lossy()
         .into_owned();
     let tmp = dir.join(temporary_name(&name, std::process::id()));
+    // Registered before it exists, so that a signal at any moment finds it.
+    register(&tmp);
     let result = (|| -> std::io::Result<()> {
         let create = || {
             std::fs::OpenOptions::new()
@@ -127,13 +264,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         if let Some(m) = &existing {
             std::fs::set_permissions(&tmp, m.permissions())?;
         }
-        std::fs::rename(&tmp, &target)
+        Ok(())
     })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(cannot);
-    }
-    Ok(())
+    let staged = Staged {
+        tmp: Some(tmp),
+        target,
+        shown: path.to_path_buf(),
+        direct: None,
+    };
+    // On failure the drop removes the temporary file.
+    result.with_context(cannot)?;
+    Ok(staged)
 }
 
 /// The temporary name for `name` in process `pid`: hidden, beside it, within [`NAME_MAX`]
@@ -172,6 +313,29 @@ mod tests {
         assert_eq!(mode, 0o600);
         // No temporary file left beside it.
         assert_eq!(std::fs::read_dir(&d).expect("dir").count(), 1);
+    }
+
+    #[test]
+    fn a_set_appears_whole_or_not_at_all() {
+        let d = dir("set");
+        let (a, b) = (d.join("a.csv"), d.join("b.png"));
+        std::fs::write(&a, "old a").expect("write");
+        // The second file cannot be staged (its name is a folder): nothing of the set appears,
+        // the old file stays, and no temporary file is left.
+        std::fs::create_dir_all(&b).expect("mkdir");
+        let set = vec![
+            (a.clone(), b"new a".to_vec()),
+            (b.clone(), b"new b".to_vec()),
+        ];
+        assert!(write_set(&set).is_err());
+        assert_eq!(std::fs::read_to_string(&a).expect("read"), "old a");
+        assert_eq!(std::fs::read_dir(&d).expect("dir").count(), 2);
+        // Once it can be, both appear.
+        std::fs::remove_dir(&b).expect("rmdir");
+        write_set(&set).expect("write_set");
+        assert_eq!(std::fs::read_to_string(&a).expect("read"), "new a");
+        assert_eq!(std::fs::read_to_string(&b).expect("read"), "new b");
+        assert_eq!(std::fs::read_dir(&d).expect("dir").count(), 2);
     }
 
     #[test]
