@@ -11,7 +11,10 @@ use clap::Parser;
 use hcr_explorer::cli::{self, Cli, Command};
 
 fn main() -> ExitCode {
-    let args = Cli::parse();
+    let args = match Cli::try_parse() {
+        Ok(args) => args,
+        Err(e) => return usage_error(&e),
+    };
     // Ctrl-C or SIGTERM removes this run's temporary files before it exits.
     hcr_explorer::output::write::remove_temporaries_on_signal();
     let result = match &args.command {
@@ -60,6 +63,37 @@ fn quiet_graphics_stack() {
             std::env::set_var("XDG_RUNTIME_DIR", &dir);
         }
     }
+}
+
+/// A command line clap refuses: help and version as clap prints them; anything else on one
+/// line (clap's several lines joined: the message, the arguments it names, its tip), exit 2.
+fn usage_error(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp
+            | ErrorKind::DisplayVersion
+            | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let rendered = e.render().to_string();
+    let parts: Vec<String> = rendered
+        .split("\n\n")
+        .filter(|p| !p.starts_with("Usage:") && !p.starts_with("For more information"))
+        .map(|p| {
+            p.lines()
+                .map(str::trim)
+                .filter(|l| !l.is_empty())
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .filter(|p| !p.is_empty())
+        .collect();
+    let line = parts.join("; ");
+    let line = line.strip_prefix("error: ").unwrap_or(&line);
+    let _ = writeln!(std::io::stderr(), "error: {line} (see --help)");
+    ExitCode::from(2)
 }
 
 /// The error and its causes on one line, each cause once: a cause that a message above it

@@ -1276,3 +1276,286 @@ fn a_signal_at_any_moment_leaves_no_temporary_file_and_no_half_written_set() {
         "the trials hit the writing {during_writing} times and stopped the run {signalled} times"
     );
 }
+
+/// The binary under the command-line fuzz: this build's, or `HCR_EXPLORER_BIN` (another build,
+/// for a before-and-after count).
+fn fuzz_bin() -> Command {
+    match std::env::var_os("HCR_EXPLORER_BIN") {
+        Some(path) => Command::new(path),
+        None => bin(),
+    }
+}
+
+/// A small xorshift generator: the fuzz below is reproducible from its printed seed.
+struct Rng(u64);
+
+impl Rng {
+    fn below(&mut self, n: usize) -> usize {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 % n as u64) as usize
+    }
+
+    fn pick<'a>(&mut self, list: &[&'a str]) -> &'a str {
+        list[self.below(list.len())]
+    }
+}
+
+/// Numbers no option accepts.
+const BAD_NUMBERS: &[&str] = &[
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "1e300",
+    "-1e300",
+    "-1",
+    "abc",
+    "",
+    " ",
+    "1,5",
+    "0x10",
+    "1e",
+    "--",
+    "99999999999999999999999",
+    "１",
+    "1/0",
+];
+/// Numbers that some options accept.
+const SOME_NUMBERS: &[&str] = &[
+    "0", "1", "2", "10", "0.5", "1e-300", "100", "1000", "3000", "5000", "14000", "100000", "1e6",
+    "-0",
+];
+/// Values of every choice, one unknown.
+const CHOICES: &[(&str, &[&str])] = &[
+    (
+        "--root-model",
+        &["generated", "straight_neck", "involute_clamp", "curved"],
+    ),
+    ("--uf", &["intersection", "contact_height", "top"]),
+    ("--contact", &["linear", "sideways"]),
+    ("--relief", &["file", "none", "best"]),
+    ("--format", &["table", "json", "csv", "xml"]),
+];
+/// The numeric options of each command (the expensive paths, `--method newmark`, `--relief
+/// optimal`, the nonlinear mesh, STE maps, are left to the tests that mean them).
+const COMMANDS: &[(&str, &[&str])] = &[
+    ("tvms", &[]),
+    (
+        "ste",
+        &[
+            "--torque",
+            "--pinion-relief-um",
+            "--pinion-relief-length-mm",
+            "--gear-relief-um",
+            "--gear-relief-length-mm",
+        ],
+    ),
+    ("modes", &["--max-freq"]),
+    ("run", &["--speed"]),
+    ("sweep", &["--from", "--to", "--step"]),
+    (
+        "stability",
+        &[
+            "--from",
+            "--to",
+            "--step",
+            "--zeta-min",
+            "--zeta-max",
+            "--zeta-count",
+        ],
+    ),
+    ("map", &["--min-tip", "--refinement"]),
+];
+
+/// One random command line; `heavy` says whether it may run long if every value were valid
+/// (then one value is always made invalid).
+fn random_command_line(rng: &mut Rng) -> Vec<String> {
+    let mut args: Vec<String> = Vec::new();
+    if rng.below(200) == 0 {
+        return vec![rng
+            .pick(&["frob", "--frob", "-x", "run --speed"])
+            .to_string()];
+    }
+    let (command, numeric) = COMMANDS[rng.below(COMMANDS.len())];
+    args.push(command.to_string());
+    let heavy = matches!(command, "sweep" | "stability" | "map" | "run");
+    if command != "tvms" && rng.below(10) > 0 {
+        args.push("--pair".into());
+        args.push(
+            rng.pick(&["Standard", "HCR", "hcr", "standard", "Nope", ""])
+                .into(),
+        );
+    }
+    for (option, values) in CHOICES {
+        if rng.below(4) == 0 && !(command == "run" && *option == "--format") {
+            args.push(option.to_string());
+            args.push(rng.pick(values).to_string());
+        }
+    }
+    let mut made_bad = false;
+    for option in numeric {
+        if rng.below(3) > 0 {
+            args.push(option.to_string());
+            let bad = rng.below(2) == 0;
+            made_bad |= bad;
+            args.push(
+                rng.pick(if bad { BAD_NUMBERS } else { SOME_NUMBERS })
+                    .to_string(),
+            );
+        }
+    }
+    if command == "map" && rng.below(2) == 0 {
+        args.push("--x".into());
+        args.push(
+            rng.pick(&[
+                "pressure_angle_deg=16:24:3",
+                "pressure_angle_deg=NaN:24:3",
+                "teeth[0]=10:40:0",
+                "modul_mm=1:2:3",
+                "addendum_coefficient=1:1.5",
+            ])
+            .into(),
+        );
+    }
+    if rng.below(8) == 0 {
+        args.push("--config".into());
+        args.push(
+            rng.pick(&["missing.toml", ".", "/dev/null", "empty.toml", "bad.toml"])
+                .into(),
+        );
+    }
+    if rng.below(10) == 0 {
+        args.push(rng.pick(&["--bogus", "--speed=1=2", "-q", "--from"]).into());
+    }
+    if heavy && !made_bad {
+        let option = numeric[rng.below(numeric.len())];
+        args.push(option.to_string());
+        args.push(rng.pick(BAD_NUMBERS).to_string());
+    }
+    args
+}
+
+#[test]
+fn ten_thousand_random_command_lines_end_in_a_result_or_one_line_and_exit_2() {
+    // Random commands, options and values (NaN, inf, zero, negative, huge, garbage, unknown
+    // options and choices, missing and broken study files), each in a scratch folder with a
+    // time bound: exit 0 with no NaN or infinity in what it printed, or exit 2 with exactly one
+    // line on stderr; never a panic, a signal, a hang, or a file left behind.
+    let cases: usize = std::env::var("HCR_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000);
+    let seed = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .subsec_nanos() as u64
+        | 1;
+    let workers = 2;
+    let failures = std::sync::Mutex::new(Vec::<String>::new());
+    let ok = std::sync::atomic::AtomicUsize::new(0);
+    let results = std::sync::atomic::AtomicUsize::new(0);
+    std::thread::scope(|scope| {
+        for w in 0..workers {
+            let (failures, ok, results) = (&failures, &ok, &results);
+            scope.spawn(move || {
+                let mut rng = Rng(seed.wrapping_mul(2 * w as u64 + 3) | 1);
+                let dir = tmp(&format!("fuzz-{w}"));
+                for _ in 0..cases / workers {
+                    let _ = std::fs::remove_dir_all(&dir);
+                    std::fs::create_dir_all(&dir).unwrap();
+                    std::fs::write(dir.join("empty.toml"), "").unwrap();
+                    std::fs::write(dir.join("bad.toml"), "[[pair]\nname = \"A\"\n").unwrap();
+                    let args = random_command_line(&mut rng);
+                    // Into files, not pipes: a large output must not block the child while
+                    // it is being waited for.
+                    let (out_file, err_file) = (
+                        tmp(&format!("fuzz-{w}.stdout")),
+                        tmp(&format!("fuzz-{w}.stderr")),
+                    );
+                    let mut child = fuzz_bin()
+                        .args(&args)
+                        .current_dir(&dir)
+                        .stdout(std::fs::File::create(&out_file).unwrap())
+                        .stderr(std::fs::File::create(&err_file).unwrap())
+                        .spawn()
+                        .unwrap();
+                    let started = std::time::Instant::now();
+                    let mut hung = false;
+                    while child.try_wait().unwrap().is_none() {
+                        if started.elapsed() > std::time::Duration::from_secs(120) {
+                            let _ = child.kill();
+                            hung = true;
+                            break;
+                        }
+                        std::thread::sleep(std::time::Duration::from_millis(1));
+                    }
+                    let status = child.wait().unwrap();
+                    let stdout =
+                        String::from_utf8_lossy(&std::fs::read(&out_file).unwrap()).into_owned();
+                    let stderr =
+                        String::from_utf8_lossy(&std::fs::read(&err_file).unwrap()).into_owned();
+                    let lines: Vec<&str> =
+                        stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+                    let non_finite = stdout
+                        .split(|c: char| !(c.is_alphanumeric() || c == '-'))
+                        .any(|t| matches!(t, "NaN" | "nan" | "inf" | "-inf" | "Infinity"));
+                    let stray: Vec<String> = std::fs::read_dir(&dir)
+                        .unwrap()
+                        .flatten()
+                        .map(|e| e.file_name().to_string_lossy().into_owned())
+                        .filter(|n| n.ends_with(".tmp"))
+                        .collect();
+                    let verdict = match status.code() {
+                        _ if hung => Some("hung past 120 s".to_string()),
+                        Some(0) if non_finite => Some("printed a non-finite value".into()),
+                        Some(0) => None,
+                        Some(2) if lines.len() == 1 && lines[0].starts_with("error: ") => None,
+                        Some(2) => Some(format!("exit 2 with {} lines: {stderr}", lines.len())),
+                        other => Some(format!("exit {other:?}: {stderr}")),
+                    }
+                    .or_else(|| (!stray.is_empty()).then(|| format!("left {stray:?}")));
+                    if status.code() == Some(0) {
+                        results.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    }
+                    match verdict {
+                        None => {
+                            ok.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        }
+                        Some(why) => failures
+                            .lock()
+                            .unwrap()
+                            .push(format!("hcr-explorer {}: {why}", args.join(" "))),
+                    }
+                }
+                let _ = std::fs::remove_dir_all(&dir);
+            });
+        }
+    });
+    let failures = failures.into_inner().unwrap();
+    // HCR_FUZZ_REPORT=FILE keeps every failure, one per line, for counting.
+    if let Some(path) = std::env::var_os("HCR_FUZZ_REPORT") {
+        let lines: Vec<String> = failures.iter().map(|f| f.replace('\n', " ")).collect();
+        std::fs::write(path, lines.join("\n")).unwrap();
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {cases} command lines failed (seed {seed}), the first:\n{}",
+        failures.len(),
+        failures
+            .iter()
+            .take(12)
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    assert_eq!(ok.into_inner(), cases / workers * workers);
+    // Both outcomes were exercised: results as well as refusals.
+    let results = results.into_inner();
+    eprintln!("{results} of {cases} command lines gave a result, the rest exit 2 (seed {seed})");
+    assert!(
+        results >= cases / 50 && results < cases / 2,
+        "{results} results"
+    );
+}
