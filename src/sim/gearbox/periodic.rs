@@ -219,20 +219,26 @@ pub fn floquet_on(
 ) -> Result<FloquetResult, SimError> {
     let map = red.period_map(grid)?;
     let phi = map.monodromy()?;
-    let mu = multipliers(&phi)?;
-    let margin = margin(
-        red,
-        modes,
-        &phi,
-        &mu,
-        (grid.period, 1.0 / grid.period),
-        true,
-    )?;
+    let (mu, margin) = multipliers_on(red, modes, &phi, grid, true)?;
     Ok(FloquetResult {
         speed_rpm,
         multipliers: mu,
         margin,
     })
+}
+
+/// The multipliers of the monodromy matrix `phi` of one period of `grid`, largest first, and
+/// their stability margin (the least stable mode named when `name`).
+fn multipliers_on(
+    red: &ReducedModel,
+    modes: &Modes,
+    phi: &nalgebra::DMatrix<f64>,
+    grid: &PeriodGrid,
+    name: bool,
+) -> Result<(Vec<Complex<f64>>, FloquetMargin), SimError> {
+    let mu = multipliers(phi)?;
+    let m = margin(red, modes, phi, &mu, (grid.period, 1.0 / grid.period), name)?;
+    Ok((mu, m))
 }
 
 /// The periodic steady state of the reduced model at `speed_rpm` by the default rule, measured
@@ -305,15 +311,7 @@ fn orbit_on(
         )?;
         (z, phi, fine_grid)
     };
-    let mu = multipliers(&phi)?;
-    let margin = margin(
-        red,
-        modes,
-        &phi,
-        &mu,
-        (grid.period, 1.0 / grid.period),
-        name,
-    )?;
+    let (_, margin) = multipliers_on(red, modes, &phi, grid, name)?;
     let map = red.period_map(&fine_grid)?;
     let mut h = record.then(|| History::new(red.channels()));
     let w = measure_period(red, &fine_grid, &map, &mut z, 0, h.as_mut())?;
