@@ -1559,3 +1559,47 @@ fn ten_thousand_random_command_lines_end_in_a_result_or_one_line_and_exit_2() {
         "{results} results"
     );
 }
+
+#[test]
+fn the_top_of_every_range_finishes() {
+    // 100,000 rpm, the speed field's top, for both pairs; and with 1,000 teeth on both gears
+    // (the teeth field's top) and Poisson's ratio 0 in the gearbox (its bottom): the cases that
+    // once hung in the reduced model's eigen-decomposition. Each ends, within a bound, with a
+    // steady state and finite numbers.
+    let big =
+        hcr_explorer::study::DEFAULT_STUDY_TOML.replace("teeth = [36, 61]", "teeth = [1000, 1000]");
+    assert_ne!(big, hcr_explorer::study::DEFAULT_STUDY_TOML);
+    let file = tmp("top-of-ranges.toml");
+    std::fs::write(&file, format!("{big}\n[gearbox]\npoisson_ratio = 0.0\n")).unwrap();
+    for (config, pair) in [(None, "Standard"), (None, "HCR"), (Some(&file), "HCR")] {
+        let mut command = bin();
+        command.args([
+            "run", "--pair", pair, "--speed", "100000", "--format", "json",
+        ]);
+        if let Some(f) = config {
+            command.arg("--config").arg(f);
+        }
+        let mut child = command
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let started = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            assert!(
+                started.elapsed() < std::time::Duration::from_secs(300),
+                "{pair} ({config:?}) at 100,000 rpm did not finish"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let out = child.wait_with_output().unwrap();
+        let text = String::from_utf8_lossy(&out.stdout).into_owned()
+            + &String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{pair}: {text}");
+        assert!(text.contains("at 100000 rpm:"), "{text}");
+        let non_finite = text
+            .split(|c: char| !(c.is_alphanumeric() || c == '-'))
+            .any(|t| matches!(t, "NaN" | "nan" | "inf" | "-inf"));
+        assert!(!non_finite, "{text}");
+    }
+}
