@@ -126,6 +126,11 @@ fn screenshot(args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
     }
     let study = args.study.load()?;
     study.select(std::slice::from_ref(&args.design))?;
+    // The design's mesh stiffness first, as every command computes it: a design the model
+    // refuses (a helix angle) is a one-line error here, not a window waiting for a state.
+    if let Some(d) = study.design(&args.design) {
+        hcr_explorer::study::designs::tvms(&study, d)?;
+    }
     hcr_explorer::app::headless::screenshot_of(
         study,
         &args.design,

@@ -600,6 +600,31 @@ fn screenshot_renders_the_explorer_with_its_sweep_and_refuses_a_bad_size() {
         "{err}"
     );
     assert!(!dir.join("tiny.png").exists());
+    // A design the model refuses (a helix angle) is refused before any window, in one line
+    // (it once waited ten minutes for a steady state that never came).
+    let helix = dir.join("helix.toml");
+    std::fs::write(
+        &helix,
+        hcr_explorer::study::DEFAULT_STUDY_TOML.replacen(
+            "name = \"HCR\"",
+            "name = \"HCR\"\nhelix_angle_deg = 30",
+            1,
+        ),
+    )
+    .unwrap();
+    let out = bin()
+        .args(["screenshot", "--design", "HCR", "--config"])
+        .arg(&helix)
+        .arg("--out")
+        .arg(dir.join("helix.png"))
+        .output()
+        .unwrap();
+    let err = refusal(out);
+    assert!(
+        err.contains("helix angle 30° must be 0") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!dir.join("helix.png").exists());
 }
 
 #[test]
