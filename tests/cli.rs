@@ -1150,6 +1150,37 @@ fn closed_pipes_neither_panic_nor_lose_the_files() {
     assert!(dir.join("harris_HCR.csv").is_file());
     // And tvms with its report on a closed pipe.
     assert_eq!(with_closed_pipes(bin().arg("tvms")).code(), Some(0));
+    // Every other command: modes and run (reports only), a sweep and a map (files too).
+    for args in [
+        vec!["modes", "--pair", "HCR"],
+        vec!["run", "--pair", "HCR", "--speed", "3000"],
+    ] {
+        assert_eq!(
+            with_closed_pipes(bin().args(&args)).code(),
+            Some(0),
+            "{args:?}"
+        );
+    }
+    let sweep_dir = dir.join("sweep");
+    let status = with_closed_pipes(
+        bin()
+            .args(["sweep", "--from", "1000", "--to", "1100", "--step", "100"])
+            .arg("--out-dir")
+            .arg(&sweep_dir),
+    );
+    assert_eq!(status.code(), Some(0));
+    assert!(sweep_dir.join("sweep.csv").is_file() && sweep_dir.join("dmf_rms.png").is_file());
+    let map_dir = dir.join("map");
+    let status = with_closed_pipes(
+        bin()
+            .args(["map", "--static", "--pair", "HCR"])
+            .args(["--x", "pressure_angle_deg=18:20:2"])
+            .args(["--y", "addendum_coefficient=1.2:1.3:2"])
+            .arg("--out-dir")
+            .arg(&map_dir),
+    );
+    assert_eq!(status.code(), Some(0));
+    assert!(map_dir.join("map.csv").is_file() && map_dir.join("map.json").is_file());
 }
 
 /// Runs `cmd` with both read ends of its output pipes closed at once, so that every write
