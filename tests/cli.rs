@@ -1333,6 +1333,27 @@ fn a_signal_at_any_moment_leaves_no_temporary_file_and_no_half_written_set() {
     );
 }
 
+/// Waits for `child` at most `seconds`; past that kills it and gives `None`.
+fn wait_bounded(child: &mut std::process::Child, seconds: u64) -> Option<std::process::ExitStatus> {
+    let started = std::time::Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return Some(status);
+        }
+        if started.elapsed() > std::time::Duration::from_secs(seconds) {
+            let _ = child.kill();
+            return None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
+/// Whether `text` has a NaN or an infinity among its words.
+fn has_non_finite(text: &str) -> bool {
+    text.split(|c: char| !(c.is_alphanumeric() || c == '-'))
+        .any(|t| matches!(t, "NaN" | "nan" | "inf" | "-inf" | "Infinity"))
+}
+
 /// The binary under the command-line fuzz: this build's, or `HCR_EXPLORER_BIN` (another build,
 /// for a before-and-after count).
 fn fuzz_bin() -> Command {
@@ -1537,16 +1558,8 @@ fn ten_thousand_random_command_lines_end_in_a_result_or_one_line_and_exit_2() {
                         .stderr(std::fs::File::create(&err_file).unwrap())
                         .spawn()
                         .unwrap();
-                    let started = std::time::Instant::now();
-                    let mut hung = false;
-                    while child.try_wait().unwrap().is_none() {
-                        if started.elapsed() > std::time::Duration::from_secs(120) {
-                            let _ = child.kill();
-                            hung = true;
-                            break;
-                        }
-                        std::thread::sleep(std::time::Duration::from_millis(1));
-                    }
+                    let waited = wait_bounded(&mut child, 120);
+                    let hung = waited.is_none();
                     let status = child.wait().unwrap();
                     let stdout =
                         String::from_utf8_lossy(&std::fs::read(&out_file).unwrap()).into_owned();
@@ -1554,9 +1567,7 @@ fn ten_thousand_random_command_lines_end_in_a_result_or_one_line_and_exit_2() {
                         String::from_utf8_lossy(&std::fs::read(&err_file).unwrap()).into_owned();
                     let lines: Vec<&str> =
                         stderr.lines().filter(|l| !l.trim().is_empty()).collect();
-                    let non_finite = stdout
-                        .split(|c: char| !(c.is_alphanumeric() || c == '-'))
-                        .any(|t| matches!(t, "NaN" | "nan" | "inf" | "-inf" | "Infinity"));
+                    let non_finite = has_non_finite(&stdout);
                     let stray: Vec<String> = std::fs::read_dir(&dir)
                         .unwrap()
                         .flatten()
@@ -1635,27 +1646,22 @@ fn the_top_of_every_range_finishes() {
         if let Some(f) = config {
             command.arg("--config").arg(f);
         }
+        // Into a file, not a pipe, so that a large output cannot block the child.
+        let log = tmp("top-of-ranges.log");
         let mut child = command
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
+            .stdout(std::fs::File::create(&log).unwrap())
+            .stderr(std::fs::File::create(tmp("top-of-ranges.err")).unwrap())
             .spawn()
             .unwrap();
-        let started = std::time::Instant::now();
-        while child.try_wait().unwrap().is_none() {
-            assert!(
-                started.elapsed() < std::time::Duration::from_secs(300),
-                "{pair} ({config:?}) at 100,000 rpm did not finish"
-            );
-            std::thread::sleep(std::time::Duration::from_millis(20));
-        }
-        let out = child.wait_with_output().unwrap();
-        let text = String::from_utf8_lossy(&out.stdout).into_owned()
-            + &String::from_utf8_lossy(&out.stderr);
-        assert!(out.status.success(), "{pair}: {text}");
+        let status = wait_bounded(&mut child, 300);
+        assert!(
+            status.is_some(),
+            "{pair} ({config:?}) at 100,000 rpm did not finish"
+        );
+        let text = std::fs::read_to_string(&log).unwrap()
+            + &std::fs::read_to_string(tmp("top-of-ranges.err")).unwrap();
+        assert!(status.is_some_and(|s| s.success()), "{pair}: {text}");
         assert!(text.contains("at 100000 rpm:"), "{text}");
-        let non_finite = text
-            .split(|c: char| !(c.is_alphanumeric() || c == '-'))
-            .any(|t| matches!(t, "NaN" | "nan" | "inf" | "-inf"));
-        assert!(!non_finite, "{text}");
+        assert!(!has_non_finite(&text), "{text}");
     }
 }
