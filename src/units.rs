@@ -92,6 +92,41 @@ pub fn group_thousands(v: i64) -> String {
     out
 }
 
+/// An axis tick `v` on a scale whose ticks are `step` apart: as many decimals as the step
+/// needs (none from 1 up), thousands separated ("12,500", "0.25", "-1,000"); a value within
+/// round-off of zero reads "0".
+pub fn tick_label(v: f64, step: f64) -> String {
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let step = step.abs();
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-(step.log10() + 1e-9).floor()).clamp(0.0, 9.0) as usize
+    } else {
+        2
+    };
+    let v = if v.abs() < 1e-9 * step.max(f64::MIN_POSITIVE) {
+        0.0
+    } else {
+        v
+    };
+    let text = format!("{:.decimals$}", v.abs());
+    let (whole, frac) = text.split_once('.').unwrap_or((&text, ""));
+    let grouped = whole
+        .parse::<i64>()
+        .map_or_else(|_| whole.to_string(), group_thousands);
+    let sign = if v < 0.0 && text.chars().any(|c| c.is_ascii_digit() && c != '0') {
+        "-"
+    } else {
+        ""
+    };
+    if frac.is_empty() {
+        format!("{sign}{grouped}")
+    } else {
+        format!("{sign}{grouped}.{frac}")
+    }
+}
+
 /// `x` to six significant figures without trailing zeros, as messages show numbers: a bound
 /// computed as 1.291430686488283 reads 1.29143; 0.3 stays 0.3 and 100000 stays 100000.
 pub fn six_figures(x: f64) -> String {
@@ -164,6 +199,18 @@ pub fn significant(x: f64, figures: i32) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ticks_have_the_decimals_of_their_step_and_separated_thousands() {
+        assert_eq!(tick_label(12_500.0, 2_500.0), "12,500");
+        assert_eq!(tick_label(-1_000.0, 500.0), "-1,000");
+        assert_eq!(tick_label(0.25, 0.05), "0.25");
+        assert_eq!(tick_label(0.3, 0.1), "0.3");
+        assert_eq!(tick_label(2.0, 1.0), "2");
+        assert_eq!(tick_label(1e-17, 0.2), "0.0");
+        assert_eq!(tick_label(-0.001, 0.5), "0.0");
+        assert_eq!(tick_label(1_286_885.0, 100_000.0), "1,286,885");
+    }
 
     #[test]
     fn round_trips() {

@@ -1431,6 +1431,7 @@ const COMMANDS: &[(&str, &[&str])] = &[
     ),
     ("modes", &["--max-freq"]),
     ("run", &["--speed"]),
+    ("figure", &["--speed", "--scale"]),
     ("sweep", &["--from", "--to", "--step"]),
     (
         "stability",
@@ -1457,9 +1458,25 @@ fn random_command_line(rng: &mut Rng) -> Vec<String> {
     }
     let (command, numeric) = COMMANDS[rng.below(COMMANDS.len())];
     args.push(command.to_string());
-    let heavy = matches!(command, "sweep" | "stability" | "map" | "run");
+    let heavy = matches!(command, "sweep" | "stability" | "map" | "run" | "figure");
+    if command == "figure" {
+        args.push("--plot".into());
+        args.push(
+            rng.pick(&["stiffness", "dmf", "accel", "sweep", "pie"])
+                .into(),
+        );
+        args.push("--out".into());
+        args.push(rng.pick(&["f.png", "f.svg", "f.jpg", "."]).into());
+    }
     if command != "tvms" && rng.below(10) > 0 {
-        args.push("--pair".into());
+        args.push(
+            if command == "figure" {
+                "--design"
+            } else {
+                "--pair"
+            }
+            .into(),
+        );
         args.push(
             rng.pick(&["Standard", "HCR", "hcr", "standard", "Nope", ""])
                 .into(),
@@ -1663,5 +1680,234 @@ fn the_top_of_every_range_finishes() {
         assert!(status.is_some_and(|s| s.success()), "{pair}: {text}");
         assert!(text.contains("at 100000 rpm:"), "{text}");
         assert!(!has_non_finite(&text), "{text}");
+    }
+}
+
+/// A CSV file's rows as maps from its header's names to the values.
+fn csv_rows(path: &std::path::Path) -> Vec<std::collections::HashMap<String, String>> {
+    let mut reader = csv::Reader::from_path(path).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap();
+            header
+                .iter()
+                .cloned()
+                .zip(r.iter().map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn a_stiffness_figure_draws_the_curves_that_tvms_reports() {
+    let out = tmp("stiffness.svg");
+    let run = bin()
+        .args(["figure", "--plot", "stiffness", "--scale", "2", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let svg = std::fs::read_to_string(&out).unwrap();
+    // Twice the 1100 × 650 base.
+    assert!(
+        svg.starts_with("<svg width=\"2200\" height=\"1300\""),
+        "{}",
+        &svg[..80]
+    );
+    // The legend names each design with the contact ratio `tvms` computes.
+    let tvms = bin().args(["tvms", "--format", "json"]).output().unwrap();
+    let tvms: serde_json::Value = serde_json::from_slice(&tvms.stdout).unwrap();
+    let rows = csv_rows(&out.with_extension("csv"));
+    for p in tvms["pairs"].as_array().unwrap() {
+        let name = p["name"].as_str().unwrap();
+        let eps = p["contact_ratio"].as_f64().unwrap();
+        assert!(
+            svg.contains(&format!("{name} total (ε = {eps:.3})")),
+            "{name}"
+        );
+        // The drawn total, integrated over the cycle, is the mean mesh stiffness tvms
+        // reports (N/m against N/µm).
+        let mut pts: Vec<(f64, f64)> = rows
+            .iter()
+            .filter(|r| r["design"] == name)
+            .map(|r| {
+                (
+                    r["pinion_angle_deg"].parse().unwrap(),
+                    r["total_n_per_um"].parse().unwrap(),
+                )
+            })
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let span = pts[pts.len() - 1].0 - pts[0].0;
+        let area: f64 = pts
+            .windows(2)
+            .map(|w| 0.5 * (w[1].0 - w[0].0) * (w[0].1 + w[1].1))
+            .sum();
+        let mean = p["total"]["mean"].as_f64().unwrap() * 1e-6;
+        assert!(
+            (area / span - mean).abs() < 2e-3 * mean,
+            "{name}: {} vs {mean}",
+            area / span
+        );
+    }
+}
+
+#[test]
+fn a_mesh_force_figure_is_the_steady_state_that_run_reports() {
+    let out = tmp("dmf.png");
+    let run = bin()
+        .args([
+            "figure", "--plot", "dmf", "--design", "HCR", "--speed", "4000", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
+    let info = decoder.read_info().unwrap().info().clone();
+    assert_eq!((info.width, info.height), (1100, 650));
+    let rows = csv_rows(&out.with_extension("csv"));
+    assert!(rows
+        .iter()
+        .all(|r| r["design"] == "HCR" && r["speed_rpm"] == "4000"));
+    let force: Vec<f64> = rows
+        .iter()
+        .map(|r| r["mesh_force_n"].parse().unwrap())
+        .collect();
+    let json = bin()
+        .args([
+            "run", "--pair", "HCR", "--speed", "4000", "--format", "json",
+        ])
+        .output()
+        .unwrap();
+    let json: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let (max, min) = force
+        .iter()
+        .fold((f64::MIN, f64::MAX), |(a, b), f| (a.max(*f), b.min(*f)));
+    let pp = json["dmf"]["pp"].as_f64().unwrap();
+    assert!((max - min - pp).abs() < 1e-6 * pp, "{} vs {pp}", max - min);
+    // One mesh period of the 36-tooth pinion at 4,000 rpm: 60 / (4000 · 36) s.
+    let last: f64 = rows[rows.len() - 1]["time_ms"].parse().unwrap();
+    assert!((last - 60e3 / (4000.0 * 36.0)).abs() < 1e-6, "{last}");
+}
+
+#[test]
+fn a_sweep_figure_has_the_sweep_command_s_numbers_and_gaps_where_it_has_none() {
+    // A short sweep through the HCR's first resonance and the Standard's separated range.
+    let study = tmp("figure_sweep.toml");
+    let text = hcr_explorer::study::DEFAULT_STUDY_TOML.to_string()
+        + "\n[sweep]\nspeed_min_rpm = 7000\nspeed_max_rpm = 9000\nspeed_step_rpm = 250\n";
+    std::fs::write(&study, text).unwrap();
+    let out = tmp("sweep.svg");
+    let run = bin()
+        .args(["figure", "--plot", "sweep", "--config"])
+        .arg(&study)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let dir = tmp("figure_sweep_dir");
+    let sweep = bin()
+        .args(["sweep", "--no-plots", "--format", "json", "--config"])
+        .arg(&study)
+        .arg("--out-dir")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        sweep.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sweep.stderr)
+    );
+    let sweep: serde_json::Value = serde_json::from_slice(&sweep.stdout).unwrap();
+    let rows = csv_rows(&out.with_extension("csv"));
+    let mut gaps = 0;
+    for d in sweep.as_array().unwrap() {
+        let name = d["name"].as_str().unwrap();
+        for p in d["points"].as_array().unwrap() {
+            let speed = p["speed_rpm"].as_f64().unwrap();
+            let row = rows
+                .iter()
+                .find(|r| r["design"] == name && r["speed_rpm"].parse::<f64>() == Ok(speed))
+                .unwrap_or_else(|| panic!("{name} {speed}"));
+            // The linear mesh's teeth separated: its force would pull them together.
+            let apart = p["separated_steps"].as_u64() > Some(0) && p["contact"].is_null();
+            let physical = p["status"] == "converged" && !apart;
+            if physical {
+                let want = p["dmf"]["rms"].as_f64().unwrap();
+                let got: f64 = row["dmf_rms_n"].parse().unwrap();
+                assert!(
+                    (got - want).abs() <= 1e-9 * want,
+                    "{name} {speed}: {got} vs {want}"
+                );
+                assert!(row["note"].is_empty());
+            } else {
+                gaps += 1;
+                assert!(row["dmf_rms_n"].is_empty(), "{name} {speed}");
+                assert!(!row["note"].is_empty(), "{name} {speed}: a gap says why");
+            }
+        }
+    }
+    assert!(
+        gaps > 0,
+        "the range holds speeds without a physical steady state"
+    );
+}
+
+#[test]
+fn a_figure_refuses_an_unknown_format_and_a_scale_out_of_range_in_one_line() {
+    for (args, needles) in [
+        (
+            vec!["figure", "--plot", "stiffness", "--out", "f.jpg"],
+            vec!["f.jpg", ".png", ".svg"],
+        ),
+        (
+            vec![
+                "figure",
+                "--plot",
+                "stiffness",
+                "--out",
+                "f.png",
+                "--scale",
+                "0",
+            ],
+            vec!["--scale", "0", "0.25", "8"],
+        ),
+        (
+            vec![
+                "figure",
+                "--plot",
+                "accel",
+                "--out",
+                "f.png",
+                "--channel",
+                "M9z",
+            ],
+            vec!["M9z", "M1x"],
+        ),
+    ] {
+        let out = bin()
+            .args(&args)
+            .current_dir(std::env::temp_dir())
+            .output()
+            .unwrap();
+        let text = refusal(out);
+        assert_eq!(text.trim_end().lines().count(), 1, "{text}");
+        assert_mentions(&text, &needles);
     }
 }

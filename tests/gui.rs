@@ -840,3 +840,120 @@ fn the_design_map_fills_and_a_clicked_cell_is_loaded_into_the_editor() {
     a.apply(Intent::MapOpen(false));
     assert!(!a.map.open);
 }
+
+/// Pumps the app's events until `done` holds (at most `seconds`).
+fn pump_until(a: &mut App, seconds: u64, what: &str, done: &dyn Fn(&App) -> bool) {
+    let start = std::time::Instant::now();
+    while !done(a) {
+        assert!(start.elapsed() < Duration::from_secs(seconds), "{what}");
+        a.pump();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// "Compare what you made": the edited design joins the set under a name, gets its column in
+/// the table and its curve in the sweep, with the numbers the command line computes for the
+/// same design and speed (through the runner, against the study layer directly); a speed where
+/// the command line has no physical value is a gap with its reason; the set saves as a study
+/// file that reads back; the user's designs can be removed, the study's cannot.
+#[test]
+fn a_design_added_to_the_comparison_has_the_command_line_s_numbers_in_the_table_and_sweep() {
+    let mut a = app("HCR");
+    a.editor.params.pressure_angle_deg = 16.0;
+    a.apply(Intent::DesignEdited { restart: true });
+    a.apply(Intent::AddToComparison("HCR at 16".into()));
+    assert_eq!(a.compare.designs.len(), 3);
+    assert_eq!(a.study.designs[2].name, "HCR at 16");
+    // Refused: a name taken (case aside), an empty one.
+    let before = a.compare.designs.len();
+    a.apply(Intent::AddToComparison("hcr at 16".into()));
+    a.apply(Intent::AddToComparison("  ".into()));
+    assert_eq!(a.compare.designs.len(), before);
+    assert!(a.export.status.contains("name"), "{}", a.export.status);
+
+    // The table at 3,000 rpm: the added design's column is what the study layer computes.
+    pump_until(&mut a, 120, "the table filled", &|a| {
+        a.compare.designs.iter().all(|d| d.stats.is_some())
+    });
+    let study = &a.study;
+    let direct = |name: &str, speed: f64| {
+        let d = hcr_explorer::study::prepare(study, study.design(name).unwrap()).unwrap();
+        let red = d.reduced(&study.run_settings, speed).unwrap();
+        d.steady_state(Some(&red), speed, &study.run_settings, false)
+            .unwrap()
+            .0
+    };
+    for d in &a.compare.designs {
+        let want = direct(&d.name, 3000.0).dmf.rms;
+        let got = d.stats.as_ref().unwrap().dmf.rms;
+        assert!(
+            (got - want).abs() <= 1e-9 * want,
+            "{}: {got} vs {want}",
+            d.name
+        );
+    }
+
+    // A short sweep through the resonances: every point as the command line's sweep has it.
+    a.study.sweep.speed_min_rpm = 7000.0;
+    a.study.sweep.speed_max_rpm = 9000.0;
+    a.study.sweep.speed_step_rpm = 500.0;
+    a.apply(Intent::StartSweep);
+    pump_until(&mut a, 300, "the sweep finished", &|a| !a.sweep.running);
+    let designs =
+        hcr_explorer::study::prepare_all(&a.study, &a.study.designs.iter().collect::<Vec<_>>())
+            .unwrap();
+    let speeds = [7000.0, 7500.0, 8000.0, 8500.0, 9000.0];
+    let cli =
+        hcr_explorer::sim::gearbox::sweep(&designs, &speeds, &a.study.run_settings, &|_, _| {});
+    let mut gaps = 0;
+    for (i, r) in cli.iter().enumerate() {
+        assert_eq!(a.sweep.points[i].len(), speeds.len(), "{}", r.name);
+        for ((speed, shown), p) in a.sweep.points[i].iter().zip(&r.points) {
+            let want = p
+                .as_ref()
+                .map_err(ToString::to_string)
+                .and_then(hcr_explorer::output::figures::shown_dmf_rms);
+            match (shown, want) {
+                (Some(v), Ok(w)) => assert!((v - w).abs() <= 1e-9 * w, "{} {speed}", r.name),
+                (None, Err(why)) => {
+                    gaps += 1;
+                    assert_eq!(a.sweep.gap_reason(i, *speed), why, "{} {speed}", r.name);
+                }
+                (v, w) => panic!("{} {speed}: window {v:?}, command line {w:?}", r.name),
+            }
+        }
+    }
+    assert!(
+        gaps > 0,
+        "the range has speeds without a physical steady state"
+    );
+    // The sweep's figure has a curve per design, gaps where the window has them.
+    let figures = a.figures();
+    let sweep = &figures.iter().find(|f| f.0 == "sweep").unwrap().1;
+    assert_eq!(sweep.plot.series.len(), 3);
+
+    // Saved, the set reads back as a study with the added design.
+    let dir = std::env::temp_dir().join(format!("hcr-gui-save-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    a.export.dir = dir.clone();
+    a.apply(Intent::SaveStudy);
+    let saved: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(saved.len(), 1, "{saved:?}");
+    let again = Study::from_file(&saved[0]).unwrap();
+    assert_eq!(again.designs.len(), 3);
+    assert_eq!(
+        again.design("HCR at 16").unwrap().pair,
+        a.study.designs[2].pair
+    );
+
+    // The study's own designs stay; the user's go.
+    a.apply(Intent::RemoveDesign(0));
+    assert_eq!(a.compare.designs.len(), 3);
+    a.apply(Intent::RemoveDesign(2));
+    assert_eq!(a.compare.designs.len(), 2);
+    assert_eq!(a.study.designs.len(), 2);
+    assert_eq!(a.sweep.points.len(), 2);
+}

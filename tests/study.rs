@@ -588,3 +588,36 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn a_saved_study_reads_back_as_the_same_study_with_an_added_design() {
+    // The explorer saves what it compares: the study's sections as read and a design of the
+    // user's (here the HCR pair at a 16° pressure angle).
+    let mut study = Study::embedded_default().unwrap();
+    let mut config = study.design("HCR").unwrap().config.clone();
+    config.name = "HCR at 16 degrees".into();
+    config.pressure_angle_deg = 16.0;
+    config.paper = None;
+    let mut text = study.to_toml().unwrap();
+    let again = Study::from_toml_str(&text, std::path::Path::new("saved.toml")).unwrap();
+    assert_eq!(again.to_config(), study.to_config());
+    assert_eq!(again.run_settings, study.run_settings);
+    assert_eq!(again.gearbox, study.gearbox);
+    study.designs.push(hcr_explorer::study::Design {
+        name: config.name.clone(),
+        role: None,
+        pair: config.to_gear_pair(std::path::Path::new("x")).unwrap(),
+        relief: hcr_explorer::sim::relief::Relief::NONE,
+        paper: None,
+        config: config.clone(),
+    });
+    text = study.to_toml().unwrap();
+    let again = Study::from_toml_str(&text, std::path::Path::new("saved.toml")).unwrap();
+    assert_eq!(again.designs.len(), 3);
+    let added = again.design("HCR at 16 degrees").unwrap();
+    assert_eq!(added.config, config);
+    assert_eq!(added.pair, study.designs[2].pair);
+    // The paper's designs keep their roles; the added one stands for none.
+    assert!(again.design("Standard").unwrap().role.is_some());
+    assert!(added.role.is_none());
+}

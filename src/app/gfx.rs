@@ -166,6 +166,9 @@ impl FrameRenderer {
                     intents.extend(editor_ui(&mut app.editor, &mut app.study.gearbox, &names, ui));
                     ui.separator();
 
+                    let valid = app.editor.geometry.is_ok();
+                    intents.extend(super::panels::comparison_ui(&mut app.compare, valid, ui));
+                    ui.separator();
                     intents.extend(view_ui(&mut app.view, ui));
                     intents.extend(super::map_panel::map_toggle_ui(&app.map, ui));
                     ui.separator();
@@ -174,23 +177,27 @@ impl FrameRenderer {
                     intents.extend(error_ui(&app.live, alive, ui));
                 });
             });
-            egui::Panel::bottom("plots").resizable(false).exact_size(330.0).frame(bare(8.0)).show(ui, |ui| {
+            // The plots grow with the window (a report wants them tall), the 3D view keeps the
+            // rest: 330 points up to 800 high, 40 % of the height above.
+            let plots_height = (size[1] as f32 / ppp * 0.4).clamp(330.0, 560.0);
+            let grow = plots_height - 330.0;
+            egui::Panel::bottom("plots").resizable(false).exact_size(plots_height).frame(bare(8.0)).show(ui, |ui| {
                 ui.columns(3, |cols| {
                     // Two plots share the column: each gets half of what the four text rows
                     // above them leave.
-                    let h = ((cols[0].available_height() - 96.0) / 2.0).clamp(50.0, 125.0);
+                    let h = ((cols[0].available_height() - 96.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
                     tvms_ui(&app.compare, &app.editor, &mut cols[0], h);
                     let differs = app.editor_differs();
                     ste_ui(&app.compare, &app.editor, differs, &mut app.view, &mut cols[0], h);
-                    live_ui(&app.live, &mut app.view, &mut cols[1], 130.0);
+                    live_ui(&app.live, &mut app.view, &mut cols[1], 130.0 + grow / 2.0);
                     let channels: &[crate::sim::gearbox::Channel] =
                         app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
-                    stats_ui(&app.compare, &app.sweep, channels, app.view.channel, &mut cols[2]);
+                    stats_ui(&app.compare, &app.sweep, channels, app.view.channel, app.editor.speed_rpm, &mut cols[2]);
                     cols[2].separator();
                     let s = &app.study.sweep;
                     let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
                     // The plot takes what the table and its notes leave of the column.
-                    let h = (cols[2].available_height() - 36.0).clamp(60.0, 132.0);
+                    let h = 132.0 + grow;
                     intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], h));
                 });
             });

@@ -18,6 +18,7 @@ use std::collections::VecDeque;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+use crate::output::figures::{self, Curve, Figure, PeriodQuantity, SweepCurve};
 use crate::runner::{
     Command, Event, Frame, RunConfig, RunId, RunInfo, RunnerHandle, SweepLane, SweepRequest,
 };
@@ -61,6 +62,17 @@ pub enum Intent {
     ExportPng,
     /// Write the plotted data as CSV.
     ExportCsv,
+    /// Write each plot alone as a figure: PNG at the export's scale, SVG, and its CSV.
+    ExportFigures,
+    /// Add the design in the editor to the compared set under this name (the table gets a
+    /// column, the sweep a curve).
+    AddToComparison(String),
+    /// Take the compared design of this index (one the user added) out of the set.
+    RemoveDesign(usize),
+    /// Make the compared design of this index the one the reductions are against.
+    SetBaseline(usize),
+    /// Write the study with every compared design to a study file in the export folder.
+    SaveStudy,
     /// Orbit the 3D view's camera by a mouse drag (points).
     Orbit(f32, f32),
     /// Zoom the 3D view (scroll points).
@@ -231,6 +243,10 @@ pub struct Comparison {
     sweep_id: Option<u64>,
     /// What that sweep was asked for (a release that changes none of it keeps the table).
     requested: Vec<RunConfig>,
+    /// The name typed for the next design added to the set.
+    pub new_name: String,
+    /// Designs from this index on are the user's (they can be removed).
+    pub first_added: usize,
 }
 
 /// Live traces of the current run (bounded ring buffers).
@@ -371,7 +387,16 @@ pub struct ExportState {
     pub folder_picker: Option<PathBuf>,
     /// Status line (last export, etc.).
     pub status: String,
+    /// Size of exported figures against their 1100 × 650 base.
+    pub scale: f64,
 }
+
+/// How many designs of their own a user may add to the comparison.
+pub const MAX_USER_DESIGNS: usize = 3;
+
+/// Colour of the design being edited and of the live run in exported figures (the window's
+/// [`panels::EDITED_COLOR`]).
+pub const EDITED_RGB: (u8, u8, u8) = (40, 150, 60);
 
 /// The whole state of the explorer.
 pub struct App {
@@ -459,6 +484,8 @@ impl App {
             speed_rpm,
             sweep_id: None,
             requested: Vec::new(),
+            new_name: String::from("My design"),
+            first_added: study.designs.len(),
         };
         let n = study.designs.len();
         let mut app = Self {
@@ -496,6 +523,7 @@ impl App {
                 dir: PathBuf::from("."),
                 folder_picker: None,
                 status: String::new(),
+                scale: 2.0,
             },
             runner: Some(runner),
             map: design_map::MapView::default(),
@@ -503,7 +531,13 @@ impl App {
             waker,
             study,
         };
-        app.sweep.critical = critical_speed_marks(&app.study);
+        let prepared: Vec<_> = app
+            .study
+            .designs
+            .iter()
+            .filter_map(|d| crate::study::prepare(&app.study, d).ok())
+            .collect();
+        app.sweep.critical = crate::study::designs::critical_speed_marks(&prepared);
         app.editor.revalidate(&app.study, true);
         app.reload_compared();
         if let Some(r) = &app.runner {
@@ -750,6 +784,20 @@ impl App {
             Intent::CancelSweep => self.send(Command::CancelSweep),
             Intent::ExportPng => return Followup::ExportPng,
             Intent::ExportCsv => self.export_csv(),
+            Intent::ExportFigures => self.export_figures(),
+            Intent::AddToComparison(name) => {
+                self.export.status = match self.add_to_comparison(&name) {
+                    Ok(()) => format!("\"{}\" added to the comparison", name.trim()),
+                    Err(e) => e,
+                };
+            }
+            Intent::RemoveDesign(i) => self.remove_design(i),
+            Intent::SetBaseline(i) => {
+                if i < self.compare.designs.len() {
+                    self.compare.baseline = i;
+                }
+            }
+            Intent::SaveStudy => self.save_study(),
             Intent::Orbit(dx, dy) => {
                 if let Some(c) = self.view.camera.as_mut() {
                     c.drag(dx, dy);
@@ -979,6 +1027,245 @@ impl App {
             };
     }
 
+    /// Adds the editor's design to the compared set as `name`: refused (with the reason) when
+    /// its geometry fails a check, the name is empty or taken, or the user's designs already
+    /// number [`MAX_USER_DESIGNS`].
+    pub fn add_to_comparison(&mut self, name: &str) -> Result<(), String> {
+        let name = name.trim();
+        if name.is_empty() {
+            return Err("give the design a name first".into());
+        }
+        if self.study.design(name).is_some() {
+            return Err(format!("a compared design is already called \"{name}\""));
+        }
+        if self.study.designs.len() - self.compare.first_added >= MAX_USER_DESIGNS {
+            return Err(format!(
+                "the comparison holds {MAX_USER_DESIGNS} designs of yours already: remove one \
+                 first"
+            ));
+        }
+        let pair = self
+            .editor
+            .geometry
+            .clone()
+            .map_err(|e| format!("the design in the editor cannot be added: {e}"))?;
+        let mut config = self.editor.params.clone();
+        config.name = name.to_string();
+        // Not one of the paper's designs, whatever it was edited from.
+        config.paper = None;
+        let relief = self.editor_relief(&pair);
+        let design = crate::study::Design {
+            name: name.to_string(),
+            role: None,
+            pair,
+            relief,
+            paper: None,
+            config,
+        };
+        self.compare.designs.push(ComparedDesign {
+            name: design.name.clone(),
+            role: None,
+            tvms: self.editor.tvms.clone(),
+            loaded: self.editor.loaded.clone(),
+            stats: None,
+        });
+        self.study.designs.push(design);
+        self.designs_changed();
+        Ok(())
+    }
+
+    /// Takes compared design `i` out of the set, if it is one the user added (the study's own
+    /// stay).
+    fn remove_design(&mut self, i: usize) {
+        let added = self.study.designs.len() - self.first_user_design();
+        if i < self.first_user_design() || added == 0 || i >= self.study.designs.len() {
+            return;
+        }
+        self.study.designs.remove(i);
+        self.compare.designs.remove(i);
+        if self.compare.baseline == i || self.compare.baseline >= self.compare.designs.len() {
+            self.compare.baseline = crate::study::baseline(&self.study.designs, |d| d.role)
+                .and_then(|b| self.study.designs.iter().position(|d| d.name == b.name))
+                .unwrap_or(0);
+        } else if self.compare.baseline > i {
+            self.compare.baseline -= 1;
+        }
+        match self.editor.choice {
+            DesignChoice::Study(j) if j == i => self.editor.choice = DesignChoice::Custom,
+            DesignChoice::Study(j) if j > i => self.editor.choice = DesignChoice::Study(j - 1),
+            _ => {}
+        }
+        self.designs_changed();
+    }
+
+    /// The index of the first design the user added (the study's own come first).
+    fn first_user_design(&self) -> usize {
+        self.compare.first_added
+    }
+
+    /// After the set of compared designs changed: the critical speeds, the table at the
+    /// current speed and (where one was run) the sweep, for every design.
+    fn designs_changed(&mut self) {
+        let prepared: Vec<_> = self
+            .study
+            .designs
+            .iter()
+            .filter_map(|d| crate::study::prepare(&self.study, d).ok())
+            .collect();
+        self.sweep.critical = crate::study::designs::critical_speed_marks(&prepared);
+        self.compare.requested.clear();
+        self.compare.sweep_id = None;
+        let swept = self.sweep.running || self.sweep.points.iter().any(|p| !p.is_empty());
+        if swept {
+            self.start_sweep();
+        } else {
+            let n = self.compare.designs.len();
+            self.sweep.points = vec![Vec::new(); n];
+            self.sweep.unstable = vec![Vec::new(); n];
+            self.sweep.separated = vec![Vec::new(); n];
+            self.sweep.down = vec![Vec::new(); n];
+            self.sweep.jumps = vec![Vec::new(); n];
+        }
+        self.reconfigure();
+    }
+
+    /// Writes the study, with every compared design, as a study file in the export folder
+    /// (`hcr-explorer --config FILE` opens it again).
+    fn save_study(&mut self) {
+        let path = self
+            .export
+            .dir
+            .join(format!("hcr-explorer-study-{}.toml", stamp()));
+        self.export.status = match self.study.to_toml() {
+            Ok(text) => {
+                let text = format!(
+                    "# Saved by hcr-explorer: the study and every design compared in the \
+                     window.\n# Open it again with: hcr-explorer --config {}\n\n{text}",
+                    path.display()
+                );
+                match crate::output::write::write_atomic(&path, text.as_bytes()) {
+                    Ok(()) => format!("wrote {}", path.display()),
+                    Err(e) => format!("save failed: {e:#}"),
+                }
+            }
+            Err(e) => format!("save failed: {e}"),
+        };
+    }
+
+    /// Each plot of the window alone, as `figure` draws it from the command line: the mesh
+    /// stiffness of the compared designs (and the edited one), one steady-state mesh period of
+    /// the running design (mesh force, and the acceleration channel shown), and the sweep.
+    pub fn figures(&self) -> Vec<(&'static str, Figure)> {
+        let edited = EDITED_RGB;
+        let mut out = Vec::new();
+        let mut curves: Vec<Curve<'_, Tvms>> = self
+            .compare
+            .designs
+            .iter()
+            .enumerate()
+            .filter_map(|(i, d)| {
+                d.tvms.as_ref().map(|t| Curve {
+                    name: &d.name,
+                    color: figures::design_rgb(i),
+                    data: t,
+                })
+            })
+            .collect();
+        let name = self.design_name();
+        if self.editor.choice == DesignChoice::Custom {
+            if let (Some(t), Ok(_)) = (&self.editor.tvms, &self.editor.geometry) {
+                curves.push(Curve {
+                    name: &name,
+                    color: edited,
+                    data: t,
+                });
+            }
+        }
+        out.push(("stiffness", figures::stiffness(&curves)));
+        if let (Some(h), Some((_, info))) = (&self.live.history, &self.live.run) {
+            let curve = [Curve {
+                name: &info.name,
+                color: edited,
+                data: &**h,
+            }];
+            out.push((
+                "dmf",
+                figures::period(&curve, PeriodQuantity::MeshForce, info.speed_rpm),
+            ));
+            if let Some(ch) = info.channels.get(self.view.channel) {
+                out.push((
+                    "accel",
+                    figures::period(
+                        &curve,
+                        PeriodQuantity::Acceleration(self.view.channel, ch),
+                        info.speed_rpm,
+                    ),
+                ));
+            }
+        }
+        if self.sweep.points.iter().any(|p| !p.is_empty()) {
+            let data: Vec<SweepCurve> = self
+                .sweep
+                .points
+                .iter()
+                .enumerate()
+                .map(|(d, pts)| SweepCurve {
+                    points: pts
+                        .iter()
+                        .map(|&(speed, v)| {
+                            (speed, v.ok_or_else(|| self.sweep.gap_reason(d, speed)))
+                        })
+                        .collect(),
+                })
+                .collect();
+            let curves: Vec<_> = self
+                .compare
+                .designs
+                .iter()
+                .zip(&data)
+                .enumerate()
+                .map(|(i, (d, c))| Curve {
+                    name: &d.name,
+                    color: figures::design_rgb(i),
+                    data: c,
+                })
+                .collect();
+            out.push(("sweep", figures::sweep(&curves, &self.sweep.critical)));
+        }
+        out
+    }
+
+    /// Writes [`Self::figures`] into the export folder: each as PNG at the export's scale, as
+    /// SVG and as CSV, all or none.
+    fn export_figures(&mut self) {
+        let design = self.design_name();
+        let stamp = stamp();
+        let scale = self.export.scale;
+        let mut files = Vec::new();
+        let result = (|| -> anyhow::Result<()> {
+            for (plot, figure) in self.figures() {
+                let stem = format!("hcr-explorer-{}-{plot}-{stamp}", file_stem(&design));
+                let (w, h) = figures::BASE_SIZE;
+                let png = crate::output::plot::render_png_scaled(&figure.plot, w, h, scale)?;
+                let svg = crate::output::plot::render_svg(&figure.plot, w, h, 1.0)?;
+                let dir = &self.export.dir;
+                files.push((dir.join(format!("{stem}.png")), png));
+                files.push((dir.join(format!("{stem}.svg")), svg.into_bytes()));
+                files.push((dir.join(format!("{stem}.csv")), figure.csv.into_bytes()));
+            }
+            crate::output::write::write_set(&files)
+        })();
+        self.export.status = match result {
+            Ok(()) => format!(
+                "wrote {} figures ({} files) to {}",
+                files.len() / 3,
+                files.len(),
+                self.export.dir.display()
+            ),
+            Err(e) => format!("export failed: {e:#}"),
+        };
+    }
+
     /// The plotted data (mesh stiffness curves, live traces, sweep) as CSV with units in the
     /// headers.
     pub fn plotted_csv(&self) -> String {
@@ -1068,6 +1355,18 @@ impl App {
 }
 
 impl SweepView {
+    /// Why design `d` has no value at `speed` (a gap in its curve).
+    pub fn gap_reason(&self, d: usize, speed: f64) -> String {
+        let listed = |l: &[Vec<f64>]| l.get(d).is_some_and(|l| l.contains(&speed));
+        if listed(&self.separated) {
+            figures::LINEAR_APART.to_string()
+        } else if listed(&self.unstable) {
+            RunStatus::Unstable.text().to_string()
+        } else {
+            "no steady state".to_string()
+        }
+    }
+
     /// One point of the running sweep.
     fn add(&mut self, point: crate::runner::SweepPoint, done: usize, total: usize) {
         self.progress = (done, total);
@@ -1096,50 +1395,33 @@ impl SweepView {
         if s.is_some_and(|s| s.status == RunStatus::Unstable) {
             self.unstable[d].push(point.speed_rpm);
         }
-        // The linear mesh's separated states are not physical; the nonlinear mesh's are.
-        let linear_apart = |s: &SteadyState| s.separated_steps > 0 && s.contact.is_none();
-        if converged.is_some_and(linear_apart) {
+        // The linear mesh's separated states are not physical; the nonlinear mesh's are. The
+        // value shown is the one `figure` and the command line's sweep plot show.
+        let shown = s.map(figures::shown_dmf_rms);
+        if converged.is_some() && matches!(&shown, Some(Err(why)) if why == figures::LINEAR_APART) {
             self.separated[d].push(point.speed_rpm);
         }
-        let v = converged.filter(|s| !linear_apart(s)).map(|s| s.dmf.rms);
+        let v = shown.and_then(Result::ok);
         let pts = &mut self.points[d];
         pts.push((point.speed_rpm, v));
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
 }
 
-/// The predicted critical speeds of the study's designs (modes take ~0.1 s per design), for
-/// the sweep plot.
-fn critical_speed_marks(study: &Study) -> Vec<(f64, String)> {
-    let mut out = Vec::new();
-    for d in &study.designs {
-        if let Ok(p) = crate::study::prepare(study, d) {
-            for c in crate::study::designs::critical_speeds(&p) {
-                if c.mesh_strain >= 0.2 {
-                    out.push((
-                        c.speed_rpm,
-                        format!("{} h{} × {:.0} Hz", d.name, c.harmonic, c.frequency_hz),
-                    ));
-                }
-            }
-        }
-    }
-    out
-}
-
 /// The file name of an export: the design and the local time, readable.
 pub fn export_name(design: &str, extension: &str) -> String {
-    let stem: String = design
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
-    format!("hcr-explorer-{stem}-{}.{extension}", stamp())
+    format!("hcr-explorer-{}-{}.{extension}", file_stem(design), stamp())
 }
 
-/// Seconds since the epoch (a file name part that sorts in time).
-fn stamp() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    format!("{secs}")
+/// A design's name as a file name part (letters and digits; anything else an underscore).
+fn file_stem(design: &str) -> String {
+    design
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// The local time as a file name part that reads and sorts: 2026-12-15_14-03-22.
+pub fn stamp() -> String {
+    chrono::Local::now().format("%Y-%m-%d_%H-%M-%S").to_string()
 }

@@ -8,6 +8,7 @@ use super::{
     Comparison, DesignChoice, DesignEditor, ExportState, Intent, LiveRun, SteView, SweepView,
     ViewState,
 };
+use crate::output::figures;
 use crate::sim::gearbox::{Channel, ContactLaw, GearboxSpec, RunStatus, SteadyState};
 use crate::sim::geometry::GeometryWarning;
 use crate::sim::relief::ReliefShape;
@@ -18,15 +19,21 @@ use crate::units::{m_to_mm, rad_to_deg};
 const STEADY_COLOR: Color32 = Color32::from_gray(150);
 
 /// Colours of the compared designs in every plot, in the study's order (repeating).
-pub const DESIGN_COLORS: [Color32; 4] = [
-    Color32::from_rgb(200, 60, 40),
-    Color32::from_rgb(30, 100, 200),
-    Color32::from_rgb(150, 60, 160),
-    Color32::from_rgb(200, 140, 20),
-];
+pub const DESIGN_COLORS: [Color32; 4] = {
+    let c = crate::output::figures::DESIGN_RGB;
+    [
+        Color32::from_rgb(c[0].0, c[0].1, c[0].2),
+        Color32::from_rgb(c[1].0, c[1].1, c[1].2),
+        Color32::from_rgb(c[2].0, c[2].1, c[2].2),
+        Color32::from_rgb(c[3].0, c[3].1, c[3].2),
+    ]
+};
 
 /// Colour of the design being edited, and of the live run.
-pub const EDITED_COLOR: Color32 = Color32::from_rgb(40, 150, 60);
+pub const EDITED_COLOR: Color32 = {
+    let c = super::EDITED_RGB;
+    Color32::from_rgb(c.0, c.1, c.2)
+};
 
 /// The colour of compared design `i`.
 pub fn design_color(i: usize) -> Color32 {
@@ -590,6 +597,25 @@ pub fn export_ui(export: &mut ExportState, ui: &mut egui::Ui) -> Vec<Intent> {
         }
     });
     ui.horizontal(|ui| {
+        if ui
+            .button("Figures")
+            .on_hover_text(
+                "each plot alone for a report, as `hcr-explorer figure` draws it: PNG at the \
+                 scale, SVG and the plot's CSV",
+            )
+            .clicked()
+        {
+            out.push(Intent::ExportFigures);
+        }
+        ui.add(
+            egui::DragValue::new(&mut export.scale)
+                .range(0.25..=8.0)
+                .speed(0.05)
+                .prefix("PNG scale ×"),
+        )
+        .on_hover_text("× the 1100 × 650 base: 2.25 is the width of A4 at 300 dpi");
+    });
+    ui.horizontal(|ui| {
         let label = ui.label("folder:");
         let mut dir = export.dir.display().to_string();
         let edit = egui::TextEdit::singleline(&mut dir).desired_width(170.0);
@@ -606,6 +632,69 @@ pub fn export_ui(export: &mut ExportState, ui: &mut egui::Ui) -> Vec<Intent> {
     folder_picker_ui(export, ui.ctx());
     if !export.status.is_empty() {
         ui.small(&export.status);
+    }
+    out
+}
+
+/// The compared set: add the editor's design under a name, choose the baseline of the
+/// reductions, remove a design of the user's, save the whole study.
+pub fn comparison_ui(
+    compare: &mut Comparison,
+    editor_valid: bool,
+    ui: &mut egui::Ui,
+) -> Vec<Intent> {
+    let mut out = Vec::new();
+    ui.heading("Compared designs");
+    let added = compare.designs.len() - compare.first_added.min(compare.designs.len());
+    let mut baseline = compare.baseline;
+    for (i, d) in compare.designs.iter().enumerate() {
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut baseline, i, "")
+                .on_hover_text("the baseline: the table's reductions are against it");
+            ui.colored_label(design_color(i), &d.name);
+            if let Some(t) = &d.tvms {
+                ui.small(format!("ε = {:.3}", t.contact_ratio));
+            }
+            if i >= compare.first_added && ui.small_button("remove").clicked() {
+                out.push(Intent::RemoveDesign(i));
+            }
+        });
+    }
+    if baseline != compare.baseline {
+        out.push(Intent::SetBaseline(baseline));
+    }
+    ui.horizontal(|ui| {
+        let label = ui.label("name:");
+        ui.add(egui::TextEdit::singleline(&mut compare.new_name).desired_width(110.0))
+            .labelled_by(label.id);
+        let room = added < super::MAX_USER_DESIGNS;
+        let button = ui.add_enabled(
+            room && editor_valid,
+            egui::Button::new("Add editor's design"),
+        );
+        let button = if !editor_valid {
+            button.on_disabled_hover_text("the design in the editor fails a geometry check")
+        } else if !room {
+            button.on_disabled_hover_text(format!(
+                "{} designs of yours at most: remove one first",
+                super::MAX_USER_DESIGNS
+            ))
+        } else {
+            button.on_hover_text("a column in the table and a curve in the sweep")
+        };
+        if button.clicked() {
+            out.push(Intent::AddToComparison(compare.new_name.clone()));
+        }
+    });
+    if ui
+        .button("Save study…")
+        .on_hover_text(
+            "every compared design, the gearbox and the settings as a study file in the export \
+             folder (open it with hcr-explorer --config FILE)",
+        )
+        .clicked()
+    {
+        out.push(Intent::SaveStudy);
     }
     out
 }
@@ -942,6 +1031,7 @@ pub fn stats_ui(
     sweep: &SweepView,
     channels: &[Channel],
     channel: usize,
+    editor_speed: f64,
     ui: &mut egui::Ui,
 ) {
     let base = compare.baseline;
@@ -949,13 +1039,23 @@ pub fn stats_ui(
         .designs
         .get(base)
         .map_or_else(String::new, |d| d.name.clone());
-    ui.label(
-        RichText::new(format!(
-            "Steady state at {:.0} rpm (reduction against {base_name})",
-            compare.speed_rpm
-        ))
-        .strong(),
-    );
+    ui.horizontal_wrapped(|ui| {
+        ui.label(
+            RichText::new(format!(
+                "Steady state at {} rpm",
+                thousands(compare.speed_rpm)
+            ))
+            .strong(),
+        );
+        // While the speed slider is held the numbers stay those of the table's speed: said so.
+        if (editor_speed - compare.speed_rpm).abs() > 1e-6 {
+            ui.label(
+                RichText::new(format!("({} rpm pending)", thousands(editor_speed)))
+                    .color(Color32::from_rgb(170, 90, 0)),
+            )
+            .on_hover_text("the table follows the speed slider once it is released");
+        }
+    });
     let label = channels.get(channel).map(Channel::label);
     egui::Grid::new("stats")
         .striped(true)
@@ -965,7 +1065,8 @@ pub fn stats_ui(
             for (i, d) in compare.designs.iter().enumerate() {
                 ui.colored_label(design_color(i), &d.name);
                 if i != base {
-                    ui.label("reduction");
+                    ui.label(format!("vs {base_name}"))
+                        .on_hover_text(format!("reduction against {base_name}, the baseline"));
                 }
             }
             ui.end_row();
@@ -996,8 +1097,25 @@ pub fn stats_ui(
                 };
                 let base_value = compare.designs.get(base).and_then(value);
                 for (i, d) in compare.designs.iter().enumerate() {
+                    // The linear mesh's teeth separated: the flag the command line prints.
+                    let apart = d.stats.as_ref().is_some_and(|s| {
+                        matches!(figures::shown_dmf_rms(s), Err(why) if why == figures::LINEAR_APART)
+                    });
                     match (value(d), &d.stats) {
-                        (Some(v), _) => ui.label(format!("{v:.2}")),
+                        (Some(v), _) if apart => ui
+                            .label(
+                                RichText::new(format!("{} (apart)", thousands(v)))
+                                    .color(Color32::from_rgb(190, 40, 30)),
+                            )
+                            .on_hover_text(
+                                "the teeth separate: the linear result is not physical (the \
+                                 nonlinear mesh, --contact nonlinear, models contact loss)",
+                            ),
+                        (Some(v), _) => ui.label(if v.abs() >= 10.0 {
+                            thousands(v)
+                        } else {
+                            format!("{v:.2}")
+                        }),
                         (None, Some(s)) => ui.label(s.status_text()),
                         (None, None) => ui.spinner(),
                     };
@@ -1089,19 +1207,30 @@ pub fn sweep_ui(
     // No legend over the small plot: the colours are the table's (Standard red, HCR blue).
     ui.small(if sweep.down.iter().any(|d| !d.is_empty()) {
         "colours as in the table, pale: run-down · grey: critical speeds · crosses: no stable \
-         orbit · diamonds: hysteresis · arrows: jumps"
+         orbit · diamonds: hysteresis · arrows: jumps · dashed: the table's speed"
     } else {
-        "colours as in the table · grey: critical speeds · crosses: unstable (Floquet) · \
-         circles: teeth separate"
+        "grey: critical speeds · crosses: unstable · circles: teeth apart (a gap in the \
+         curve) · dashed: the table's speed"
     });
     // A logarithmic DMF axis, as in the command line's plots: the nonlinear mesh's large
     // orbits (MN near the Standard's main resonance) would flatten every other curve on a
     // linear one. The plot's y values are log₁₀(N); the axis and the hover read in N.
     let log = |v: f64| (v > 0.0 && v.is_finite()).then(|| v.log10());
-    let curve = |pts: &[(f64, Option<f64>)]| -> Vec<[f64; 2]> {
-        pts.iter()
-            .filter_map(|(s, v)| Some([*s, log((*v)?)?]))
-            .collect()
+    // A speed without a physical steady state is a gap: the curve is drawn in pieces.
+    let curve = |pts: &[(f64, Option<f64>)]| -> Vec<Vec<[f64; 2]>> {
+        let mut pieces: Vec<Vec<[f64; 2]>> = vec![Vec::new()];
+        for (s, v) in pts {
+            match v.and_then(log) {
+                Some(y) => {
+                    if let Some(p) = pieces.last_mut() {
+                        p.push([*s, y]);
+                    }
+                }
+                None => pieces.push(Vec::new()),
+            }
+        }
+        pieces.retain(|p| !p.is_empty());
+        pieces
     };
     // Markers sit on the bottom of the data.
     let floor = sweep
@@ -1112,10 +1241,13 @@ pub fn sweep_ui(
         .filter_map(|(_, v)| log((*v)?))
         .fold(f64::INFINITY, f64::min);
     let floor = if floor.is_finite() { floor - 0.1 } else { 0.0 };
+    let ui_text_color = ui.visuals().strong_text_color();
+    // What the header and caption leave of the column, never past its bottom.
+    let height = height.min(ui.available_height() - 4.0).max(60.0);
     let shown = plot("sweep")
         .height(height)
         .x_axis_label("pinion speed (rpm)")
-        .y_axis_label("DMF RMS (N, log scale)")
+        .y_axis_label("DMF RMS (N, log)")
         .y_grid_spacer(log_marks)
         .y_axis_formatter(|mark, _| {
             // 1, 2 and 5 times a power of ten, in N with thousands separated.
@@ -1136,22 +1268,30 @@ pub fn sweep_ui(
         })
         .show(ui, |plot| {
             for (i, (d, pts)) in compare.designs.iter().zip(&sweep.points).enumerate() {
-                plot.line(
-                    Line::new(d.name.clone(), PlotPoints::from(curve(pts)))
-                        .color(design_color(i))
-                        .width(2.0),
-                );
+                for piece in curve(pts) {
+                    plot.line(
+                        Line::new(d.name.clone(), PlotPoints::from(piece))
+                            .color(design_color(i))
+                            .width(2.0),
+                    );
+                }
             }
             for (i, (d, pts)) in compare.designs.iter().zip(&sweep.down).enumerate() {
-                let pts = curve(pts);
-                if !pts.is_empty() {
+                for piece in curve(pts) {
                     plot.line(
-                        Line::new(format!("{} (run-down)", d.name), PlotPoints::from(pts))
+                        Line::new(format!("{} (run-down)", d.name), PlotPoints::from(piece))
                             .color(design_color(i).gamma_multiply(0.45))
                             .width(2.0),
                     );
                 }
             }
+            // The table's speed: where the numbers beside the plot are.
+            plot.vline(
+                VLine::new("table speed", compare.speed_rpm)
+                    .color(ui_text_color)
+                    .width(1.5)
+                    .style(egui_plot::LineStyle::dashed_loose()),
+            );
             // Unnamed items stay out of the legend; the caption above explains them.
             for i in 0..compare.designs.len() {
                 let (from, to): (Vec<[f64; 2]>, Vec<[f64; 2]>) = sweep

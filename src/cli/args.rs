@@ -43,6 +43,63 @@ pub enum Command {
     Map(MapArgs),
     /// Render the explorer without a window (no X server) to a PNG, once at steady state.
     Screenshot(ScreenshotArgs),
+    /// One of the explorer's plots alone as a figure for a report: PNG at any scale or SVG, with
+    /// its data as CSV beside it (FILE.csv).
+    Figure(FigureArgs),
+}
+
+/// `hcr-explorer figure`.
+#[derive(Debug, clap::Args)]
+pub struct FigureArgs {
+    /// Study and model options.
+    #[command(flatten)]
+    pub study: StudyArgs,
+    /// Which plot: the mesh stiffness over a mesh cycle, the dynamic mesh force or the housing
+    /// acceleration over one steady-state mesh period at --speed, or the DMF RMS over the
+    /// study's speed sweep.
+    #[arg(long, value_enum)]
+    pub plot: FigurePlot,
+    /// Only this design (default: every pair of the study, one curve each).
+    #[arg(long, value_name = "NAME")]
+    pub design: Option<String>,
+    /// Pinion speed of the dmf and accel plots, rpm.
+    #[arg(
+        long,
+        value_name = "RPM",
+        default_value_t = 3000.0,
+        allow_negative_numbers = true
+    )]
+    pub speed: f64,
+    /// The figure to write: FILE.png or FILE.svg (the format from the extension); its data goes
+    /// to FILE.csv beside it.
+    #[arg(long, value_name = "FILE.png|FILE.svg")]
+    pub out: PathBuf,
+    /// Size of the figure against its 1100 × 650 base (fonts and lines grow with it): 2.25
+    /// gives 2,475 px, the width of A4 at 300 dpi.
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
+    pub scale: f64,
+    /// The housing point and direction of the accel plot, e.g. M1x (default: the study's first
+    /// output channel).
+    #[arg(long, value_name = "POINT")]
+    pub channel: Option<String>,
+}
+
+/// The plots `figure` draws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FigurePlot {
+    /// Mesh stiffness over one mesh cycle (N/µm).
+    Stiffness,
+    /// Dynamic mesh force over one steady-state mesh period (N).
+    Dmf,
+    /// Housing acceleration over one steady-state mesh period (m/s²).
+    Accel,
+    /// DMF RMS over the study's speed sweep (N).
+    Sweep,
 }
 
 /// `hcr-explorer map`.

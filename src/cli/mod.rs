@@ -1,5 +1,5 @@
-//! The command line's commands: `tvms`, `modes`, `run`, `sweep`, `stability`, `ste`, `map`, and their
-//! reports. The explorer's window and screenshot are launched by the binary (`src/main.rs`):
+//! The command line's commands: `tvms`, `modes`, `run`, `sweep`, `stability`, `ste`, `map`,
+//! `figure`, and their reports. The explorer's window and screenshot are launched by the binary (`src/main.rs`):
 //! the command line and the explorer both stand on the study layer and neither imports the
 //! other.
 //!
@@ -34,6 +34,7 @@ macro_rules! say {
 }
 
 pub mod args;
+pub mod figure;
 pub mod map_report;
 pub mod modes_report;
 pub mod stability_report;
@@ -72,6 +73,7 @@ pub fn run(command: &Command) -> anyhow::Result<ExitCode> {
         Command::Stability(args) => stability_cmd(args),
         Command::Ste(args) => ste_report::ste_cmd(args),
         Command::Map(args) => map_report::map_cmd(args),
+        Command::Figure(args) => figure::figure_cmd(args),
         Command::Screenshot(_) => {
             anyhow::bail!("the screenshot is rendered by the explorer, not the command line")
         }

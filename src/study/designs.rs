@@ -50,6 +50,23 @@ pub const CRITICAL_RANGE_RPM: (f64, f64) = (1000.0, 15000.0);
 /// in the mesh.
 pub const CRITICAL_MESH_SHARE: f64 = 0.05;
 
+/// The critical speeds a sweep plot marks, of every design (mesh strain share ≥ 0.2), labelled
+/// with the design, the harmonic and the mode's frequency ("HCR h1 × 1712 Hz").
+pub fn critical_speed_marks(designs: &[PreparedDesign]) -> Vec<(f64, String)> {
+    let mut out = Vec::new();
+    for d in designs {
+        for c in critical_speeds(d) {
+            if c.mesh_strain >= 0.2 {
+                out.push((
+                    c.speed_rpm,
+                    format!("{} h{} × {:.0} Hz", d.name, c.harmonic, c.frequency_hz),
+                ));
+            }
+        }
+    }
+    out
+}
+
 /// The critical speeds of a design in [`CRITICAL_RANGE_RPM`] (mesh harmonics 1–3).
 pub fn critical_speeds(d: &PreparedDesign) -> Vec<CriticalSpeed> {
     d.modes.critical_speeds(

@@ -251,4 +251,6 @@ fields! {
     ZETA_COUNT = "zeta_count", "number of damping ratios", "", [1.0, 201.0];
     /// Width or height of a rendered picture.
     PIXELS = "pixels", "picture size", "pixels", [64.0, 8192.0];
+    /// Size of a figure against its base size.
+    FIGURE_SCALE = "scale", "figure scale", "×", [0.25, 8.0];
 }

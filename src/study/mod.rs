@@ -132,6 +132,8 @@ pub struct Study {
     pub gearbox_config: GearboxConfig,
     /// Time integration settings.
     pub run_settings: RunSettings,
+    /// Time integration settings as written.
+    pub simulation_config: file::SimulationConfig,
     /// The speed sweep.
     pub sweep: SweepConfig,
 }
@@ -286,8 +288,26 @@ impl Study {
             gearbox,
             gearbox_config: raw.gearbox,
             run_settings,
+            simulation_config: raw.simulation,
             sweep: raw.sweep,
         })
+    }
+
+    /// The study as a file would write it: its sections as read and its designs as they are
+    /// now (the explorer adds the user's).
+    pub fn to_config(&self) -> StudyConfig {
+        StudyConfig {
+            mesh_stiffness: self.mesh_stiffness,
+            pairs: self.designs.iter().map(|d| d.config.clone()).collect(),
+            gearbox: self.gearbox_config.clone(),
+            simulation: self.simulation_config,
+            sweep: self.sweep,
+        }
+    }
+
+    /// The study as TOML text that [`Self::from_toml_str`] reads back to the same study.
+    pub fn to_toml(&self) -> Result<String, toml::ser::Error> {
+        toml::to_string(&self.to_config())
     }
 
     /// The design called `name` (case-insensitive).

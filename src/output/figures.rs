@@ -1,0 +1,258 @@
+//! The explorer's plots as figures for a report: the same curves, axes and units from the
+//! command line (`hcr-explorer figure`) and from the window's export, each with its data as
+//! CSV.
+//!
+//! A figure is a [`LinePlot`] (drawn by [`crate::output::plot`] as PNG at any scale or as SVG)
+//! and the CSV of exactly the points it draws, in long form (one row per point, the design
+//! named in each row), so that a spreadsheet can redraw it.
+
+use std::fmt::Write as _;
+
+use crate::output::plot::{LinePlot, Series};
+use crate::sim::gearbox::{Channel, History, RunStatus, SteadyState};
+use crate::sim::tvms::Tvms;
+use crate::units::rad_to_deg;
+
+/// The base size of a figure, pixels (scaled by the export's scale).
+pub const BASE_SIZE: (u32, u32) = (1100, 650);
+
+/// Colours of the designs in every figure and in the window, in the study's order (repeating).
+pub const DESIGN_RGB: [(u8, u8, u8); 4] = [
+    (200, 60, 40),
+    (30, 100, 200),
+    (150, 60, 160),
+    (200, 140, 20),
+];
+
+/// The colour of design `i`.
+pub fn design_rgb(i: usize) -> (u8, u8, u8) {
+    DESIGN_RGB[i % DESIGN_RGB.len()]
+}
+
+/// A plot and the CSV of its points.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// What is drawn.
+    pub plot: LinePlot,
+    /// The drawn points, with units in the header.
+    pub csv: String,
+}
+
+/// A design's curve: its name, colour and data.
+#[derive(Debug, Clone, Copy)]
+pub struct Curve<'a, T> {
+    /// Design name.
+    pub name: &'a str,
+    /// Colour (r, g, b).
+    pub color: (u8, u8, u8),
+    /// Its data.
+    pub data: &'a T,
+}
+
+/// A colour halfway to white (the one-pair curve beside the total).
+fn paler((r, g, b): (u8, u8, u8)) -> (u8, u8, u8) {
+    let mix = |c: u8| (f64::from(c) + 0.5 * (255.0 - f64::from(c))) as u8;
+    (mix(r), mix(g), mix(b))
+}
+
+/// A CSV field: quoted when it holds a comma or a quote.
+fn field(text: &str) -> String {
+    if text.contains([',', '"', '\n']) {
+        format!("\"{}\"", text.replace('"', "\"\""))
+    } else {
+        text.to_string()
+    }
+}
+
+/// The mesh stiffness over one mesh cycle of each design: the total (solid) and one pair's
+/// (dashed, paler), against the pinion angle from the start of the cycle, in N/µm.
+pub fn stiffness(designs: &[Curve<'_, Tvms>]) -> Figure {
+    let mut series = Vec::new();
+    let mut csv = String::from("design,pinion_angle_deg,total_n_per_um,one_pair_n_per_um\n");
+    for c in designs {
+        let t = c.data;
+        let mut total = Vec::new();
+        let mut single = Vec::new();
+        for r in &t.regions {
+            for k in 0..r.len() {
+                let deg = rad_to_deg(r.sigma(k) / t.pinion_base_radius);
+                let k_total = r.total[k] * 1e-6;
+                let k_one = r.pair_stiffness.first().map(|p| p[k] * 1e-6);
+                total.push((deg, Some(k_total)));
+                single.push((deg, k_one));
+                let _ = writeln!(
+                    csv,
+                    "{},{deg},{k_total},{}",
+                    field(c.name),
+                    k_one.map_or_else(String::new, |v| v.to_string())
+                );
+            }
+        }
+        series.push(Series {
+            name: format!("{} total (ε = {:.3})", c.name, t.contact_ratio),
+            points: total,
+            color: c.color,
+            dashed: false,
+        });
+        series.push(Series {
+            name: format!("{} one pair", c.name),
+            points: single,
+            color: paler(c.color),
+            dashed: true,
+        });
+    }
+    Figure {
+        plot: LinePlot {
+            title: "Mesh stiffness over one mesh cycle".into(),
+            x_label: "pinion angle in the mesh cycle (°)".into(),
+            y_label: "mesh stiffness (N/µm)".into(),
+            series,
+            markers: Vec::new(),
+            shaded: Vec::new(),
+            log_y: false,
+            arrows: Vec::new(),
+        },
+        csv,
+    }
+}
+
+/// What a period figure shows of a steady state's recorded mesh period.
+#[derive(Debug, Clone, Copy)]
+pub enum PeriodQuantity<'a> {
+    /// The dynamic mesh force, N.
+    MeshForce,
+    /// The acceleration of an output channel (its index in the model's channels), m/s².
+    Acceleration(usize, &'a Channel),
+}
+
+/// One steady-state mesh period of each design at `speed_rpm`: the dynamic mesh force or a
+/// housing acceleration against the time from the start of the period, in ms.
+pub fn period(
+    designs: &[Curve<'_, History>],
+    quantity: PeriodQuantity<'_>,
+    speed_rpm: f64,
+) -> Figure {
+    let (title, y_label, column) = match quantity {
+        PeriodQuantity::MeshForce => (
+            format!("Dynamic mesh force over one mesh period at {speed_rpm:.0} rpm"),
+            "dynamic mesh force (N)".to_string(),
+            "mesh_force_n".to_string(),
+        ),
+        PeriodQuantity::Acceleration(_, ch) => (
+            format!(
+                "Housing acceleration at {} over one mesh period at {speed_rpm:.0} rpm",
+                ch.label()
+            ),
+            format!("acceleration at {} (m/s²)", ch.label()),
+            format!("{}_m_per_s2", ch.key()),
+        ),
+    };
+    let mut csv = format!("design,speed_rpm,time_ms,{column}\n");
+    let mut series = Vec::new();
+    for c in designs {
+        let h = c.data;
+        let values: &[f64] = match quantity {
+            PeriodQuantity::MeshForce => &h.force,
+            PeriodQuantity::Acceleration(i, _) => h.channels.get(i).map_or(&[], Vec::as_slice),
+        };
+        let t0 = h.t.first().copied().unwrap_or(0.0);
+        let points: Vec<(f64, Option<f64>)> =
+            h.t.iter()
+                .zip(values)
+                .map(|(t, v)| ((t - t0) * 1e3, Some(*v)))
+                .collect();
+        for (t, v) in &points {
+            let _ = writeln!(
+                csv,
+                "{},{speed_rpm},{t},{}",
+                field(c.name),
+                v.unwrap_or(f64::NAN)
+            );
+        }
+        series.push(Series {
+            name: c.name.to_string(),
+            points,
+            color: c.color,
+            dashed: false,
+        });
+    }
+    Figure {
+        plot: LinePlot {
+            title,
+            x_label: "time in the mesh period (ms)".into(),
+            y_label,
+            series,
+            markers: Vec::new(),
+            shaded: Vec::new(),
+            log_y: false,
+            arrows: Vec::new(),
+        },
+        csv,
+    }
+}
+
+/// Why a linear steady state is left out of a curve where its teeth separate.
+pub const LINEAR_APART: &str = "teeth separate: the linear result is not physical";
+
+/// The DMF RMS a sweep curve shows for a steady state, or why it shows none: not converged,
+/// unstable, or the linear mesh's teeth separated (its force would pull them together). The
+/// command line's figure and the explorer's sweep both take their points from here.
+pub fn shown_dmf_rms(state: &SteadyState) -> Result<f64, String> {
+    if state.status != RunStatus::Converged {
+        return Err(state.status_text().to_string());
+    }
+    if state.separated_steps > 0 && state.contact.is_none() {
+        return Err(LINEAR_APART.to_string());
+    }
+    Ok(state.dmf.rms)
+}
+
+/// A design's speed sweep as the explorer holds it: DMF RMS per speed (None where there is no
+/// physical steady state, with the reason).
+#[derive(Debug, Clone, Default)]
+pub struct SweepCurve {
+    /// (speed rpm, DMF RMS N or why there is none).
+    pub points: Vec<(f64, Result<f64, String>)>,
+}
+
+/// The DMF RMS over speed of each design, on a logarithmic axis, with the critical speeds
+/// marked; a speed without a steady state is a gap in the curve and a row with its reason in
+/// the CSV.
+pub fn sweep(designs: &[Curve<'_, SweepCurve>], critical: &[(f64, String)]) -> Figure {
+    let mut csv = String::from("design,speed_rpm,dmf_rms_n,note\n");
+    let mut series = Vec::new();
+    for c in designs {
+        let mut points = Vec::new();
+        for (speed, v) in &c.data.points {
+            match v {
+                Ok(v) => {
+                    points.push((*speed, Some(*v)));
+                    let _ = writeln!(csv, "{},{speed},{v},", field(c.name));
+                }
+                Err(why) => {
+                    points.push((*speed, None));
+                    let _ = writeln!(csv, "{},{speed},,{}", field(c.name), field(why));
+                }
+            }
+        }
+        series.push(Series {
+            name: c.name.to_string(),
+            points,
+            color: c.color,
+            dashed: false,
+        });
+    }
+    Figure {
+        plot: LinePlot {
+            title: "Dynamic mesh force RMS over speed (grey: critical speeds)".into(),
+            x_label: "pinion speed (rpm)".into(),
+            y_label: "DMF RMS (N, log scale)".into(),
+            series,
+            markers: critical.to_vec(),
+            shaded: Vec::new(),
+            log_y: true,
+            arrows: Vec::new(),
+        },
+        csv,
+    }
+}
