@@ -139,6 +139,11 @@ fn screenshot(args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
         &args.out,
         !args.no_sweep,
         args.map.as_deref(),
+        match args.closeup {
+            cli::args::CloseupArg::Running => hcr_explorer::app::CloseupMode::Running,
+            cli::args::CloseupArg::Paper => hcr_explorer::app::CloseupMode::PaperPair,
+            cli::args::CloseupArg::Off => hcr_explorer::app::CloseupMode::Off,
+        },
     )?;
     let _ = writeln!(std::io::stderr(), "wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)

@@ -164,6 +164,34 @@ pub fn gear_outline(
     pts
 }
 
+/// The rotation of each gear's outline ([`gear_outline`]'s `angle`) at pinion angle
+/// `pinion_angle` (rad) with the gears' elastic `twist` (rad), the pinion centred at the origin
+/// and the gear at (a_w, 0): at θ = 0 a pair touches at s_A on the line of action, on the
+/// pinion's leading (left, larger polar angle) flank and the gear's left flank, so each tooth's
+/// centreline sits at the contact point's polar angle minus the half tooth angle there; then the
+/// pinion turns counter-clockwise by θ and the gear clockwise by θ z₁/z₂.
+pub fn gear_angles(pair: &GearPair, pinion_angle: f64, twist: [f64; 2]) -> [f64; 2] {
+    let (sa0, ca0) = pair.working_pressure_angle.sin_cos();
+    let rb1 = pair.gears[0].base_radius;
+    let contact = [
+        rb1 * ca0 + pair.path_start * sa0,
+        -rb1 * sa0 + pair.path_start * ca0,
+    ];
+    let centres_x = [0.0, pair.center_distance];
+    let mut centreline = [0.0f64; 2];
+    for (member, cl) in centreline.iter_mut().enumerate() {
+        let prof = ToothProfile::new(pair, &pair.gears[member]);
+        let rel = [contact[0] - centres_x[member], contact[1]];
+        let r = rel[0].hypot(rel[1]);
+        *cl = rel[1].atan2(rel[0]) - prof.involute_half_angle_at_radius(r);
+    }
+    let ratio = f64::from(pair.spec.teeth[0]) / f64::from(pair.spec.teeth[1]);
+    [
+        centreline[0] + pinion_angle + twist[0] - std::f64::consts::FRAC_PI_2,
+        centreline[1] - pinion_angle * ratio + twist[1] - std::f64::consts::FRAC_PI_2,
+    ]
+}
+
 /// Builds the 3D scene of one frame: shafts deformed by `amplification` × the displacements,
 /// the two gears at their angles, bearings and pedestals, the line of action with the contact
 /// points coloured and sized by the share of the load each carries. With `loaded` (the pair's
@@ -180,8 +208,6 @@ pub fn build(
     let aw = pair.center_distance as f32;
     let centres = [Vec3::ZERO, Vec3::new(aw, 0.0, 0.0)];
     let b = pair.spec.face_width as f32;
-    let z1 = f64::from(pair.spec.teeth[0]);
-    let z2 = f64::from(pair.spec.teeth[1]);
     let amp = amplification as f32;
     // Shafts as tubes through the deformed nodes.
     let radii = [
@@ -249,24 +275,7 @@ pub fn build(
     // (left, larger polar angle) flank and the gear's left flank: each tooth's centreline sits
     // at the contact point's polar angle minus the half tooth angle there. Then the pinion
     // turns counter-clockwise by θ and the gear clockwise by θ z₁/z₂, plus their elastic twist.
-    let (sa0, ca0) = pair.working_pressure_angle.sin_cos();
-    let rb1d = pair.gears[0].base_radius;
-    let contact = [
-        rb1d * ca0 + pair.path_start * sa0,
-        -rb1d * sa0 + pair.path_start * ca0,
-    ];
-    let mut centreline = [0.0f64; 2];
-    for (member, cl) in centreline.iter_mut().enumerate() {
-        let prof = ToothProfile::new(pair, &pair.gears[member]);
-        let rel = [contact[0] - f64::from(centres[member].x), contact[1]];
-        let r = rel[0].hypot(rel[1]);
-        *cl = rel[1].atan2(rel[0]) - prof.involute_half_angle_at_radius(r);
-    }
-    let theta = [
-        centreline[0] + frame.pinion_angle + frame.gear_twist[0] - std::f64::consts::FRAC_PI_2,
-        centreline[1] - frame.pinion_angle * z1 / z2 + frame.gear_twist[1]
-            - std::f64::consts::FRAC_PI_2,
-    ];
+    let theta = gear_angles(pair, frame.pinion_angle, frame.gear_twist);
     for member in 0..2 {
         let outline = gear_outline(pair, member, theta[member], GEAR_DETAIL);
         let xy = frame.shaft_xy[member]

@@ -957,3 +957,48 @@ fn a_design_added_to_the_comparison_has_the_command_line_s_numbers_in_the_table_
     assert_eq!(a.study.designs.len(), 2);
     assert_eq!(a.sweep.points.len(), 2);
 }
+
+/// The model's validity warnings in the window are the command line's: the HCR pair at module
+/// 7.5 mm is outside the Sainsot fit's range and 50 % from ISO 6336 (the window once said "OK:
+/// all geometry checks pass" there).
+#[test]
+fn the_window_warns_where_the_command_line_warns() {
+    let mut a = app("HCR");
+    a.editor.params.module_mm = 7.5;
+    a.apply(Intent::DesignEdited { restart: false });
+    let window = a.editor.warnings();
+    let study =
+        hcr_explorer::study::DEFAULT_STUDY_TOML.replace("module_mm = 2.75", "module_mm = 7.5");
+    assert_ne!(study, hcr_explorer::study::DEFAULT_STUDY_TOML);
+    let file = std::env::temp_dir().join(format!("hcr-gui-m75-{}.toml", std::process::id()));
+    std::fs::write(&file, study).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_hcr-explorer"))
+        .args(["tvms", "--format", "json", "--config"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let hcr = v["pairs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "HCR")
+        .unwrap();
+    let cli: Vec<String> = hcr["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(window, cli);
+    assert!(window.iter().any(|w| w.contains("Sainsot")), "{window:?}");
+    assert!(window.iter().any(|w| w.contains("ISO 6336")), "{window:?}");
+    // The paper's HCR pair itself is inside both.
+    let a = app("HCR");
+    assert!(a.editor.warnings().is_empty(), "{:?}", a.editor.warnings());
+}

@@ -185,10 +185,12 @@ impl FrameRenderer {
                 ui.columns(3, |cols| {
                     // Two plots share the column: each gets half of what the four text rows
                     // above them leave.
-                    let h = ((cols[0].available_height() - 96.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
-                    tvms_ui(&app.compare, &app.editor, &mut cols[0], h);
+                    let h = ((cols[0].available_height() - 80.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
+                    let angle = app.live.frame.as_ref().map(|f| f.pinion_angle);
+                    // The stiffness plot carries the pairs-in-contact strips too: a little more of the column.
+                    tvms_ui(&app.compare, &app.editor, angle, &mut cols[0], h + 14.0);
                     let differs = app.editor_differs();
-                    ste_ui(&app.compare, &app.editor, differs, &mut app.view, &mut cols[0], h);
+                    ste_ui(&app.compare, &app.editor, differs, &mut app.view, &mut cols[0], h - 14.0);
                     live_ui(&app.live, &mut app.view, &mut cols[1], 130.0 + grow / 2.0);
                     let channels: &[crate::sim::gearbox::Channel] =
                         app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
@@ -202,8 +204,19 @@ impl FrameRenderer {
                 });
             });
             egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
-                let avail = ui.available_size();
-                let (rect, response) = ui.allocate_exact_size(avail, Sense::drag());
+                // The mesh close-up (2D) takes the right part, the 3D view the left.
+                let whole = ui.available_rect_before_wrap();
+                let split = match app.view.closeup {
+                    super::CloseupMode::Off => whole.right(),
+                    _ => whole.left() + (whole.width() * 0.42).max(260.0).min(whole.width()),
+                };
+                let rect = egui::Rect::from_min_max(whole.min, egui::pos2(split, whole.max.y));
+                let closeup_rect = egui::Rect::from_min_max(egui::pos2(split, whole.min.y), whole.max);
+                let response = ui.allocate_rect(rect, Sense::drag());
+                if closeup_rect.width() > 1.0 {
+                    ui.allocate_rect(closeup_rect, Sense::hover());
+                    closeup_ui(app, ui, closeup_rect.shrink(2.0));
+                }
                 view_rect = rect;
                 if response.dragged() {
                     let d = response.drag_delta();
@@ -219,7 +232,7 @@ impl FrameRenderer {
                 // The running design, also while an edit is dragged or fails a check.
                 let info = match &app.live.run {
                     Some((_, r)) => format!(
-                        "{} · ε = {:.3} · {:.0} rpm · deflection ×{:.0} · slow motion {:.2} ms/s",
+                        "{} · ε = {:.3} · {:.0} rpm\ndeflection ×{:.0} · slow motion {:.2} ms/s",
                         r.name,
                         r.pair.contact_ratio,
                         r.speed_rpm,
@@ -235,15 +248,15 @@ impl FrameRenderer {
                     crate::sim::gearbox::nonlinear::Contact::Drive => {
                         let relieved = app.running_loaded().is_some_and(|l| !l.relief.is_none());
                         format!(
-                            "line of action (black): {pairs} tooth pair(s) in mesh, coloured and sized by their share of the load{}",
-                            if relieved { "; orange: tip relief zones (shares of the loaded contact)" } else { "" }
+                            "line of action: {pairs} pair(s) in mesh, coloured and sized by\ntheir share of the load{}",
+                            if relieved { "; orange: tip relief zones" } else { "" }
                         )
                     }
-                    crate::sim::gearbox::nonlinear::Contact::Free => format!("line of action (black): the teeth are APART (free flight across the backlash); {pairs} pair(s) in mesh, grey"),
-                    crate::sim::gearbox::nonlinear::Contact::Back => format!("line of action (black): BACK-SIDE contact (the back flanks hit, violet); {pairs} pair(s)"),
+                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the\nbacklash); {pairs} pair(s) in mesh, grey"),
+                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit,\nviolet); {pairs} pair(s)"),
                 };
                 painter.text(
-                    rect.left_top() + egui::vec2(10.0, 30.0),
+                    rect.left_top() + egui::vec2(10.0, 48.0),
                     egui::Align2::LEFT_TOP,
                     text,
                     egui::FontId::proportional(14.0),
@@ -348,6 +361,78 @@ impl FrameRenderer {
             intents,
             platform: full.platform_output,
             repaint_after,
+        }
+    }
+}
+
+/// The mesh close-up(s) in `rect`: the running design with its live contacts, or the study's
+/// Standard and HCR designs one above the other at the run's pinion angle (their loaded
+/// contacts' shares at the gearbox's torque).
+fn closeup_ui(app: &App, ui: &egui::Ui, rect: egui::Rect) {
+    use super::closeup::{draw, kinematic_contacts, Closeup};
+    let painter = ui.painter_at(rect);
+    let Some(frame) = &app.live.frame else {
+        return;
+    };
+    let apart = frame.contact == crate::sim::gearbox::nonlinear::Contact::Free;
+    match app.view.closeup {
+        super::CloseupMode::Off => {}
+        super::CloseupMode::Running => {
+            let (Some(pair), Some((_, info))) = (&app.live.frame_pair, &app.live.run) else {
+                return;
+            };
+            // The 3D view's shares: the loaded contact's where the editor holds the running
+            // design, else the run's own.
+            let contacts = match app.running_loaded() {
+                Some(l) => l.shares_at(pair.gears[0].base_radius * frame.pinion_angle),
+                None => frame.contacts.clone(),
+            };
+            let c = Closeup {
+                name: &info.name,
+                pair,
+                pinion_angle: frame.pinion_angle,
+                twist: frame.gear_twist,
+                contacts,
+                apart,
+            };
+            draw(&painter, rect, &c);
+        }
+        super::CloseupMode::PaperPair => {
+            let shown: Vec<usize> = [
+                crate::study::PaperRole::Standard,
+                crate::study::PaperRole::Hcr,
+            ]
+            .iter()
+            .filter_map(|r| app.study.designs.iter().position(|d| d.role == Some(*r)))
+            .collect();
+            let n = shown.len().max(1) as f32;
+            for (k, &i) in shown.iter().enumerate() {
+                let d = &app.study.designs[i];
+                let h = rect.height() / n;
+                let part = egui::Rect::from_min_size(
+                    rect.min + egui::vec2(0.0, h * k as f32),
+                    egui::vec2(rect.width(), h - 2.0),
+                );
+                let theta = frame.pinion_angle;
+                let contacts = app
+                    .compare
+                    .designs
+                    .get(i)
+                    .and_then(|c| c.loaded.as_ref())
+                    .map_or_else(
+                        || kinematic_contacts(&d.pair, theta),
+                        |l| l.shares_at(d.pair.gears[0].base_radius * theta),
+                    );
+                let c = Closeup {
+                    name: &d.name,
+                    pair: &d.pair,
+                    pinion_angle: theta,
+                    twist: [0.0, 0.0],
+                    contacts,
+                    apart: false,
+                };
+                draw(&painter, part, &c);
+            }
         }
     }
 }

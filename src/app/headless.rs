@@ -164,6 +164,7 @@ impl Headless {
 /// Renders the explorer on `study` (design `design` at `speed_rpm`) headless, once the run has
 /// reached steady state (and, with `sweep`, once the speed sweep is done), and writes a PNG of
 /// `size` pixels.
+#[allow(clippy::too_many_arguments)]
 pub fn screenshot_of(
     study: crate::study::Study,
     design: &str,
@@ -172,8 +173,10 @@ pub fn screenshot_of(
     out: &Path,
     sweep: bool,
     map: Option<&str>,
+    closeup: super::CloseupMode,
 ) -> anyhow::Result<()> {
     let mut app = App::new(study, Some(design), speed_rpm, None)?;
+    app.view.closeup = closeup;
     let mut dynamic = false;
     if let Some(key) = map {
         let metrics = crate::study::map::METRICS;

@@ -7,6 +7,7 @@
 //! ([`panels`]) draw a part and return intents; [`App::apply`] is the one place that acts on
 //! them, exhaustively. Nothing in a panel computes physics.
 
+pub mod closeup;
 pub mod design_map;
 pub mod gfx;
 pub mod headless;
@@ -157,6 +158,26 @@ impl DesignEditor {
                 .map_or_else(|| self.params.name.clone(), |d| d.name.clone()),
             DesignChoice::Custom => format!("Custom ({})", self.params.name),
         }
+    }
+
+    /// The warnings of the edited design, as `tvms` prints them: the geometry's and the mesh
+    /// stiffness model's own (a thin tip, the Sainsot fit's range), and the ISO 6336
+    /// cross-check outside its sanity band. Empty while the geometry fails a check.
+    pub fn warnings(&self) -> Vec<String> {
+        let Ok(pair) = &self.geometry else {
+            return Vec::new();
+        };
+        let warnings = self.tvms.as_ref().map_or(&pair.warnings, |t| &t.warnings);
+        let mut out: Vec<String> = warnings.iter().map(ToString::to_string).collect();
+        if let Some(t) = &self.tvms {
+            let iso = crate::sim::iso6336::iso6336(pair);
+            out.extend(crate::sim::iso6336::band_warning(
+                &iso,
+                pair.spec.face_width,
+                t.total_stats.mean,
+            ));
+        }
+        out
     }
 
     /// The loaded contact of the edited design with its relief at `torque` (N·m), and with
@@ -367,6 +388,19 @@ pub struct ViewState {
     pub channel: usize,
     /// What the loaded-contact plot shows.
     pub ste_view: SteView,
+    /// What the mesh close-up beside the 3D view shows.
+    pub closeup: CloseupMode,
+}
+
+/// What the mesh close-up beside the 3D view shows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CloseupMode {
+    /// Nothing: the 3D view takes the whole centre.
+    Off,
+    /// The running design with its live contacts.
+    Running,
+    /// The study's Standard and HCR designs one above the other, at the run's angle.
+    PaperPair,
 }
 
 /// What the loaded-contact plot shows.
@@ -518,6 +552,7 @@ impl App {
                 camera: None,
                 channel: 0,
                 ste_view: SteView::Ste,
+                closeup: CloseupMode::Running,
             },
             export: ExportState {
                 dir: PathBuf::from("."),

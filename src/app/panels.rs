@@ -10,7 +10,6 @@ use super::{
 };
 use crate::output::figures;
 use crate::sim::gearbox::{Channel, ContactLaw, GearboxSpec, RunStatus, SteadyState};
-use crate::sim::geometry::GeometryWarning;
 use crate::sim::relief::ReliefShape;
 use crate::study::fields::{self, Field};
 use crate::units::{m_to_mm, rad_to_deg};
@@ -521,19 +520,14 @@ fn geometry_ui(editor: &DesignEditor, ui: &mut egui::Ui) {
                 ));
                 ui.end_row();
             });
-            let warnings = editor.tvms.as_ref().map_or(&pair.warnings, |t| &t.warnings);
-            if warnings.is_empty() {
+            let texts = editor.warnings();
+            if texts.is_empty() {
                 ui.colored_label(
                     Color32::from_rgb(30, 130, 50),
                     "OK: all geometry checks pass",
                 );
             }
-            for w in warnings {
-                let text = match w {
-                    GeometryWarning::ThinTip { .. } | GeometryWarning::SainsotRange { .. } => {
-                        w.to_string()
-                    }
-                };
+            for text in texts {
                 ui.colored_label(Color32::from_rgb(190, 120, 0), format!("Warning: {text}"));
             }
         }
@@ -568,6 +562,18 @@ pub fn view_ui(view: &mut ViewState, ui: &mut egui::Ui) -> Vec<Intent> {
     {
         out.push(Intent::SetTimeScale(ts * 1e-3));
     }
+    ui.horizontal(|ui| {
+        ui.label("mesh close-up:");
+        ui.selectable_value(&mut view.closeup, super::CloseupMode::Running, "running")
+            .on_hover_text("the running design, its contacts live");
+        ui.selectable_value(
+            &mut view.closeup,
+            super::CloseupMode::PaperPair,
+            "Standard & HCR",
+        )
+        .on_hover_text("the paper's two designs one above the other, at the same angle");
+        ui.selectable_value(&mut view.closeup, super::CloseupMode::Off, "off");
+    });
     ui.horizontal(|ui| {
         let label = if view.running { "Pause" } else { "Run" };
         if ui.button(label).clicked() {
@@ -746,8 +752,13 @@ fn outline(ui: &egui::Ui, plot: &egui::Response) {
 
 /// The stiffness plot: total and one pair over a mesh cycle for every compared design and the
 /// edited one.
-pub fn tvms_ui(compare: &Comparison, editor: &DesignEditor, ui: &mut egui::Ui, height: f32) {
-    ui.label(RichText::new("Mesh stiffness over one mesh cycle (thin: one pair)").strong());
+pub fn tvms_ui(
+    compare: &Comparison,
+    editor: &DesignEditor,
+    pinion_angle: Option<f64>,
+    ui: &mut egui::Ui,
+    height: f32,
+) {
     let edited = (editor.choice == DesignChoice::Custom)
         .then_some(editor.tvms.as_ref())
         .flatten()
@@ -763,19 +774,24 @@ pub fn tvms_ui(compare: &Comparison, editor: &DesignEditor, ui: &mut egui::Ui, h
         })
         .chain(edited)
         .collect();
-    // The key above the plot, not over its curves.
+    // The title and the key above the plot, not over its curves.
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 6.0;
+        ui.label(RichText::new("Mesh stiffness (thin: one pair)").strong());
         for (name, t, color) in &curves {
             ui.colored_label(*color, format!("{name} ε = {:.2}", t.contact_ratio));
         }
     });
+    // The plot and the pairs-in-contact strips under it share the height.
+    let strip = 12.0;
+    let height = (height - strip * curves.len() as f32 - 2.0).max(40.0);
     let shown = plot("tvms")
         .height(height)
         .x_axis_label("pinion angle in the mesh cycle (°)")
         .y_axis_label("mesh stiffness (N/µm)")
         .show(ui, |plot| {
-            for (name, t, color) in curves {
+            for (name, t, color) in &curves {
+                let (t, color) = (*t, *color);
                 let mut total = Vec::new();
                 let mut single = Vec::new();
                 for r in &t.regions {
@@ -804,6 +820,54 @@ pub fn tvms_ui(compare: &Comparison, editor: &DesignEditor, ui: &mut egui::Ui, h
             }
         });
     outline(ui, &shown.response);
+    // Pairs in contact over the cycle, one strip per design under the plot's own x axis, with
+    // the run's angle moving along it.
+    let (rect, _) = ui.allocate_exact_size(
+        egui::vec2(ui.available_width(), strip * curves.len() as f32 + 2.0),
+        egui::Sense::hover(),
+    );
+    let painter = ui.painter_at(rect);
+    let x = |deg: f64| shown.transform.position_from_point_x(deg);
+    for (k, (_, t, color)) in curves.iter().enumerate() {
+        let top = rect.top() + k as f32 * strip;
+        for r in &t.regions {
+            let (a, b) = (
+                rad_to_deg(r.sigma_start / t.pinion_base_radius),
+                rad_to_deg(r.sigma_end / t.pinion_base_radius),
+            );
+            let band = egui::Rect::from_min_max(
+                egui::pos2(x(a), top + 1.0),
+                egui::pos2(x(b), top + strip - 1.0),
+            );
+            painter.rect_filled(
+                band,
+                0.0,
+                super::closeup::zone_color(r.pairs).gamma_multiply(0.8),
+            );
+            painter.text(
+                band.center(),
+                egui::Align2::CENTER_CENTER,
+                format!("{} pairs", r.pairs),
+                egui::FontId::proportional(10.0),
+                Color32::WHITE,
+            );
+        }
+        painter.rect_filled(
+            egui::Rect::from_min_size(
+                egui::pos2(rect.left(), top + 1.0),
+                egui::vec2(4.0, strip - 2.0),
+            ),
+            0.0,
+            *color,
+        );
+        if let Some(theta) = pinion_angle {
+            let at = x(rad_to_deg(t.cycle_position(theta) / t.pinion_base_radius));
+            painter.line_segment(
+                [egui::pos2(at, top), egui::pos2(at, top + strip)],
+                egui::Stroke::new(2.5, Color32::BLACK),
+            );
+        }
+    }
 }
 
 /// The loaded contact of every compared design (each its own relief) and of the editor's when it

@@ -188,6 +188,21 @@ pub struct ScreenshotArgs {
     /// minutes.
     #[arg(long, value_name = "METRIC")]
     pub map: Option<String>,
+    /// What the mesh close-up beside the 3D view shows: the running design, the paper's
+    /// Standard and HCR pairs one above the other, or nothing.
+    #[arg(long, value_enum, default_value_t = CloseupArg::Running)]
+    pub closeup: CloseupArg,
+}
+
+/// The mesh close-up of a screenshot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CloseupArg {
+    /// The running design, its contacts live.
+    Running,
+    /// The paper's Standard and HCR designs one above the other at the same angle.
+    Paper,
+    /// None: the 3D view takes the centre.
+    Off,
 }
 
 /// Options of the window (no subcommand).

@@ -30,6 +30,18 @@ pub struct PairTvms {
 }
 
 impl PairTvms {
+    /// The model's warnings: the geometry's and the mesh stiffness model's own, and the ISO
+    /// cross-check outside its band (the window shows the same).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.tvms.warnings.iter().map(ToString::to_string).collect();
+        out.extend(crate::sim::iso6336::band_warning(
+            &self.iso,
+            self.face_width,
+            self.tvms.total_stats.mean,
+        ));
+        out
+    }
+
     /// Computes the mesh stiffness of `p`.
     pub fn compute(
         p: &Design,
@@ -139,7 +151,7 @@ pub fn tvms_json(results: &[PairTvms], options: &StiffnessOptions) -> String {
                         c_prime: r.iso.single_stiffness(r.face_width),
                         c_gamma_alpha: r.iso.mesh_stiffness(r.face_width),
                     },
-                    warnings: r.tvms.warnings.iter().map(ToString::to_string).collect(),
+                    warnings: r.warnings(),
                 }
             })
             .collect(),
@@ -335,7 +347,7 @@ pub fn tvms_table(results: &[PairTvms], options: &StiffnessOptions) -> String {
             r.name,
             rad_to_deg(r.tvms.cycle_angle())
         ));
-        for w in &r.tvms.warnings {
+        for w in r.warnings() {
             notes.push(format!("  {:<10} warning: {w}", r.name));
         }
     }

@@ -40,6 +40,28 @@ impl Iso6336Stiffness {
     }
 }
 
+/// The sanity band of the cross-check: the potential energy model's mean mesh stiffness and
+/// ISO 6336's c_γα·b differ by more than this share only where one of them is used outside
+/// what it was made for (a module far from the rack's, a very thin or a very stubby tooth).
+pub const ISO_BAND: f64 = 0.25;
+
+/// The warning the reports and the window show where the mean mesh stiffness `pem_mean` (N/m)
+/// of a pair of `face_width` (m) is outside [`ISO_BAND`] of ISO 6336-1 method B's c_γα·b
+/// (`iso`, the pair's [`iso6336`]); `None` inside it.
+pub fn band_warning(iso: &Iso6336Stiffness, face_width: f64, pem_mean: f64) -> Option<String> {
+    let iso = iso.mesh_stiffness(face_width);
+    let off = (pem_mean - iso) / iso;
+    (off.abs() > ISO_BAND).then(|| {
+        format!(
+            "the mean mesh stiffness is {:+.1} % from ISO 6336-1 method B (c_γα·b = {:.0} N/µm), \
+             outside the ±{:.0} % sanity band: treat the numbers with care",
+            100.0 * off,
+            iso * 1e-6,
+            100.0 * ISO_BAND
+        )
+    })
+}
+
 /// ISO 6336-1 method B for `pair`, with the pair's own transverse contact ratio.
 pub fn iso6336(pair: &GearPair) -> Iso6336Stiffness {
     iso6336_with_contact_ratio(pair, pair.contact_ratio)

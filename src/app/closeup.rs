@@ -1,0 +1,247 @@
+//! The mesh close-up: the meshing zone in 2D, large enough for the back of a classroom.
+//!
+//! The real tooth outlines of both gears at the pinion's angle (the 3D view's, from
+//! [`crate::scene::gear_outline`] and [`crate::scene::gear_angles`]), the base circles, the
+//! line of action from T₁ to T₂, the path of contact A–E with its zones of one, two and three
+//! pairs in contact, each loaded contact as a disc sized and coloured by its share of the load,
+//! and the number of pairs in contact in large type.
+
+use egui::{Color32, FontId, Pos2, Rect, Stroke};
+
+use crate::sim::geometry::GearPair;
+
+/// Colour of a zone of the path of contact with `pairs` pairs in contact.
+pub fn zone_color(pairs: usize) -> Color32 {
+    match pairs {
+        0 | 1 => Color32::from_rgb(205, 55, 40),
+        2 => Color32::from_rgb(225, 150, 20),
+        _ => Color32::from_rgb(40, 150, 60),
+    }
+}
+
+/// The zones of the path of contact [s_A, s_E] (m from T₁): (from, to, pairs in contact while
+/// one pair is there). A contact at s has companions at s ± k p_b, so the count changes at
+/// s_A + k p_b and s_E − k p_b.
+pub fn path_zones(path_start: f64, path_end: f64, base_pitch: f64) -> Vec<(f64, f64, usize)> {
+    if !(path_end > path_start && base_pitch > 0.0) {
+        return Vec::new();
+    }
+    let mut cuts = vec![path_start, path_end];
+    let mut k = 1.0;
+    while path_start + k * base_pitch < path_end {
+        cuts.push(path_start + k * base_pitch);
+        cuts.push(path_end - k * base_pitch);
+        k += 1.0;
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+    cuts.windows(2)
+        .map(|w| {
+            let mid = 0.5 * (w[0] + w[1]);
+            let below = ((mid - path_start) / base_pitch).floor() as i64;
+            let above = ((path_end - mid) / base_pitch).floor() as i64;
+            (w[0], w[1], (below + above + 1).max(0) as usize)
+        })
+        .collect()
+}
+
+/// What one close-up shows.
+#[derive(Debug, Clone)]
+pub struct Closeup<'a> {
+    /// The design's name.
+    pub name: &'a str,
+    /// Its geometry.
+    pub pair: &'a GearPair,
+    /// Pinion angle, rad (the gear follows).
+    pub pinion_angle: f64,
+    /// Elastic twist of the gears, rad.
+    pub twist: [f64; 2],
+    /// The pairs in contact: position on the line of action (m from T₁) and share of the load.
+    pub contacts: Vec<(f64, f64)>,
+    /// Whether the teeth touch at all (free flight across the backlash: none do).
+    pub apart: bool,
+}
+
+/// The pairs in contact at pinion angle `theta` from the kinematics alone (no load model): the
+/// positions s_A + (r_b1 θ mod p_b) + k p_b on the path, sharing the load equally.
+pub fn kinematic_contacts(pair: &GearPair, theta: f64) -> Vec<(f64, f64)> {
+    let pb = pair.base_pitch;
+    let first = pair.path_start + (pair.gears[0].base_radius * theta).rem_euclid(pb);
+    let mut s: Vec<f64> = Vec::new();
+    let mut x = first;
+    while x <= pair.path_end + 1e-12 {
+        s.push(x);
+        x += pb;
+    }
+    let mut x = first - pb;
+    while x >= pair.path_start - 1e-12 {
+        s.push(x);
+        x -= pb;
+    }
+    let n = s.len().max(1) as f64;
+    s.into_iter().map(|p| (p, 1.0 / n)).collect()
+}
+
+/// Draws `c` into `rect` of `painter`.
+pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
+    let pair = c.pair;
+    let (sa, ca) = pair.working_pressure_angle.sin_cos();
+    let rb1 = pair.gears[0].base_radius;
+    let t1 = [rb1 * ca, -rb1 * sa];
+    let n = [sa, ca];
+    let on_line = |s: f64| [t1[0] + n[0] * s, t1[1] + n[1] * s];
+    let length = pair.line_of_action_length;
+    // As a textbook draws it: the line of centres upright (the pinion below, the gear above),
+    // the line of action T₁T₂ across at the working pressure angle, framed with a margin and
+    // the pitch point in the middle.
+    let centre = on_line(0.5 * length);
+    let (wide, high) = (length * ca, length * sa);
+    let scale =
+        (rect.width() as f64 / (1.12 * wide)).min(rect.height() as f64 / (high + 0.5 * length));
+    let mid = rect.center() + egui::vec2(0.0, 12.0);
+    let to_screen = |p: [f64; 2]| {
+        // World x (towards the gear) is up on the screen, world y to the left.
+        Pos2::new(
+            mid.x - ((p[1] - centre[1]) * scale) as f32,
+            mid.y - ((p[0] - centre[0]) * scale) as f32,
+        )
+    };
+    let painter = painter.with_clip_rect(rect);
+    painter.rect_filled(rect, 0.0, Color32::from_gray(252));
+    // Base circles, thin and grey.
+    let centres = [[0.0, 0.0], [pair.center_distance, 0.0]];
+    for (member, centre_m) in centres.iter().enumerate() {
+        let r = pair.gears[member].base_radius;
+        let pts: Vec<Pos2> = (0..=720)
+            .map(|k| {
+                let a = k as f64 / 720.0 * std::f64::consts::TAU;
+                to_screen([centre_m[0] + r * a.cos(), centre_m[1] + r * a.sin()])
+            })
+            .collect();
+        painter.add(egui::Shape::line(
+            pts,
+            Stroke::new(1.0, Color32::from_gray(150)),
+        ));
+    }
+    // The tooth outlines at the run's angle.
+    let theta = crate::scene::gear_angles(pair, c.pinion_angle, c.twist);
+    let colors = [
+        Color32::from_rgb(190, 120, 40),
+        Color32::from_rgb(60, 110, 180),
+    ];
+    for member in 0..2 {
+        let outline = crate::scene::gear_outline(pair, member, theta[member], 24);
+        let mut pts: Vec<Pos2> = outline
+            .iter()
+            .map(|p| to_screen([centres[member][0] + p[0], centres[member][1] + p[1]]))
+            .collect();
+        if let Some(first) = pts.first().copied() {
+            pts.push(first);
+        }
+        painter.add(egui::Shape::line(pts, Stroke::new(2.0, colors[member])));
+    }
+    // Line of action T₁T₂, then the path of contact A–E over it in its zones.
+    let (p_t1, p_t2) = (to_screen(on_line(0.0)), to_screen(on_line(length)));
+    painter.line_segment([p_t1, p_t2], Stroke::new(2.0, Color32::from_gray(30)));
+    for (a, b, pairs) in path_zones(pair.path_start, pair.path_end, pair.base_pitch) {
+        painter.line_segment(
+            [to_screen(on_line(a)), to_screen(on_line(b))],
+            Stroke::new(9.0, zone_color(pairs)),
+        );
+    }
+    let label = |p: Pos2, text: &str| {
+        painter.text(
+            p + egui::vec2(8.0, 4.0),
+            egui::Align2::LEFT_TOP,
+            text,
+            FontId::proportional(18.0),
+            Color32::from_gray(20),
+        );
+    };
+    label(p_t1, "T₁");
+    label(p_t2, "T₂");
+    label(to_screen(on_line(pair.path_start)), "A");
+    label(to_screen(on_line(pair.path_end)), "E");
+    // The loaded contacts: a disc per pair, its size and colour its share of the load.
+    for &(s, share) in &c.contacts {
+        let p = to_screen(on_line(s));
+        let (fill, r) = if c.apart {
+            (Color32::from_gray(170), 6.0)
+        } else {
+            let v = crate::scene::load_color(share as f32);
+            let to8 = |x: f32| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
+            (
+                Color32::from_rgb(to8(v.x), to8(v.y), to8(v.z)),
+                7.0 + 13.0 * share.clamp(0.0, 1.0) as f32,
+            )
+        };
+        painter.circle(p, r, fill, Stroke::new(1.5, Color32::BLACK));
+    }
+    // The count in large type, then the design and its contact ratio.
+    let count = c.contacts.len();
+    let headline = if c.apart {
+        "teeth apart".to_string()
+    } else if count == 1 {
+        "1 pair in contact".to_string()
+    } else {
+        format!("{count} pairs in contact")
+    };
+    let top = rect.left_top() + egui::vec2(10.0, 6.0);
+    painter.rect_filled(
+        Rect::from_min_size(rect.left_top(), egui::vec2(rect.width(), 72.0)),
+        0.0,
+        Color32::from_white_alpha(215),
+    );
+    painter.text(
+        top,
+        egui::Align2::LEFT_TOP,
+        headline,
+        FontId::proportional(34.0),
+        zone_color(count),
+    );
+    painter.text(
+        top + egui::vec2(0.0, 40.0),
+        egui::Align2::LEFT_TOP,
+        format!("{} · ε = {:.3}", c.name, pair.contact_ratio),
+        FontId::proportional(20.0),
+        Color32::from_gray(30),
+    );
+    painter.rect_filled(
+        Rect::from_min_max(
+            rect.left_bottom() - egui::vec2(0.0, 24.0),
+            rect.right_bottom(),
+        ),
+        0.0,
+        Color32::from_white_alpha(215),
+    );
+    painter.text(
+        rect.left_bottom() + egui::vec2(10.0, -6.0),
+        egui::Align2::LEFT_BOTTOM,
+        "path A–E: red 1 pair · amber 2 · green 3 in contact; discs: share of the load",
+        FontId::proportional(14.0),
+        Color32::from_gray(60),
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zones_of_a_contact_ratio_between_one_and_two_are_double_single_double() {
+        // ε = 1.5: A–B double (0.5 p_b), B–D single (0.5 p_b), D–E double (0.5 p_b).
+        let z = path_zones(0.0, 1.5, 1.0);
+        assert_eq!(z, vec![(0.0, 0.5, 2), (0.5, 1.0, 1), (1.0, 1.5, 2)]);
+    }
+
+    #[test]
+    fn zones_of_a_contact_ratio_between_two_and_three_are_triple_double_triple() {
+        // ε = 2.4: triple for 0.4 p_b at each end, double in between.
+        let z = path_zones(0.0, 2.4, 1.0);
+        let pairs: Vec<usize> = z.iter().map(|x| x.2).collect();
+        assert_eq!(pairs, vec![3, 2, 3, 2, 3]);
+        // The share of the cycle in triple contact is ε − 2, as the stiffness regions have it.
+        let triple: f64 = z.iter().filter(|x| x.2 == 3).map(|x| x.1 - x.0).sum();
+        assert!((triple / 3.0 - 0.4).abs() < 1e-12, "{triple}");
+    }
+}
