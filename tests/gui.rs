@@ -263,6 +263,9 @@ fn settled(design: &str, w: u32, h: u32, live_ms: u64) -> Headless {
 #[test]
 fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action() {
     let mut h = settled("Standard", 1280, 800, 800);
+    // The 3D view alone in the centre (the mesh close-up has its own test).
+    h.app.view.closeup = hcr_explorer::app::CloseupMode::Off;
+    h.frame();
     let px = h.pixels().unwrap();
     let w = 1280;
     // The 3D view (right of the 330-point panel, above the 330-point plots) holds the pinion
@@ -1001,4 +1004,84 @@ fn the_window_warns_where_the_command_line_warns() {
     // The paper's HCR pair itself is inside both.
     let a = app("HCR");
     assert!(a.editor.warnings().is_empty(), "{:?}", a.editor.warnings());
+}
+
+/// The mesh close-up draws the path of contact in the zones the contact ratio gives: the
+/// Standard pair (ε = 1.56) one- and two-pair zones and no three-pair zone, the HCR pair
+/// (ε = 2.37) two- and three-pair zones and no one-pair zone; both gears' outlines are there.
+#[test]
+fn the_mesh_close_up_shows_the_zones_of_the_contact_ratio() {
+    use hcr_explorer::app::closeup::zone_color;
+    let near = |c: egui::Color32| {
+        move |p: [u8; 4]| {
+            (i32::from(p[0]) - i32::from(c.r())).abs() < 8
+                && (i32::from(p[1]) - i32::from(c.g())).abs() < 8
+                && (i32::from(p[2]) - i32::from(c.b())).abs() < 8
+        }
+    };
+    for (design, one, three) in [("Standard", true, false), ("HCR", false, true)] {
+        let mut h = settled(design, 1280, 800, 300);
+        let _ = h.app.apply(Intent::SetRunning(false));
+        h.frame();
+        let px = h.pixels().unwrap();
+        // The close-up: the right 58 % of the centre, above the plots.
+        let closeup = (740, 80, 1275, 430);
+        let has = |c| share(&px, 1280, closeup, near(c)) > 0.0005;
+        assert_eq!(has(zone_color(1)), one, "{design}: one-pair zone");
+        assert!(has(zone_color(2)), "{design}: two-pair zone");
+        assert_eq!(has(zone_color(3)), three, "{design}: three-pair zone");
+        let orange =
+            |p: [u8; 4]| p[0] > p[1] && p[1] > p[2] && i32::from(p[0]) - i32::from(p[2]) > 60;
+        let blue = |p: [u8; 4]| i32::from(p[2]) - i32::from(p[0]) > 40 && p[2] > p[1];
+        assert!(
+            share(&px, 1280, closeup, orange) > 0.005,
+            "{design}: pinion outline"
+        );
+        assert!(
+            share(&px, 1280, closeup, blue) > 0.005,
+            "{design}: gear outline"
+        );
+    }
+}
+
+/// The pressure angle and addendum sliders know where the design stops being valid: the valid
+/// interval holds the design's value, its ends pass the geometry checks, one scan step beyond
+/// the upper end fails with the reason the slider gives, and an edit of another field (the
+/// pinion's teeth) moves the limits.
+#[test]
+fn the_sliders_mark_where_the_geometry_checks_fail() {
+    use hcr_explorer::study::fields::{ADDENDUM, PRESSURE_ANGLE};
+    let mut a = app("HCR");
+    let check = |p: &hcr_explorer::study::PairConfig| {
+        p.to_gear_pair(std::path::Path::new("explorer"))
+            .map_err(|e| e.to_string().replace("explorer: ", ""))
+    };
+    let limit = a.editor.limits[1].clone();
+    let (lo, hi) = limit.valid.expect("a valid range of ha*");
+    assert!(lo <= 1.3283 && 1.3283 <= hi, "{lo}..{hi}");
+    assert!(
+        hi < ADDENDUM.max,
+        "the HCR pair's tips become pointed before ha* = 2"
+    );
+    let with = |v: f64| {
+        let mut p = a.editor.params.clone();
+        p.addendum_coefficient = v;
+        p
+    };
+    assert!(check(&with(hi)).is_ok());
+    let step = (ADDENDUM.max - ADDENDUM.min) / (hcr_explorer::app::LIMIT_SAMPLES - 1) as f64;
+    let beyond = check(&with(hi + step)).unwrap_err();
+    assert_eq!(limit.reasons[1].as_deref(), Some(beyond.as_str()));
+    assert!(limit
+        .invalid
+        .iter()
+        .any(|&(x, y)| x <= hi + step && hi + step <= y));
+    // The pressure angle's range holds 18°.
+    let (alo, ahi) = a.editor.limits[0].valid.unwrap();
+    assert!(alo <= 18.0 && 18.0 <= ahi && (alo > PRESSURE_ANGLE.min || ahi < PRESSURE_ANGLE.max));
+    // Fewer pinion teeth undercut sooner: the pressure angle's valid range starts higher.
+    a.editor.params.teeth[0] = 18;
+    a.apply(Intent::DesignEdited { restart: false });
+    let (alo18, _) = a.editor.limits[0].valid.unwrap();
+    assert!(alo18 > alo, "{alo18} vs {alo}");
 }

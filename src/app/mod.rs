@@ -123,6 +123,114 @@ pub enum DesignChoice {
     Custom,
 }
 
+/// Where a slider's value gives a valid design, the rest of the design as it is: what the
+/// slider marks on its track and says on hover.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SliderLimit {
+    /// The values of the slider's range that fail a geometry check, as intervals (file units).
+    pub invalid: Vec<(f64, f64)>,
+    /// The valid interval around the current value (or the first valid one), if any.
+    pub valid: Option<(f64, f64)>,
+    /// Why the design fails just below the valid interval, and just above it.
+    pub reasons: [Option<String>; 2],
+    /// The design (with this slider's field left out) the limit was found for.
+    key: Option<PairConfig>,
+}
+
+/// Samples a slider's range is scanned at for its limits.
+pub const LIMIT_SAMPLES: usize = 160;
+
+impl SliderLimit {
+    /// The limit of `field` (set through `set`) for `params`, scanning its whole range; kept as
+    /// it is when only this field changed since.
+    fn update(
+        &mut self,
+        params: &PairConfig,
+        field: crate::study::fields::Field,
+        set: fn(&mut PairConfig, f64),
+    ) {
+        let mut key = params.clone();
+        set(&mut key, field.min);
+        if self.key.as_ref() == Some(&key) {
+            return;
+        }
+        let (lo, hi) = (field.min, field.max);
+        let step = (hi - lo) / (LIMIT_SAMPLES - 1) as f64;
+        let check = |v: f64| {
+            let mut p = params.clone();
+            set(&mut p, v);
+            p.to_gear_pair(std::path::Path::new("explorer"))
+                .map(|_| ())
+                .map_err(|e| e.to_string().replace("explorer: ", ""))
+        };
+        let samples: Vec<(f64, Result<(), String>)> = (0..LIMIT_SAMPLES)
+            .map(|i| {
+                let v = lo + step * i as f64;
+                (v, check(v))
+            })
+            .collect();
+        let mut invalid: Vec<(f64, f64)> = Vec::new();
+        for (i, (v, r)) in samples.iter().enumerate() {
+            if r.is_err() {
+                let a = if i == 0 { lo } else { v - 0.5 * step };
+                let b = if i + 1 == samples.len() {
+                    hi
+                } else {
+                    v + 0.5 * step
+                };
+                match invalid.last_mut() {
+                    Some(last) if (last.1 - a).abs() < 1e-9 * step.max(1.0) => last.1 = b,
+                    _ => invalid.push((a, b)),
+                }
+            }
+        }
+        // The valid run around the current value, else the first.
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        for (i, (_, r)) in samples.iter().enumerate() {
+            if r.is_ok() {
+                match runs.last_mut() {
+                    Some(run) if run.1 + 1 == i => run.1 = i,
+                    _ => runs.push((i, i)),
+                }
+            }
+        }
+        let value = value_of(params, field);
+        let run = runs
+            .iter()
+            .find(|(a, b)| samples[*a].0 - step <= value && value <= samples[*b].0 + step)
+            .or_else(|| runs.first())
+            .copied();
+        self.valid = run.map(|(a, b)| {
+            (
+                if a == 0 { lo } else { samples[a].0 },
+                if b + 1 == samples.len() {
+                    hi
+                } else {
+                    samples[b].0
+                },
+            )
+        });
+        self.reasons = match run {
+            Some((a, b)) => [
+                a.checked_sub(1).and_then(|i| samples[i].1.clone().err()),
+                samples.get(b + 1).and_then(|s| s.1.clone().err()),
+            ],
+            None => [samples.first().and_then(|s| s.1.clone().err()), None],
+        };
+        self.invalid = invalid;
+        self.key = Some(key);
+    }
+}
+
+/// The value of `field` in `params` (the fields the editor's limits are for).
+fn value_of(params: &PairConfig, field: crate::study::fields::Field) -> f64 {
+    if field.key == crate::study::fields::PRESSURE_ANGLE.key {
+        params.pressure_angle_deg
+    } else {
+        params.addendum_coefficient
+    }
+}
+
 /// The design being edited, its validation and its mesh stiffness, and the run's speed.
 #[derive(Debug, Clone)]
 pub struct DesignEditor {
@@ -146,6 +254,8 @@ pub struct DesignEditor {
     pub relief_error: Option<String>,
     /// The custom design while a study design is shown: "Custom" brings it back.
     pub custom: Option<PairConfig>,
+    /// The valid ranges of the pressure angle and addendum coefficient sliders.
+    pub limits: [SliderLimit; 2],
 }
 
 impl DesignEditor {
@@ -217,6 +327,11 @@ impl DesignEditor {
     /// Validates the edited design and computes its mesh stiffness and loaded contact (under a
     /// millisecond), with `map` its Harris map too (about 10 ms: on a slider's release).
     fn revalidate(&mut self, study: &Study, map: bool) {
+        use crate::study::fields::{ADDENDUM, PRESSURE_ANGLE};
+        self.limits[0].update(&self.params, PRESSURE_ANGLE, |p, v| {
+            p.pressure_angle_deg = v
+        });
+        self.limits[1].update(&self.params, ADDENDUM, |p, v| p.addendum_coefficient = v);
         self.geometry = self
             .params
             .to_gear_pair(std::path::Path::new("explorer"))
@@ -534,6 +649,7 @@ impl App {
                 harris: None,
                 relief_error: None,
                 custom: None,
+                limits: Default::default(),
             },
             compare,
             sweep: SweepView {

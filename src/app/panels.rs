@@ -83,6 +83,52 @@ fn field_slider(ui: &mut egui::Ui, value: &mut f64, field: Field, label: &str) -
     ))
 }
 
+/// Marks on a slider's track the values that fail a geometry check for the design as it is
+/// otherwise (a red bar under the track).
+fn mark_limits(ui: &egui::Ui, r: &egui::Response, field: Field, limit: &super::SliderLimit) {
+    let width = ui.spacing().slider_width;
+    let handle = r.rect.height() / 2.5;
+    let (left, right) = (r.rect.left() + handle, r.rect.left() + width - handle);
+    let x = |v: f64| {
+        let t = ((v - field.min) / (field.max - field.min)).clamp(0.0, 1.0) as f32;
+        left + t * (right - left)
+    };
+    let y = r.rect.bottom() - 2.0;
+    for &(a, b) in &limit.invalid {
+        ui.painter().line_segment(
+            [egui::pos2(x(a), y), egui::pos2(x(b), y)],
+            egui::Stroke::new(3.0, Color32::from_rgb(210, 50, 40)),
+        );
+    }
+}
+
+/// A slider's hover text: its valid range for the design as it is otherwise, and what fails
+/// beyond each end, in the quantity's name and unit.
+fn limit_text(field: Field, limit: &super::SliderLimit) -> String {
+    let unit = field.unit;
+    let num = |v: f64| crate::units::significant(v, 4);
+    let mut text = match limit.valid {
+        Some((a, b)) => format!(
+            "{}: valid for this design from {}{unit} to {}{unit} (red on the track: a geometry \
+             check fails)",
+            field.what,
+            num(a),
+            num(b)
+        ),
+        None => format!(
+            "{}: no value gives a valid design with the other values",
+            field.what
+        ),
+    };
+    for (side, reason) in ["below", "above"].iter().zip(&limit.reasons) {
+        if let (Some(why), Some((a, b))) = (reason, limit.valid) {
+            let bound = if *side == "below" { a } else { b };
+            text.push_str(&format!("\n{side} {}{unit}: {why}", num(bound)));
+        }
+    }
+    text
+}
+
 /// The export-folder picker: a window that browses folders (subfolders listed, ".." goes up) and
 /// sets the export folder; folders that cannot be read or written say so.
 fn folder_picker_ui(export: &mut ExportState, ctx: &egui::Context) {
@@ -183,7 +229,7 @@ pub fn editor_ui(
     // A slider's change shows at once (geometry, stiffness); the run restarts on release.
     let released = |r: &egui::Response| r.drag_stopped() || (r.changed() && !r.dragged());
     let p = &mut editor.params;
-    for (value, field, label) in [
+    for ((value, field, label), limit) in [
         (
             &mut p.pressure_angle_deg,
             fields::PRESSURE_ANGLE,
@@ -194,8 +240,13 @@ pub fn editor_ui(
             fields::ADDENDUM,
             "addendum coefficient ha*",
         ),
-    ] {
+    ]
+    .into_iter()
+    .zip(&editor.limits)
+    {
         let r = field_slider(ui, value, field, label);
+        mark_limits(ui, &r, field, limit);
+        let r = r.on_hover_text(limit_text(field, limit));
         if r.changed() || released(&r) {
             out.push(Intent::DesignEdited {
                 restart: released(&r),
