@@ -1085,3 +1085,66 @@ fn the_sliders_mark_where_the_geometry_checks_fail() {
     let (alo18, _) = a.editor.limits[0].valid.unwrap();
     assert!(alo18 > alo, "{alo18} vs {alo}");
 }
+
+/// The window at 1024 × 640, 1280 × 800 and 1920 × 1080 (the whole layout, driven through
+/// kittest): the controls of the plots and the table lie inside the window, each column's
+/// controls end before the next column starts, and at the large size the plots are taller
+/// than at the small one.
+#[test]
+fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
+    use egui_kittest::kittest::Queryable;
+    use hcr_explorer::app::gfx::layout;
+    let mut heights = Vec::new();
+    for (w, h) in [(1024.0f32, 640.0f32), (1280.0, 800.0), (1920.0, 1080.0)] {
+        let mut a = app("HCR");
+        pump_until(&mut a, 120, "the table filled", &|a| {
+            a.compare.designs.iter().all(|d| d.stats.is_some()) && a.live.frame.is_some()
+        });
+        let mut harness = egui_kittest::Harness::builder()
+            .with_size(egui::vec2(w, h))
+            .build_ui_state(
+                move |ui, a: &mut App| {
+                    let _ = layout(a, ui, [w, h]);
+                },
+                a,
+            );
+        harness.run();
+        let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w, h));
+        let rect = |label: &str| harness.get_by_label(label).rect();
+        for label in [
+            "Run sweep",
+            "vs Standard",
+            "Steady state at 3,000 rpm",
+            "M4",
+            "load share",
+            "STE",
+        ] {
+            let r = rect(label);
+            assert!(
+                screen.expand(0.5).contains_rect(r),
+                "{w}×{h}: \"{label}\" at {r:?} is outside the window"
+            );
+        }
+        // The columns: the first's controls end before the second's start, and the second's
+        // (the channel picker's last button) before the table.
+        let live = harness.get_by_label_contains("Live:").rect();
+        assert!(
+            rect("load share").right() <= live.left(),
+            "{w}×{h}: loaded-contact row"
+        );
+        let table = rect("Steady state at 3,000 rpm");
+        let directions = harness
+            .get_all_by_label("y")
+            .map(|n| n.rect())
+            .collect::<Vec<_>>();
+        assert!(
+            directions
+                .iter()
+                .any(|r| r.right() <= table.left() && r.left() > live.left()),
+            "{w}×{h}: the channel picker runs into the table ({directions:?} vs {table:?})"
+        );
+        heights.push(h - rect("Run sweep").top());
+    }
+    // The sweep plot (under "Run sweep") grows with the window.
+    assert!(heights[2] > heights[0] + 40.0, "{heights:?}");
+}

@@ -206,21 +206,23 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
         FontId::proportional(20.0),
         Color32::from_gray(30),
     );
+    // The legend, wrapped to the close-up's width, on a pale band.
+    let legend = painter.layout(
+        "path A–E: red 1 pair · amber 2 · green 3 in contact; discs: share of the load".into(),
+        FontId::proportional(14.0),
+        Color32::from_gray(60),
+        rect.width() - 20.0,
+    );
+    let at = rect.left_bottom() + egui::vec2(10.0, -6.0 - legend.size().y);
     painter.rect_filled(
         Rect::from_min_max(
-            rect.left_bottom() - egui::vec2(0.0, 24.0),
+            rect.left_bottom() - egui::vec2(0.0, legend.size().y + 10.0),
             rect.right_bottom(),
         ),
         0.0,
         Color32::from_white_alpha(215),
     );
-    painter.text(
-        rect.left_bottom() + egui::vec2(10.0, -6.0),
-        egui::Align2::LEFT_BOTTOM,
-        "path A–E: red 1 pair · amber 2 · green 3 in contact; discs: share of the load",
-        FontId::proportional(14.0),
-        Color32::from_gray(60),
-    );
+    painter.galley(at, legend, Color32::from_gray(60));
 }
 
 #[cfg(test)]

@@ -154,128 +154,11 @@ impl FrameRenderer {
         // The target is cleared to the panel colour and the panels draw no background of their
         // own; the 3D view shares the colour as its background.
         let panel_fill = ctx.global_style().visuals.panel_fill;
-        let bare = |m: f32| egui::Frame::NONE.inner_margin(m);
+        let screen = [size[0] as f32 / ppp, size[1] as f32 / ppp];
         let full = ctx.run_ui(raw_input, |ui| {
-            egui::Panel::left("params").resizable(false).exact_size(330.0).frame(bare(8.0)).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    ui.label(RichText::new("hcr-explorer").size(20.0).strong());
-                    ui.label("How much smoother is a high contact ratio spur pair?");
-                    ui.separator();
-                    let names: Vec<String> =
-                        app.study.designs.iter().map(|d| d.name.clone()).collect();
-                    intents.extend(editor_ui(&mut app.editor, &mut app.study.gearbox, &names, ui));
-                    ui.separator();
-
-                    let valid = app.editor.geometry.is_ok();
-                    intents.extend(super::panels::comparison_ui(&mut app.compare, valid, ui));
-                    ui.separator();
-                    intents.extend(view_ui(&mut app.view, ui));
-                    intents.extend(super::map_panel::map_toggle_ui(&app.map, ui));
-                    ui.separator();
-                    intents.extend(export_ui(&mut app.export, ui));
-                    let alive = app.runner.as_ref().is_some_and(|r| r.is_alive());
-                    intents.extend(error_ui(&app.live, alive, ui));
-                });
-            });
-            // The plots grow with the window (a report wants them tall), the 3D view keeps the
-            // rest: 330 points up to 800 high, 40 % of the height above.
-            let plots_height = (size[1] as f32 / ppp * 0.4).clamp(330.0, 560.0);
-            let grow = plots_height - 330.0;
-            egui::Panel::bottom("plots").resizable(false).exact_size(plots_height).frame(bare(8.0)).show(ui, |ui| {
-                ui.columns(3, |cols| {
-                    // Two plots share the column: each gets half of what the four text rows
-                    // above them leave.
-                    let h = ((cols[0].available_height() - 80.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
-                    let angle = app.live.frame.as_ref().map(|f| f.pinion_angle);
-                    // The stiffness plot carries the pairs-in-contact strips too: a little more of the column.
-                    tvms_ui(&app.compare, &app.editor, angle, &mut cols[0], h + 14.0);
-                    let differs = app.editor_differs();
-                    ste_ui(&app.compare, &app.editor, differs, &mut app.view, &mut cols[0], h - 14.0);
-                    live_ui(&app.live, &mut app.view, &mut cols[1], 130.0 + grow / 2.0);
-                    let channels: &[crate::sim::gearbox::Channel] =
-                        app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
-                    stats_ui(&app.compare, &app.sweep, channels, app.view.channel, app.editor.speed_rpm, &mut cols[2]);
-                    cols[2].separator();
-                    let s = &app.study.sweep;
-                    let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
-                    // The plot takes what the table and its notes leave of the column.
-                    let h = 132.0 + grow;
-                    intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], h));
-                });
-            });
-            egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
-                // The mesh close-up (2D) takes the right part, the 3D view the left.
-                let whole = ui.available_rect_before_wrap();
-                let split = match app.view.closeup {
-                    super::CloseupMode::Off => whole.right(),
-                    _ => whole.left() + (whole.width() * 0.42).max(260.0).min(whole.width()),
-                };
-                let rect = egui::Rect::from_min_max(whole.min, egui::pos2(split, whole.max.y));
-                let closeup_rect = egui::Rect::from_min_max(egui::pos2(split, whole.min.y), whole.max);
-                let response = ui.allocate_rect(rect, Sense::drag());
-                if closeup_rect.width() > 1.0 {
-                    ui.allocate_rect(closeup_rect, Sense::hover());
-                    closeup_ui(app, ui, closeup_rect.shrink(2.0));
-                }
-                view_rect = rect;
-                if response.dragged() {
-                    let d = response.drag_delta();
-                    intents.push(Intent::Orbit(d.x, d.y));
-                }
-                if response.hovered() {
-                    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
-                    if scroll != 0.0 {
-                        intents.push(Intent::Zoom(scroll));
-                    }
-                }
-                let painter = ui.painter_at(rect);
-                // The running design, also while an edit is dragged or fails a check.
-                let info = match &app.live.run {
-                    Some((_, r)) => format!(
-                        "{} · ε = {:.3} · {:.0} rpm\ndeflection ×{:.0} · slow motion {:.2} ms/s",
-                        r.name,
-                        r.pair.contact_ratio,
-                        r.speed_rpm,
-                        app.view.amplification,
-                        app.view.time_scale * 1e3
-                    ),
-                    _ => "starting...".into(),
-                };
-                painter.text(rect.left_top() + egui::vec2(10.0, 8.0), egui::Align2::LEFT_TOP, info, egui::FontId::proportional(16.0), Color32::from_gray(20));
-                let pairs = app.live.frame.as_ref().map_or(0, |f| f.contacts.len());
-                let state = app.live.frame.as_ref().map_or(crate::sim::gearbox::nonlinear::Contact::Drive, |f| f.contact);
-                let text = match state {
-                    crate::sim::gearbox::nonlinear::Contact::Drive => {
-                        let relieved = app.running_loaded().is_some_and(|l| !l.relief.is_none());
-                        format!(
-                            "line of action: {pairs} pair(s) in mesh, coloured and sized by\ntheir share of the load{}",
-                            if relieved { "; orange: tip relief zones" } else { "" }
-                        )
-                    }
-                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the\nbacklash); {pairs} pair(s) in mesh, grey"),
-                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit,\nviolet); {pairs} pair(s)"),
-                };
-                painter.text(
-                    rect.left_top() + egui::vec2(10.0, 48.0),
-                    egui::Align2::LEFT_TOP,
-                    text,
-                    egui::FontId::proportional(14.0),
-                    Color32::from_gray(40),
-                );
-                // Load colour legend.
-                let base = rect.left_bottom() + egui::vec2(10.0, -26.0);
-                for k in 0..=10 {
-                    let c = crate::scene::load_color(k as f32 / 10.0);
-                    let col = Color32::from_rgb((c.x * 255.0) as u8, (c.y * 255.0) as u8, (c.z * 255.0) as u8);
-                    painter.rect_filled(egui::Rect::from_min_size(base + egui::vec2(k as f32 * 14.0, 0.0), egui::vec2(14.0, 12.0)), 0.0, col);
-                }
-                painter.text(base + egui::vec2(160.0, 6.0), egui::Align2::LEFT_CENTER, "share of the mesh force: 0 to 100 %", egui::FontId::proportional(13.0), Color32::from_gray(40));
-                if response.double_clicked() {
-                    intents.push(Intent::ResetCamera);
-                }
-            });
-            // The design map floats over the 3D view's right side.
-            intents.extend(super::map_panel::map_window(&app.map, &app.editor, ui.ctx(), view_rect));
+            let (i, r) = layout(app, ui, screen);
+            intents = i;
+            view_rect = r;
         });
 
         // The 3D view's viewport in pixels, inside the target.
@@ -435,4 +318,211 @@ fn closeup_ui(app: &App, ui: &egui::Ui, rect: egui::Rect) {
             }
         }
     }
+}
+
+/// The panels of one frame, laid out for a window of `screen` points: the parameters on the
+/// left, the plots at the bottom, the 3D view and the mesh close-up in the centre (the 3D view's
+/// pixels are drawn by the frame, into the rect returned). Pure egui: the layout tests drive it
+/// with kittest at each window size.
+pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent>, egui::Rect) {
+    let mut intents = Vec::new();
+    let mut view_rect = egui::Rect::NOTHING;
+    let bare = |m: f32| egui::Frame::NONE.inner_margin(m);
+
+    // 330 points from 1,220 wide, narrower below (down to 270 at 1,000).
+    let left = (screen[0] * 0.27).clamp(300.0, 330.0);
+    egui::Panel::left("params")
+        .resizable(false)
+        .exact_size(left)
+        .frame(bare(8.0))
+        .show(ui, |ui| {
+            // Shorter slider tracks in a narrow panel, so that every label fits.
+            ui.spacing_mut().slider_width = 100.0 - (330.0 - left) * 1.2;
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                ui.label(RichText::new("hcr-explorer").size(20.0).strong());
+                ui.label("How much smoother is a high contact ratio spur pair?");
+                ui.separator();
+                let names: Vec<String> = app.study.designs.iter().map(|d| d.name.clone()).collect();
+                intents.extend(editor_ui(
+                    &mut app.editor,
+                    &mut app.study.gearbox,
+                    &names,
+                    ui,
+                ));
+                ui.separator();
+
+                let valid = app.editor.geometry.is_ok();
+                intents.extend(super::panels::comparison_ui(&mut app.compare, valid, ui));
+                ui.separator();
+                intents.extend(view_ui(&mut app.view, ui));
+                intents.extend(super::map_panel::map_toggle_ui(&app.map, ui));
+                ui.separator();
+                intents.extend(export_ui(&mut app.export, ui));
+                let alive = app.runner.as_ref().is_some_and(|r| r.is_alive());
+                intents.extend(error_ui(&app.live, alive, ui));
+            });
+        });
+    // The plots grow with the window (a report wants them tall), the 3D view keeps the
+    // rest: 330 points up to 800 high, 40 % of the height above.
+    let plots_height = (screen[1] * 0.4).clamp(330.0, 560.0);
+    let grow = plots_height - 330.0;
+    egui::Panel::bottom("plots")
+        .resizable(false)
+        .exact_size(plots_height)
+        .frame(bare(8.0))
+        .show(ui, |ui| {
+            // The table's column gets a little more: its numbers must not be clipped.
+            weighted_columns(ui, &[0.3, 0.3, 0.4], |cols| {
+                // Two plots share the column: each gets half of what the four text rows
+                // above them leave.
+                let h = ((cols[0].available_height() - 80.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
+                let angle = app.live.frame.as_ref().map(|f| f.pinion_angle);
+                // The stiffness plot carries the pairs-in-contact strips too: a little more of the column.
+                tvms_ui(&app.compare, &app.editor, angle, &mut cols[0], h + 14.0);
+                let differs = app.editor_differs();
+                ste_ui(
+                    &app.compare,
+                    &app.editor,
+                    differs,
+                    &mut app.view,
+                    &mut cols[0],
+                    h - 14.0,
+                );
+                live_ui(&app.live, &mut app.view, &mut cols[1], 130.0 + grow / 2.0);
+                let channels: &[crate::sim::gearbox::Channel] =
+                    app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
+                stats_ui(
+                    &app.compare,
+                    &app.sweep,
+                    channels,
+                    app.view.channel,
+                    app.editor.speed_rpm,
+                    &mut cols[2],
+                );
+                cols[2].separator();
+                let s = &app.study.sweep;
+                let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
+                // The plot takes what the table and its notes leave of the column.
+                let h = 132.0 + grow;
+                intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], h));
+            });
+        });
+    egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
+                // The mesh close-up (2D) takes the right part, the 3D view the left.
+                let whole = ui.available_rect_before_wrap();
+                let split = match app.view.closeup {
+                    super::CloseupMode::Off => whole.right(),
+                    _ => whole.left() + (whole.width() * 0.42).max(260.0).min(whole.width()),
+                };
+                let rect = egui::Rect::from_min_max(whole.min, egui::pos2(split, whole.max.y));
+                let closeup_rect = egui::Rect::from_min_max(egui::pos2(split, whole.min.y), whole.max);
+                let response = ui.allocate_rect(rect, Sense::drag());
+                if closeup_rect.width() > 1.0 {
+                    ui.allocate_rect(closeup_rect, Sense::hover());
+                    closeup_ui(app, ui, closeup_rect.shrink(2.0));
+                }
+                view_rect = rect;
+                if response.dragged() {
+                    let d = response.drag_delta();
+                    intents.push(Intent::Orbit(d.x, d.y));
+                }
+                if response.hovered() {
+                    let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+                    if scroll != 0.0 {
+                        intents.push(Intent::Zoom(scroll));
+                    }
+                }
+                let painter = ui.painter_at(rect);
+                // The running design, also while an edit is dragged or fails a check.
+                let info = match &app.live.run {
+                    Some((_, r)) => format!(
+                        "{} · ε = {:.3} · {:.0} rpm\ndeflection ×{:.0} · slow motion {:.2} ms/s",
+                        r.name,
+                        r.pair.contact_ratio,
+                        r.speed_rpm,
+                        app.view.amplification,
+                        app.view.time_scale * 1e3
+                    ),
+                    _ => "starting...".into(),
+                };
+                painter.text(rect.left_top() + egui::vec2(10.0, 8.0), egui::Align2::LEFT_TOP, info, egui::FontId::proportional(16.0), Color32::from_gray(20));
+                let pairs = app.live.frame.as_ref().map_or(0, |f| f.contacts.len());
+                let state = app.live.frame.as_ref().map_or(crate::sim::gearbox::nonlinear::Contact::Drive, |f| f.contact);
+                let text = match state {
+                    crate::sim::gearbox::nonlinear::Contact::Drive => {
+                        let relieved = app.running_loaded().is_some_and(|l| !l.relief.is_none());
+                        format!(
+                            "line of action: {pairs} pair(s) in mesh, coloured and sized by\ntheir share of the load{}",
+                            if relieved { "; orange: tip relief zones" } else { "" }
+                        )
+                    }
+                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the\nbacklash); {pairs} pair(s) in mesh, grey"),
+                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit,\nviolet); {pairs} pair(s)"),
+                };
+                painter.text(
+                    rect.left_top() + egui::vec2(10.0, 48.0),
+                    egui::Align2::LEFT_TOP,
+                    text,
+                    egui::FontId::proportional(14.0),
+                    Color32::from_gray(40),
+                );
+                // Load colour legend.
+                let base = rect.left_bottom() + egui::vec2(10.0, -26.0);
+                for k in 0..=10 {
+                    let c = crate::scene::load_color(k as f32 / 10.0);
+                    let col = Color32::from_rgb((c.x * 255.0) as u8, (c.y * 255.0) as u8, (c.z * 255.0) as u8);
+                    painter.rect_filled(egui::Rect::from_min_size(base + egui::vec2(k as f32 * 14.0, 0.0), egui::vec2(14.0, 12.0)), 0.0, col);
+                }
+                painter.text(base + egui::vec2(160.0, 6.0), egui::Align2::LEFT_CENTER, "share of the mesh force: 0 to 100 %", egui::FontId::proportional(13.0), Color32::from_gray(40));
+                if response.double_clicked() {
+                    intents.push(Intent::ResetCamera);
+                }
+            });
+    // The design map floats over the 3D view's right side.
+    intents.extend(super::map_panel::map_window(
+        &app.map,
+        &app.editor,
+        ui.ctx(),
+        view_rect,
+    ));
+    (intents, view_rect)
+}
+
+/// Columns of `weights` shares of the width (as `Ui::columns`, which makes them equal).
+fn weighted_columns<R>(
+    ui: &mut egui::Ui,
+    weights: &[f32],
+    add: impl FnOnce(&mut [egui::Ui]) -> R,
+) -> R {
+    let spacing = ui.spacing().item_spacing.x;
+    let total: f32 = weights.iter().sum();
+    let width = ui.available_width() - spacing * weights.len().saturating_sub(1) as f32;
+    let top = ui.cursor().min;
+    let height = ui.available_height();
+    let mut x = top.x;
+    let mut cols: Vec<egui::Ui> = weights
+        .iter()
+        .map(|w| {
+            let rect = egui::Rect::from_min_size(
+                egui::pos2(x, top.y),
+                egui::vec2(width * w / total, height),
+            );
+            x += rect.width() + spacing;
+            ui.new_child(
+                egui::UiBuilder::new()
+                    .max_rect(rect)
+                    .layout(egui::Layout::top_down(egui::Align::Min)),
+            )
+        })
+        .collect();
+    let out = add(&mut cols);
+    let bottom = cols
+        .iter()
+        .map(|c| c.min_rect().max.y)
+        .fold(top.y, f32::max);
+    ui.advance_cursor_after_rect(egui::Rect::from_min_max(
+        top,
+        egui::pos2(x - spacing, bottom),
+    ));
+    out
 }

@@ -613,6 +613,20 @@ pub fn view_ui(view: &mut ViewState, ui: &mut egui::Ui) -> Vec<Intent> {
     {
         out.push(Intent::SetTimeScale(ts * 1e-3));
     }
+    let mut zoom = ui.ctx().zoom_factor();
+    if ui
+        .add(
+            egui::DragValue::new(&mut zoom)
+                .range(0.5..=2.5)
+                .speed(0.01)
+                .fixed_decimals(2)
+                .prefix("UI scale ×"),
+        )
+        .on_hover_text("everything larger for a projector (Ctrl + and Ctrl − too)")
+        .changed()
+    {
+        ui.ctx().set_zoom_factor(zoom);
+    }
     ui.horizontal(|ui| {
         ui.label("mesh close-up:");
         ui.selectable_value(&mut view.closeup, super::CloseupMode::Running, "running")
@@ -931,7 +945,7 @@ pub fn ste_ui(
     ui: &mut egui::Ui,
     height: f32,
 ) {
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         ui.label(RichText::new("Loaded contact:").strong());
         ui.radio_value(&mut view.ste_view, SteView::Ste, "STE")
             .on_hover_text("the loaded static transmission error over one mesh cycle");
@@ -1100,7 +1114,8 @@ fn channel_picker_ui(channels: &[Channel], choice: &mut usize, ui: &mut egui::Ui
         return;
     };
     let (point, axis) = (current.point.clone(), current.axis);
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
+        ui.spacing_mut().item_spacing.x = 4.0;
         ui.label("housing");
         let mut points: Vec<&str> = Vec::new();
         for c in channels {
@@ -1149,11 +1164,6 @@ pub fn stats_ui(
     editor_speed: f64,
     ui: &mut egui::Ui,
 ) {
-    let base = compare.baseline;
-    let base_name = compare
-        .designs
-        .get(base)
-        .map_or_else(String::new, |d| d.name.clone());
     ui.horizontal_wrapped(|ui| {
         ui.label(
             RichText::new(format!(
@@ -1172,7 +1182,23 @@ pub fn stats_ui(
         }
     });
     let label = channels.get(channel).map(Channel::label);
+    // Wider than its column (many compared designs, a narrow window): it scrolls sideways
+    // rather than cut a column off.
+    egui::ScrollArea::horizontal()
+        .id_salt("stats_scroll")
+        .show(ui, |ui| stats_grid(compare, label, channel, ui));
+    stats_notes(compare, sweep, ui);
+}
+
+/// The table's grid: a row per quantity, a column per design and its reduction.
+fn stats_grid(compare: &Comparison, label: Option<String>, channel: usize, ui: &mut egui::Ui) {
+    let base = compare.baseline;
+    let base_name = compare
+        .designs
+        .get(base)
+        .map_or_else(String::new, |d| d.name.clone());
     egui::Grid::new("stats")
+        .spacing([6.0, 3.0])
         .striped(true)
         .num_columns(2 * compare.designs.len())
         .show(ui, |ui| {
@@ -1246,6 +1272,10 @@ pub fn stats_ui(
                 ui.end_row();
             }
         });
+}
+
+/// Notes under the table: where two steady states coexist at its speed.
+fn stats_notes(compare: &Comparison, sweep: &SweepView, ui: &mut egui::Ui) {
     // With the nonlinear mesh the sweep knows where two steady states coexist: say so at this
     // speed (the table shows the one found from the linear solution).
     let coexisting = sweep.coexisting();
@@ -1292,7 +1322,8 @@ pub fn sweep_ui(
 ) -> Vec<Intent> {
     let mut out = Vec::new();
     ui.horizontal(|ui| {
-        ui.label(RichText::new("Speed sweep").strong());
+        ui.label(RichText::new("Speed sweep").strong())
+            .on_hover_text("DMF RMS against pinion speed, logarithmic axis");
         if sweep.running {
             if ui.button("Cancel").clicked() {
                 out.push(Intent::CancelSweep);
@@ -1362,7 +1393,7 @@ pub fn sweep_ui(
     let shown = plot("sweep")
         .height(height)
         .x_axis_label("pinion speed (rpm)")
-        .y_axis_label("DMF RMS (N, log)")
+        .y_axis_label("DMF RMS (N)")
         .y_grid_spacer(log_marks)
         .y_axis_formatter(|mark, _| {
             // 1, 2 and 5 times a power of ten, in N with thousands separated.

@@ -192,7 +192,8 @@ impl Handler {
         let view = texture.texture.create_view(&Default::default());
         let raw = r.egui_state.take_egui_input(&r.window);
         let ctx = r.egui_state.egui_ctx().clone();
-        let ppp = r.window.scale_factor() as f32;
+        // egui's zoom (the UI scale setting, Ctrl + / Ctrl −) on top of the screen's scale.
+        let ppp = r.window.scale_factor() as f32 * ctx.zoom_factor();
         let out = r.renderer.frame(
             &r.gpu,
             &ctx,
