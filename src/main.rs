@@ -113,8 +113,22 @@ fn message(e: &anyhow::Error) -> String {
 #[cfg(feature = "gui")]
 fn window(args: &Cli) -> anyhow::Result<ExitCode> {
     let study = cli::load_study(args.window.config.as_deref())?;
-    hcr_explorer::app::window::run_explorer(study, args.window.bench_frames)?;
+    hcr_explorer::app::window::run_explorer(
+        study,
+        args.window.bench_frames,
+        closeup_mode(args.window.closeup),
+    )?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// The close-up the command line asks for, as the explorer names it.
+#[cfg(feature = "gui")]
+fn closeup_mode(arg: cli::args::CloseupArg) -> hcr_explorer::app::CloseupMode {
+    match arg {
+        cli::args::CloseupArg::Running => hcr_explorer::app::CloseupMode::Running,
+        cli::args::CloseupArg::Paper => hcr_explorer::app::CloseupMode::PaperPair,
+        cli::args::CloseupArg::Off => hcr_explorer::app::CloseupMode::Off,
+    }
 }
 
 #[cfg(feature = "gui")]
@@ -139,11 +153,7 @@ fn screenshot(args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
         &args.out,
         !args.no_sweep,
         args.map.as_deref(),
-        match args.closeup {
-            cli::args::CloseupArg::Running => hcr_explorer::app::CloseupMode::Running,
-            cli::args::CloseupArg::Paper => hcr_explorer::app::CloseupMode::PaperPair,
-            cli::args::CloseupArg::Off => hcr_explorer::app::CloseupMode::Off,
-        },
+        closeup_mode(args.closeup),
     )?;
     let _ = writeln!(std::io::stderr(), "wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)

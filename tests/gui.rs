@@ -1054,7 +1054,7 @@ fn the_sliders_mark_where_the_geometry_checks_fail() {
     let mut a = app("HCR");
     let check = |p: &hcr_explorer::study::PairConfig| {
         p.to_gear_pair(std::path::Path::new("explorer"))
-            .map_err(|e| e.to_string().replace("explorer: ", ""))
+            .map_err(|e| hcr_explorer::app::in_words(&e.to_string()))
     };
     let limit = a.editor.limits[1].clone();
     let (lo, hi) = limit.valid.expect("a valid range of ha*");
@@ -1147,4 +1147,24 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
     }
     // The sweep plot (under "Run sweep") grows with the window.
     assert!(heights[2] > heights[0] + 40.0, "{heights:?}");
+}
+
+#[test]
+fn geometry_messages_in_the_window_name_the_quantity_and_round_the_bounds() {
+    let message = "explorer: pair \"custom from HCR\": addendum_coefficient = 1.6 is outside the \
+                   allowed range [0.3, 1.51403]";
+    assert_eq!(
+        hcr_explorer::app::in_words(message),
+        "addendum coefficient = 1.6 is outside the range this design allows, 0.3 to 1.514"
+    );
+    // The editor shows it so for a real design: at 30° the rack's tooth is pointed above
+    // ha* = π / (4 tan α) − c* = 1.11, below the HCR pair's 1.3283.
+    let mut a = app("HCR");
+    a.editor.params.pressure_angle_deg = 30.0;
+    a.apply(Intent::DesignEdited { restart: false });
+    let e = a.editor.geometry.clone().unwrap_err();
+    assert!(
+        e.starts_with("addendum coefficient = 1.3283 is outside the range this design allows"),
+        "{e}"
+    );
 }

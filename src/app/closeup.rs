@@ -82,6 +82,33 @@ pub fn kinematic_contacts(pair: &GearPair, theta: f64) -> Vec<(f64, f64)> {
     s.into_iter().map(|p| (p, 1.0 / n)).collect()
 }
 
+/// Points per flank of the close-up's outlines (the 3D view uses fewer).
+const CLOSEUP_DETAIL: usize = 24;
+
+/// The tooth outlines of both gears of `pair` at angle 0 ([`crate::scene::gear_outline`]),
+/// kept for the last few pairs drawn: the profiles take longer than a frame's drawing.
+fn outlines_of(pair: &GearPair) -> std::sync::Arc<[Vec<[f64; 2]>; 2]> {
+    type Cache = Vec<(
+        crate::sim::geometry::GearPairSpec,
+        std::sync::Arc<[Vec<[f64; 2]>; 2]>,
+    )>;
+    static CACHE: std::sync::Mutex<Cache> = std::sync::Mutex::new(Vec::new());
+    let mut cache = CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some((_, o)) = cache.iter().find(|(spec, _)| *spec == pair.spec) {
+        return o.clone();
+    }
+    let o = std::sync::Arc::new(
+        [0, 1].map(|m| crate::scene::gear_outline(pair, m, 0.0, CLOSEUP_DETAIL)),
+    );
+    if cache.len() >= 4 {
+        cache.remove(0);
+    }
+    cache.push((pair.spec.clone(), o.clone()));
+    o
+}
+
 /// Draws `c` into `rect` of `painter`.
 pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
     let pair = c.pair;
@@ -106,8 +133,26 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
             mid.y - ((p[0] - centre[0]) * scale) as f32,
         )
     };
+    // No background fill: the window is cleared to the panel colour, and on a software
+    // renderer a fill of the whole close-up costs as much as drawing all of it again.
     let painter = painter.with_clip_rect(rect);
-    painter.rect_filled(rect, 0.0, Color32::from_gray(252));
+    // Only what is in view is drawn: each outline in the runs of its points inside the view
+    // (a software renderer pays for every segment it tessellates, seen or not).
+    let inside = rect.expand(30.0);
+    let draw_in_view = |pts: &[Pos2], stroke: Stroke| {
+        let mut run: Vec<Pos2> = Vec::new();
+        for p in pts {
+            if inside.contains(*p) {
+                run.push(*p);
+            } else if !run.is_empty() {
+                run.push(*p);
+                painter.add(egui::Shape::line(std::mem::take(&mut run), stroke));
+            }
+        }
+        if run.len() > 1 {
+            painter.add(egui::Shape::line(run, stroke));
+        }
+    };
     // Base circles, thin and grey.
     let centres = [[0.0, 0.0], [pair.center_distance, 0.0]];
     for (member, centre_m) in centres.iter().enumerate() {
@@ -118,10 +163,7 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
                 to_screen([centre_m[0] + r * a.cos(), centre_m[1] + r * a.sin()])
             })
             .collect();
-        painter.add(egui::Shape::line(
-            pts,
-            Stroke::new(1.0, Color32::from_gray(150)),
-        ));
+        draw_in_view(&pts, Stroke::new(1.0, Color32::from_gray(150)));
     }
     // The tooth outlines at the run's angle.
     let theta = crate::scene::gear_angles(pair, c.pinion_angle, c.twist);
@@ -129,16 +171,21 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
         Color32::from_rgb(190, 120, 40),
         Color32::from_rgb(60, 110, 180),
     ];
+    let outlines = outlines_of(pair);
     for member in 0..2 {
-        let outline = crate::scene::gear_outline(pair, member, theta[member], 24);
-        let mut pts: Vec<Pos2> = outline
+        // The outline at angle 0, turned by the gear's angle.
+        let (sn, cs) = theta[member].sin_cos();
+        let mut pts: Vec<Pos2> = outlines[member]
             .iter()
-            .map(|p| to_screen([centres[member][0] + p[0], centres[member][1] + p[1]]))
+            .map(|p| {
+                let q = [p[0] * cs - p[1] * sn, p[0] * sn + p[1] * cs];
+                to_screen([centres[member][0] + q[0], centres[member][1] + q[1]])
+            })
             .collect();
         if let Some(first) = pts.first().copied() {
             pts.push(first);
         }
-        painter.add(egui::Shape::line(pts, Stroke::new(2.0, colors[member])));
+        draw_in_view(&pts, Stroke::new(2.0, colors[member]));
     }
     // Line of action T₁T₂, then the path of contact A–E over it in its zones.
     let (p_t1, p_t2) = (to_screen(on_line(0.0)), to_screen(on_line(length)));
@@ -187,11 +234,6 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
         format!("{count} pairs in contact")
     };
     let top = rect.left_top() + egui::vec2(10.0, 6.0);
-    painter.rect_filled(
-        Rect::from_min_size(rect.left_top(), egui::vec2(rect.width(), 72.0)),
-        0.0,
-        Color32::from_white_alpha(215),
-    );
     painter.text(
         top,
         egui::Align2::LEFT_TOP,
@@ -206,7 +248,7 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
         FontId::proportional(20.0),
         Color32::from_gray(30),
     );
-    // The legend, wrapped to the close-up's width, on a pale band.
+    // The legend, wrapped to the close-up's width.
     let legend = painter.layout(
         "path A–E: red 1 pair · amber 2 · green 3 in contact; discs: share of the load".into(),
         FontId::proportional(14.0),
@@ -214,14 +256,6 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
         rect.width() - 20.0,
     );
     let at = rect.left_bottom() + egui::vec2(10.0, -6.0 - legend.size().y);
-    painter.rect_filled(
-        Rect::from_min_max(
-            rect.left_bottom() - egui::vec2(0.0, legend.size().y + 10.0),
-            rect.right_bottom(),
-        ),
-        0.0,
-        Color32::from_white_alpha(215),
-    );
     painter.galley(at, legend, Color32::from_gray(60));
 }
 

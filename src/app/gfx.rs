@@ -466,6 +466,30 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     egui::FontId::proportional(14.0),
                     Color32::from_gray(40),
                 );
+                // Where the amplified deflection is no longer small beside the gears, the
+                // picture stops showing a deflection: said so over the view.
+                if let (Some(f), Some(pair)) = (&app.live.frame, &app.live.frame_pair) {
+                    let largest = f
+                        .shaft_xy
+                        .iter()
+                        .flatten()
+                        .map(|p| p[0].hypot(p[1]))
+                        .fold(0.0, f64::max);
+                    let drawn = largest * app.view.amplification;
+                    if drawn > 0.25 * pair.center_distance {
+                        painter.text(
+                            rect.left_bottom() + egui::vec2(10.0, -44.0),
+                            egui::Align2::LEFT_BOTTOM,
+                            format!(
+                                "deflection ×{:.0} draws {:.0} mm, a quarter of the centre distance: the shapes no longer show a small deflection",
+                                app.view.amplification,
+                                drawn * 1e3
+                            ),
+                            egui::FontId::proportional(14.0),
+                            Color32::from_rgb(190, 40, 30),
+                        );
+                    }
+                }
                 // Load colour legend.
                 let base = rect.left_bottom() + egui::vec2(10.0, -26.0);
                 for k in 0..=10 {

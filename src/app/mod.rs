@@ -161,7 +161,7 @@ impl SliderLimit {
             set(&mut p, v);
             p.to_gear_pair(std::path::Path::new("explorer"))
                 .map(|_| ())
-                .map_err(|e| e.to_string().replace("explorer: ", ""))
+                .map_err(|e| in_words(&e.to_string()))
         };
         let samples: Vec<(f64, Result<(), String>)> = (0..LIMIT_SAMPLES)
             .map(|i| {
@@ -220,6 +220,58 @@ impl SliderLimit {
         self.invalid = invalid;
         self.key = Some(key);
     }
+}
+
+/// A geometry message as the editor shows it: without the file and the pair (the window shows
+/// which design), the pair's fields by their names rather than their file keys, and the
+/// bounds of a range to four figures ("addendum coefficient = 1.6 is outside the range this
+/// design allows, 0.3 to 1.514").
+pub fn in_words(message: &str) -> String {
+    let mut m = message.replace("explorer: ", "");
+    if m.starts_with("pair \"") {
+        if let Some(i) = m.find("\": ") {
+            m = m[i + 3..].to_string();
+        }
+    }
+    use crate::study::fields::*;
+    for f in [
+        MODULE,
+        TEETH,
+        PRESSURE_ANGLE,
+        ADDENDUM,
+        CLEARANCE,
+        PROFILE_SHIFT,
+        FACE_WIDTH,
+        RACK_TIP_RADIUS,
+        BORE,
+        CENTER_DISTANCE,
+        BACKLASH,
+        HELIX_ANGLE,
+    ] {
+        m = m.replace(&format!("{} = ", f.key), &format!("{} = ", f.what));
+        m = m.replace(&format!("{}[", f.key), &format!("{}[", f.what));
+    }
+    const RANGE: &str = " is outside the allowed range [";
+    if let Some(i) = m.find(RANGE) {
+        let rest = &m[i + RANGE.len()..];
+        if let Some(j) = rest.find(']') {
+            let bounds: Vec<f64> = rest[..j]
+                .split(',')
+                .filter_map(|b| b.trim().parse().ok())
+                .collect();
+            if let [lo, hi] = bounds[..] {
+                let four = |v: f64| crate::units::significant(v, 4);
+                m = format!(
+                    "{} is outside the range this design allows, {} to {}{}",
+                    &m[..i],
+                    four(lo),
+                    four(hi),
+                    &rest[j + 1..]
+                );
+            }
+        }
+    }
+    m
 }
 
 /// The value of `field` in `params` (the fields the editor's limits are for).
@@ -335,7 +387,7 @@ impl DesignEditor {
         self.geometry = self
             .params
             .to_gear_pair(std::path::Path::new("explorer"))
-            .map_err(|e| e.to_string().replace("explorer: ", ""));
+            .map_err(|e| in_words(&e.to_string()));
         if let Ok(pair) = &self.geometry {
             let options = study.mesh_stiffness.options();
             match Tvms::compute(pair, &options, study.mesh_stiffness.samples_per_cycle) {

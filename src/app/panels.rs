@@ -827,7 +827,15 @@ pub fn tvms_ui(
     let edited = (editor.choice == DesignChoice::Custom)
         .then_some(editor.tvms.as_ref())
         .flatten()
-        .map(|t| ("edited".to_string(), t, EDITED_COLOR));
+        // While the edit fails a check the curve is the last valid one, and says so.
+        .map(|t| {
+            let name = if editor.geometry.is_ok() {
+                "edited"
+            } else {
+                "last valid edit"
+            };
+            (name.to_string(), t, EDITED_COLOR)
+        });
     let curves: Vec<_> = compare
         .designs
         .iter()
@@ -844,7 +852,12 @@ pub fn tvms_ui(
         ui.spacing_mut().item_spacing.x = 6.0;
         ui.label(RichText::new("Mesh stiffness (thin: one pair)").strong());
         for (name, t, color) in &curves {
-            ui.colored_label(*color, format!("{name} ε = {:.2}", t.contact_ratio));
+            ui.add(
+                egui::Label::new(
+                    RichText::new(format!("{name} ε = {:.2}", t.contact_ratio)).color(*color),
+                )
+                .wrap_mode(egui::TextWrapMode::Extend),
+            );
         }
     });
     // The plot and the pairs-in-contact strips under it share the height.

@@ -49,10 +49,15 @@ pub struct FrameBench {
 
 /// Opens the explorer's window on `study` (the design that stands for the paper's HCR design
 /// at 3,000 rpm, its speed sweep started at once) and runs until it is closed.
-pub fn run_explorer(study: crate::study::Study, bench_frames: Option<usize>) -> anyhow::Result<()> {
+pub fn run_explorer(
+    study: crate::study::Study,
+    bench_frames: Option<usize>,
+    closeup: super::CloseupMode,
+) -> anyhow::Result<()> {
     run(
         |waker| {
             let mut app = App::new(study, None, 3000.0, Some(waker))?;
+            app.view.closeup = closeup;
             // The speed sweep of the study's designs is quick (seconds): run it at once, so
             // that the sweep plot is filled when the window opens.
             app.apply(Intent::StartSweep);

@@ -215,6 +215,9 @@ pub struct WindowArgs {
     /// that of the frames drawn while the sweep ran) and exit.
     #[arg(long, value_name = "N")]
     pub bench_frames: Option<usize>,
+    /// What the mesh close-up beside the 3D view shows at start (View changes it).
+    #[arg(long, value_enum, default_value_t = CloseupArg::Running)]
+    pub closeup: CloseupArg,
 }
 
 /// `hcr-explorer modes`.
