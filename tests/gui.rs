@@ -951,6 +951,21 @@ fn a_design_added_to_the_comparison_has_the_command_line_s_numbers_in_the_table_
         again.design("HCR at 16").unwrap().pair,
         a.study.designs[2].pair
     );
+    // Opened in a fresh window, the saved set is the compared set; a file that does not load
+    // leaves it as it was and says why.
+    let mut b = app("HCR");
+    b.apply(Intent::OpenStudy(dir.join("missing.toml")));
+    assert_eq!(b.compare.designs.len(), 2);
+    assert!(
+        b.export.status.contains("missing.toml"),
+        "{}",
+        b.export.status
+    );
+    b.apply(Intent::OpenStudy(saved[0].clone()));
+    let names: Vec<&str> = b.compare.designs.iter().map(|d| d.name.as_str()).collect();
+    assert_eq!(names, ["Standard", "HCR", "HCR at 16"]);
+    assert_eq!(b.study.designs[2].pair, a.study.designs[2].pair);
+    std::fs::remove_file(&saved[0]).unwrap();
 
     // The study's own designs stay; the user's go.
     a.apply(Intent::RemoveDesign(0));

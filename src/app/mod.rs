@@ -74,6 +74,8 @@ pub enum Intent {
     SetBaseline(usize),
     /// Write the study with every compared design to a study file in the export folder.
     SaveStudy,
+    /// Open this study file in place of the current study (its designs compared).
+    OpenStudy(PathBuf),
     /// Orbit the 3D view's camera by a mouse drag (points).
     Orbit(f32, f32),
     /// Zoom the 3D view (scroll points).
@@ -433,6 +435,8 @@ pub struct Comparison {
     requested: Vec<RunConfig>,
     /// The name typed for the next design added to the set.
     pub new_name: String,
+    /// The study file typed for "Open".
+    pub open_path: String,
     /// Designs from this index on are the user's (they can be removed).
     pub first_added: usize,
 }
@@ -686,6 +690,7 @@ impl App {
             sweep_id: None,
             requested: Vec::new(),
             new_name: String::from("My design"),
+            open_path: String::new(),
             first_added: study.designs.len(),
         };
         let n = study.designs.len();
@@ -1001,6 +1006,7 @@ impl App {
                 }
             }
             Intent::SaveStudy => self.save_study(),
+            Intent::OpenStudy(path) => self.open_study(&path),
             Intent::Orbit(dx, dy) => {
                 if let Some(c) = self.view.camera.as_mut() {
                     c.drag(dx, dy);
@@ -1353,6 +1359,39 @@ impl App {
             }
             Err(e) => format!("save failed: {e}"),
         };
+    }
+
+    /// Opens the study file at `path` in place of the current study: its designs become the
+    /// compared set (the paper's roles as the file gives them) and the run starts on its HCR
+    /// design, else its first; the view and the export folder stay. A file that does not load
+    /// leaves everything as it was and says why.
+    fn open_study(&mut self, path: &std::path::Path) {
+        let study = match Study::from_file(path) {
+            Ok(s) => s,
+            Err(e) => {
+                self.export.status = format!("cannot open the study: {e}");
+                return;
+            }
+        };
+        let w = self.waker.clone();
+        match App::new(
+            study,
+            None,
+            self.editor.speed_rpm,
+            Some(Box::new(move || w())),
+        ) {
+            Ok(mut app) => {
+                app.view = self.view.clone();
+                app.export = self.export.clone();
+                app.export.status = format!("opened {}", path.display());
+                app.waker = self.waker.clone();
+                if self.sweep.running || self.sweep.points.iter().any(|p| !p.is_empty()) {
+                    app.start_sweep();
+                }
+                *self = app;
+            }
+            Err(e) => self.export.status = format!("cannot open the study: {e:#}"),
+        }
     }
 
     /// Each plot of the window alone, as `figure` draws it from the command line: the mesh

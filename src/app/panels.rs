@@ -757,6 +757,25 @@ pub fn comparison_ui(
             out.push(Intent::AddToComparison(compare.new_name.clone()));
         }
     });
+    ui.horizontal(|ui| {
+        let label = ui.label("study file:");
+        ui.add(
+            egui::TextEdit::singleline(&mut compare.open_path)
+                .hint_text("path/to/study.toml")
+                .desired_width(140.0),
+        )
+        .labelled_by(label.id);
+        if ui
+            .add_enabled(
+                !compare.open_path.trim().is_empty(),
+                egui::Button::new("Open"),
+            )
+            .on_hover_text("a study file (a saved one, or any): its designs are compared")
+            .clicked()
+        {
+            out.push(Intent::OpenStudy(compare.open_path.trim().into()));
+        }
+    });
     if ui
         .button("Save study…")
         .on_hover_text(
