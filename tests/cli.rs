@@ -1683,6 +1683,18 @@ fn the_top_of_every_range_finishes() {
     }
 }
 
+/// Runs `cmd`, asserts that it succeeded (showing its standard error if not) and returns its
+/// output.
+fn succeeded(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// A CSV file's rows as maps from its header's names to the values.
 fn csv_rows(path: &std::path::Path) -> Vec<std::collections::HashMap<String, String>> {
     let mut reader = csv::Reader::from_path(path).unwrap();
@@ -1703,15 +1715,10 @@ fn csv_rows(path: &std::path::Path) -> Vec<std::collections::HashMap<String, Str
 #[test]
 fn a_stiffness_figure_draws_the_curves_that_tvms_reports() {
     let out = tmp("stiffness.svg");
-    let run = bin()
-        .args(["figure", "--plot", "stiffness", "--scale", "2", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    succeeded(
+        bin()
+            .args(["figure", "--plot", "stiffness", "--scale", "2", "--out"])
+            .arg(&out),
     );
     let svg = std::fs::read_to_string(&out).unwrap();
     // Twice the 1100 × 650 base.
@@ -1761,17 +1768,12 @@ fn a_stiffness_figure_draws_the_curves_that_tvms_reports() {
 #[test]
 fn a_mesh_force_figure_is_the_steady_state_that_run_reports() {
     let out = tmp("dmf.png");
-    let run = bin()
-        .args([
-            "figure", "--plot", "dmf", "--design", "HCR", "--speed", "4000", "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    succeeded(
+        bin()
+            .args([
+                "figure", "--plot", "dmf", "--design", "HCR", "--speed", "4000", "--out",
+            ])
+            .arg(&out),
     );
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
     let info = decoder.read_info().unwrap().info().clone();
@@ -1809,30 +1811,20 @@ fn a_sweep_figure_has_the_sweep_command_s_numbers_and_gaps_where_it_has_none() {
         + "\n[sweep]\nspeed_min_rpm = 7000\nspeed_max_rpm = 9000\nspeed_step_rpm = 250\n";
     std::fs::write(&study, text).unwrap();
     let out = tmp("sweep.svg");
-    let run = bin()
-        .args(["figure", "--plot", "sweep", "--config"])
-        .arg(&study)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    succeeded(
+        bin()
+            .args(["figure", "--plot", "sweep", "--config"])
+            .arg(&study)
+            .arg("--out")
+            .arg(&out),
     );
     let dir = tmp("figure_sweep_dir");
-    let sweep = bin()
-        .args(["sweep", "--no-plots", "--format", "json", "--config"])
-        .arg(&study)
-        .arg("--out-dir")
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        sweep.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sweep.stderr)
+    let sweep = succeeded(
+        bin()
+            .args(["sweep", "--no-plots", "--format", "json", "--config"])
+            .arg(&study)
+            .arg("--out-dir")
+            .arg(&dir),
     );
     let sweep: serde_json::Value = serde_json::from_slice(&sweep.stdout).unwrap();
     let rows = csv_rows(&out.with_extension("csv"));

@@ -149,6 +149,7 @@ impl SliderLimit {
         &mut self,
         params: &PairConfig,
         field: crate::study::fields::Field,
+        get: fn(&PairConfig) -> f64,
         set: fn(&mut PairConfig, f64),
     ) {
         let mut key = params.clone();
@@ -196,7 +197,7 @@ impl SliderLimit {
                 }
             }
         }
-        let value = value_of(params, field);
+        let value = get(params);
         let run = runs
             .iter()
             .find(|(a, b)| samples[*a].0 - step <= value && value <= samples[*b].0 + step)
@@ -274,15 +275,6 @@ pub fn in_words(message: &str) -> String {
         }
     }
     m
-}
-
-/// The value of `field` in `params` (the fields the editor's limits are for).
-fn value_of(params: &PairConfig, field: crate::study::fields::Field) -> f64 {
-    if field.key == crate::study::fields::PRESSURE_ANGLE.key {
-        params.pressure_angle_deg
-    } else {
-        params.addendum_coefficient
-    }
 }
 
 /// The design being edited, its validation and its mesh stiffness, and the run's speed.
@@ -382,10 +374,18 @@ impl DesignEditor {
     /// millisecond), with `map` its Harris map too (about 10 ms: on a slider's release).
     fn revalidate(&mut self, study: &Study, map: bool) {
         use crate::study::fields::{ADDENDUM, PRESSURE_ANGLE};
-        self.limits[0].update(&self.params, PRESSURE_ANGLE, |p, v| {
-            p.pressure_angle_deg = v
-        });
-        self.limits[1].update(&self.params, ADDENDUM, |p, v| p.addendum_coefficient = v);
+        self.limits[0].update(
+            &self.params,
+            PRESSURE_ANGLE,
+            |p| p.pressure_angle_deg,
+            |p, v| p.pressure_angle_deg = v,
+        );
+        self.limits[1].update(
+            &self.params,
+            ADDENDUM,
+            |p| p.addendum_coefficient,
+            |p, v| p.addendum_coefficient = v,
+        );
         self.geometry = self
             .params
             .to_gear_pair(std::path::Path::new("explorer"))
@@ -739,13 +739,7 @@ impl App {
             waker,
             study,
         };
-        let prepared: Vec<_> = app
-            .study
-            .designs
-            .iter()
-            .filter_map(|d| crate::study::prepare(&app.study, d).ok())
-            .collect();
-        app.sweep.critical = crate::study::designs::critical_speed_marks(&prepared);
+        app.sweep.critical = critical_marks(&app.study);
         app.editor.revalidate(&app.study, true);
         app.reload_compared();
         if let Some(r) = &app.runner {
@@ -1315,13 +1309,7 @@ impl App {
     /// After the set of compared designs changed: the critical speeds, the table at the
     /// current speed and (where one was run) the sweep, for every design.
     fn designs_changed(&mut self) {
-        let prepared: Vec<_> = self
-            .study
-            .designs
-            .iter()
-            .filter_map(|d| crate::study::prepare(&self.study, d).ok())
-            .collect();
-        self.sweep.critical = crate::study::designs::critical_speed_marks(&prepared);
+        self.sweep.critical = critical_marks(&self.study);
         self.compare.requested.clear();
         self.compare.sweep_id = None;
         let swept = self.sweep.running || self.sweep.points.iter().any(|p| !p.is_empty());
@@ -1639,15 +1627,25 @@ impl SweepView {
         }
         // The linear mesh's separated states are not physical; the nonlinear mesh's are. The
         // value shown is the one `figure` and the command line's sweep plot show.
-        let shown = s.map(figures::shown_dmf_rms);
-        if converged.is_some() && matches!(&shown, Some(Err(why)) if why == figures::LINEAR_APART) {
+        if converged.is_some_and(figures::linear_apart) {
             self.separated[d].push(point.speed_rpm);
         }
-        let v = shown.and_then(Result::ok);
+        let v = s.and_then(|s| figures::shown_dmf_rms(s).ok());
         let pts = &mut self.points[d];
         pts.push((point.speed_rpm, v));
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
+}
+
+/// The critical speeds the sweep plot marks, of every design of the study (its modes: about
+/// 0.1 s a design).
+fn critical_marks(study: &Study) -> Vec<(f64, String)> {
+    let prepared: Vec<_> = study
+        .designs
+        .iter()
+        .filter_map(|d| crate::study::prepare(study, d).ok())
+        .collect();
+    crate::study::designs::critical_speed_marks(&prepared)
 }
 
 /// The file name of an export: the design and the local time, readable.

@@ -1271,9 +1271,7 @@ fn stats_grid(compare: &Comparison, label: Option<String>, channel: usize, ui: &
                 let base_value = compare.designs.get(base).and_then(value);
                 for (i, d) in compare.designs.iter().enumerate() {
                     // The linear mesh's teeth separated: the flag the command line prints.
-                    let apart = d.stats.as_ref().is_some_and(|s| {
-                        matches!(figures::shown_dmf_rms(s), Err(why) if why == figures::LINEAR_APART)
-                    });
+                    let apart = d.stats.as_ref().is_some_and(figures::linear_apart);
                     match (value(d), &d.stats) {
                         (Some(v), _) if apart => ui
                             .label(

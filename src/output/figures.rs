@@ -6,8 +6,6 @@
 //! and the CSV of exactly the points it draws, in long form (one row per point, the design
 //! named in each row), so that a spreadsheet can redraw it.
 
-use std::fmt::Write as _;
-
 use crate::output::plot::{LinePlot, Series};
 use crate::sim::gearbox::{Channel, History, RunStatus, SteadyState};
 use crate::sim::tvms::Tvms;
@@ -55,12 +53,41 @@ fn paler((r, g, b): (u8, u8, u8)) -> (u8, u8, u8) {
     (mix(r), mix(g), mix(b))
 }
 
-/// A CSV field: quoted when it holds a comma or a quote.
-fn field(text: &str) -> String {
-    if text.contains([',', '"', '\n']) {
-        format!("\"{}\"", text.replace('"', "\"\""))
-    } else {
-        text.to_string()
+/// CSV rows under `header`, written by the csv crate (it quotes what needs quoting).
+struct Rows(csv::Writer<Vec<u8>>);
+
+impl Rows {
+    fn new(header: &[&str]) -> Self {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        // Writing into memory cannot fail.
+        let _ = w.write_record(header);
+        Self(w)
+    }
+
+    fn row(&mut self, fields: &[String]) {
+        let _ = self.0.write_record(fields);
+    }
+
+    fn text(self) -> String {
+        self.0
+            .into_inner()
+            .ok()
+            .and_then(|b| String::from_utf8(b).ok())
+            .unwrap_or_default()
+    }
+}
+
+/// A linear-axis plot of `series` with no markers, shading or arrows.
+fn plain(title: String, x_label: &str, y_label: String, series: Vec<Series>) -> LinePlot {
+    LinePlot {
+        title,
+        x_label: x_label.into(),
+        y_label,
+        series,
+        markers: Vec::new(),
+        shaded: Vec::new(),
+        log_y: false,
+        arrows: Vec::new(),
     }
 }
 
@@ -68,7 +95,12 @@ fn field(text: &str) -> String {
 /// (dashed, paler), against the pinion angle from the start of the cycle, in N/µm.
 pub fn stiffness(designs: &[Curve<'_, Tvms>]) -> Figure {
     let mut series = Vec::new();
-    let mut csv = String::from("design,pinion_angle_deg,total_n_per_um,one_pair_n_per_um\n");
+    let mut csv = Rows::new(&[
+        "design",
+        "pinion_angle_deg",
+        "total_n_per_um",
+        "one_pair_n_per_um",
+    ]);
     for c in designs {
         let t = c.data;
         let mut total = Vec::new();
@@ -80,12 +112,12 @@ pub fn stiffness(designs: &[Curve<'_, Tvms>]) -> Figure {
                 let k_one = r.pair_stiffness.first().map(|p| p[k] * 1e-6);
                 total.push((deg, Some(k_total)));
                 single.push((deg, k_one));
-                let _ = writeln!(
-                    csv,
-                    "{},{deg},{k_total},{}",
-                    field(c.name),
-                    k_one.map_or_else(String::new, |v| v.to_string())
-                );
+                csv.row(&[
+                    c.name.to_string(),
+                    deg.to_string(),
+                    k_total.to_string(),
+                    k_one.map_or_else(String::new, |v| v.to_string()),
+                ]);
             }
         }
         series.push(Series {
@@ -102,17 +134,13 @@ pub fn stiffness(designs: &[Curve<'_, Tvms>]) -> Figure {
         });
     }
     Figure {
-        plot: LinePlot {
-            title: "Mesh stiffness over one mesh cycle".into(),
-            x_label: "pinion angle in the mesh cycle (°)".into(),
-            y_label: "mesh stiffness (N/µm)".into(),
+        plot: plain(
+            "Mesh stiffness over one mesh cycle".into(),
+            "pinion angle in the mesh cycle (°)",
+            "mesh stiffness (N/µm)".into(),
             series,
-            markers: Vec::new(),
-            shaded: Vec::new(),
-            log_y: false,
-            arrows: Vec::new(),
-        },
-        csv,
+        ),
+        csv: csv.text(),
     }
 }
 
@@ -147,7 +175,7 @@ pub fn period(
             format!("{}_m_per_s2", ch.key()),
         ),
     };
-    let mut csv = format!("design,speed_rpm,time_ms,{column}\n");
+    let mut csv = Rows::new(&["design", "speed_rpm", "time_ms", &column]);
     let mut series = Vec::new();
     for c in designs {
         let h = c.data;
@@ -156,18 +184,16 @@ pub fn period(
             PeriodQuantity::Acceleration(i, _) => h.channels.get(i).map_or(&[], Vec::as_slice),
         };
         let t0 = h.t.first().copied().unwrap_or(0.0);
-        let points: Vec<(f64, Option<f64>)> =
-            h.t.iter()
-                .zip(values)
-                .map(|(t, v)| ((t - t0) * 1e3, Some(*v)))
-                .collect();
-        for (t, v) in &points {
-            let _ = writeln!(
-                csv,
-                "{},{speed_rpm},{t},{}",
-                field(c.name),
-                v.unwrap_or(f64::NAN)
-            );
+        let mut points = Vec::with_capacity(values.len());
+        for (t, v) in h.t.iter().zip(values) {
+            let ms = (t - t0) * 1e3;
+            points.push((ms, Some(*v)));
+            csv.row(&[
+                c.name.to_string(),
+                speed_rpm.to_string(),
+                ms.to_string(),
+                v.to_string(),
+            ]);
         }
         series.push(Series {
             name: c.name.to_string(),
@@ -177,17 +203,8 @@ pub fn period(
         });
     }
     Figure {
-        plot: LinePlot {
-            title,
-            x_label: "time in the mesh period (ms)".into(),
-            y_label,
-            series,
-            markers: Vec::new(),
-            shaded: Vec::new(),
-            log_y: false,
-            arrows: Vec::new(),
-        },
-        csv,
+        plot: plain(title, "time in the mesh period (ms)", y_label, series),
+        csv: csv.text(),
     }
 }
 
@@ -201,10 +218,16 @@ pub fn shown_dmf_rms(state: &SteadyState) -> Result<f64, String> {
     if state.status != RunStatus::Converged {
         return Err(state.status_text().to_string());
     }
-    if state.separated_steps > 0 && state.contact.is_none() {
+    if linear_apart(state) {
         return Err(LINEAR_APART.to_string());
     }
     Ok(state.dmf.rms)
+}
+
+/// Whether a steady state of the linear mesh separates the teeth (F_m < 0 in its window): not
+/// physical. The nonlinear mesh's contact loss is.
+pub fn linear_apart(state: &SteadyState) -> bool {
+    state.separated_steps > 0 && state.contact.is_none()
 }
 
 /// A design's speed sweep as the explorer holds it: DMF RMS per speed (None where there is no
@@ -219,21 +242,17 @@ pub struct SweepCurve {
 /// marked; a speed without a steady state is a gap in the curve and a row with its reason in
 /// the CSV.
 pub fn sweep(designs: &[Curve<'_, SweepCurve>], critical: &[(f64, String)]) -> Figure {
-    let mut csv = String::from("design,speed_rpm,dmf_rms_n,note\n");
+    let mut csv = Rows::new(&["design", "speed_rpm", "dmf_rms_n", "note"]);
     let mut series = Vec::new();
     for c in designs {
         let mut points = Vec::new();
         for (speed, v) in &c.data.points {
-            match v {
-                Ok(v) => {
-                    points.push((*speed, Some(*v)));
-                    let _ = writeln!(csv, "{},{speed},{v},", field(c.name));
-                }
-                Err(why) => {
-                    points.push((*speed, None));
-                    let _ = writeln!(csv, "{},{speed},,{}", field(c.name), field(why));
-                }
-            }
+            points.push((*speed, v.as_ref().ok().copied()));
+            let (value, note) = match v {
+                Ok(v) => (v.to_string(), String::new()),
+                Err(why) => (String::new(), why.clone()),
+            };
+            csv.row(&[c.name.to_string(), speed.to_string(), value, note]);
         }
         series.push(Series {
             name: c.name.to_string(),
@@ -244,15 +263,15 @@ pub fn sweep(designs: &[Curve<'_, SweepCurve>], critical: &[(f64, String)]) -> F
     }
     Figure {
         plot: LinePlot {
-            title: "Dynamic mesh force RMS over speed (grey: critical speeds)".into(),
-            x_label: "pinion speed (rpm)".into(),
-            y_label: "DMF RMS (N, log scale)".into(),
-            series,
             markers: critical.to_vec(),
-            shaded: Vec::new(),
             log_y: true,
-            arrows: Vec::new(),
+            ..plain(
+                "Dynamic mesh force RMS over speed (grey: critical speeds)".into(),
+                "pinion speed (rpm)",
+                "DMF RMS (N, log scale)".into(),
+                series,
+            )
         },
-        csv,
+        csv: csv.text(),
     }
 }
