@@ -388,7 +388,16 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     &mut cols[0],
                     h - 14.0,
                 );
-                live_ui(&app.live, &mut app.view, &mut cols[1], 130.0 + grow / 2.0);
+                // Its two plots (the second 0.8 as tall) share what its text rows (up to five when
+                // they wrap) leave.
+                let rows = if cols[1].available_width() < 260.0 {
+                    120.0
+                } else {
+                    90.0
+                };
+                let live_h =
+                    ((cols[1].available_height() - rows) / 1.8).clamp(50.0, 130.0 + grow / 2.0);
+                live_ui(&app.live, &mut app.view, &mut cols[1], live_h);
                 let channels: &[crate::sim::gearbox::Channel] =
                     app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
                 stats_ui(
