@@ -1289,8 +1289,15 @@ fn a_signal_at_any_moment_leaves_no_temporary_file_and_no_half_written_set() {
             })
         };
         let at_writing = trial % 2 == 0;
+        // Not in the process's first 100 ms: before it has installed its handler (at the start
+        // of main) a signal takes the default action, which also leaves nothing written, but
+        // exits without the status 130 this test checks (trial 11 of one run was killed so).
         let deadline = std::time::Instant::now()
-            + std::time::Duration::from_millis(if at_writing { 60_000 } else { random(1500) });
+            + std::time::Duration::from_millis(if at_writing {
+                60_000
+            } else {
+                100 + random(1500)
+            });
         let mut sent = false;
         while child.try_wait().unwrap().is_none() {
             let now = std::time::Instant::now();
