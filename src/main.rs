@@ -154,6 +154,10 @@ fn screenshot(args: &cli::args::ScreenshotArgs) -> anyhow::Result<ExitCode> {
         !args.no_sweep,
         args.map.as_deref(),
         closeup_mode(args.closeup),
+        match args.view {
+            cli::args::FramingArg::Mesh => hcr_explorer::app::Framing::Mesh,
+            cli::args::FramingArg::Gearbox => hcr_explorer::app::Framing::Gearbox,
+        },
     )?;
     let _ = writeln!(std::io::stderr(), "wrote {}", args.out.display());
     Ok(ExitCode::SUCCESS)

@@ -30,7 +30,11 @@ pub struct SceneData {
     pub triangles: Vec<Vertex>,
     /// Line list (pairs of vertices).
     pub lines: Vec<Vertex>,
-    /// A bounding sphere (centre, radius) for the camera.
+    /// The mesh view: the pitch point at the gears' front face, and the distance to it that
+    /// keeps the camera between that face and the bearings in front of it (they would hide
+    /// the mesh), m.
+    pub mesh_view: (Vec3, f32),
+    /// A bounding sphere (centre, radius) of the whole gearbox, m.
     pub bounds: (Vec3, f32),
 }
 
@@ -196,14 +200,18 @@ pub fn gear_angles(pair: &GearPair, pinion_angle: f64, twist: [f64; 2]) -> [f64;
 /// the two gears at their angles, bearings and pedestals, the line of action with the contact
 /// points coloured and sized by the share of the load each carries. With `loaded` (the pair's
 /// loaded tooth contact with its tip relief) the shares are that contact's at the frame's mesh
-/// position, and the relief zones are drawn on the path of contact.
+/// position, and the relief zones are drawn on the path of contact. `camera_distance` (m, None:
+/// the whole gearbox's) sizes the contact markers: large enough to see from afar, small enough
+/// not to hide the teeth close up.
 pub fn build(
     pair: &GearPair,
     frame: &Frame,
     layout: &ModelLayout,
     amplification: f64,
     loaded: Option<&LoadedContact>,
+    camera_distance: Option<f32>,
 ) -> SceneData {
+    let marker = camera_distance.map_or(1.0, |d| (d / 0.384).sqrt().clamp(0.2, 1.0));
     let mut s = SceneData::default();
     let aw = pair.center_distance as f32;
     let centres = [Vec3::ZERO, Vec3::new(aw, 0.0, 0.0)];
@@ -264,7 +272,7 @@ pub fn build(
             let c = centres[sh] + Vec3::new(xy[0] as f32 * amp, xy[1] as f32 * amp, zb as f32);
             // Slim bearings and pedestals, so that the mesh stays visible from the front.
             let r = radii[sh] * 1.3;
-            s.cuboid(c, Vec3::new(r, r, 0.006), colors::BEARING);
+            s.cuboid(c, Vec3::new(r, r, BEARING_HALF_WIDTH), colors::BEARING);
             if layout.pedestals {
                 let ped = centres[sh] + Vec3::new(0.0, -r - 0.025, zb as f32);
                 s.cuboid(ped, Vec3::new(r * 0.8, 0.025, 0.012), colors::PEDESTAL);
@@ -412,14 +420,56 @@ pub fn build(
                 0.0015 + 0.003 * share as f32,
             ),
         };
-        s.cuboid(p + Vec3::Z * 0.001, Vec3::new(r, r, 0.0015), color);
+        let r = r * marker;
+        s.cuboid(
+            p + Vec3::Z * 0.001 * marker,
+            Vec3::new(r, r, 0.0015 * marker),
+            color,
+        );
     }
-    // Frame the mesh: the pitch point at the gears' front face.
+    // Frame the mesh: the pitch point at the gears' front face, seen from between that face
+    // and the nearest bearing in front of it.
     let rw1 = (pair.center_distance * pair.gears[0].base_radius
         / (pair.gears[0].base_radius + pair.gears[1].base_radius)) as f32;
-    s.bounds = (Vec3::new(rw1, 0.0, gear_z[0] + b / 2.0), 0.16);
+    let face = gear_z[0] + b / 2.0;
+    let front_bearing = layout
+        .bearings
+        .iter()
+        .flatten()
+        .map(|&z| z as f32 - BEARING_HALF_WIDTH)
+        .filter(|&z| z > face)
+        .fold(f32::INFINITY, f32::min);
+    // From the face out to 85 % of the gap (the camera looks a little from the side and from
+    // above), at most 4 path lengths of contact: the meshing teeth fill the view.
+    let gap = 0.85 * (front_bearing - face) / (MESH_YAW.cos() * MESH_PITCH.cos());
+    let near = (4.0 * pair.line_of_action_length as f32).max(0.02);
+    s.mesh_view = (Vec3::new(rw1, 0.0, face), near.min(gap).max(0.01));
+    // The whole gearbox: both shafts' length and the centre distance.
+    let z_all = frame.node_z.iter().flatten().map(|&z| z as f32);
+    let (z_lo, z_hi) = z_all.fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), z| {
+        (a.min(z), b.max(z))
+    });
+    let (z_lo, z_hi) = if z_lo <= z_hi {
+        (z_lo, z_hi)
+    } else {
+        (0.0, 0.3)
+    };
+    let half = 0.5 * Vec3::new(aw, 0.0, z_hi - z_lo);
+    s.bounds = (
+        Vec3::new(0.5 * aw, 0.0, 0.5 * (z_lo + z_hi)),
+        half.length().max(0.05),
+    );
     s
 }
+
+/// Half the axial width of a drawn bearing, m.
+const BEARING_HALF_WIDTH: f32 = 0.006;
+
+/// Azimuth of the mesh view about +y, rad.
+pub const MESH_YAW: f32 = 0.28;
+
+/// Elevation of the mesh view, rad.
+pub const MESH_PITCH: f32 = 0.2;
 
 /// Colour of a contact by its share of the mesh force: blue (little) through green to red (all).
 pub fn load_color(share: f32) -> Vec4 {

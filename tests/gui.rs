@@ -277,12 +277,24 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
     let blue = |p: [u8; 4]| i32::from(p[2]) - i32::from(p[0]) > 40 && p[2] > p[1];
     let dark = |p: [u8; 4]| p[0] < 60 && p[1] < 60 && p[2] < 60;
     let light_bg = |p: [u8; 4]| p[0] > 235 && p[1] > 235 && p[2] > 235;
-    assert!(share(&px, w, view, orange) > 0.02, "pinion missing");
-    assert!(share(&px, w, view, blue) > 0.05, "gear missing");
-    assert!(share(&px, w, view, light_bg) > 0.2, "background missing");
+    // The default view frames the mesh: the two gears fill it, the line of action across.
+    assert!(share(&px, w, view, orange) > 0.1, "pinion missing");
+    assert!(share(&px, w, view, blue) > 0.1, "gear missing");
     assert!(
         share(&px, w, view, dark) > 0.001,
         "line of action and outlines missing"
+    );
+    // The whole gearbox: both gears small in the middle of the background.
+    h.app
+        .apply(Intent::Frame(hcr_explorer::app::Framing::Gearbox));
+    h.frame();
+    let whole = h.pixels().unwrap();
+    assert!(share(&whole, w, view, light_bg) > 0.4, "background missing");
+    assert!(share(&whole, w, view, orange) > 0.002, "pinion missing");
+    assert!(share(&whole, w, view, blue) > 0.02, "gear missing");
+    assert!(
+        share(&whole, w, view, blue) < share(&px, w, view, blue) / 2.0,
+        "the whole gearbox is seen from further away than the mesh"
     );
     // The parameter panel: mostly the light panel colour, with dark text on it.
     let panel = (0, 0, 320, 790);
@@ -295,15 +307,14 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
         share(&px, w, panel, text) > 0.01,
         "the parameter panel's text"
     );
-    // Teeth: along a row through the gear's tooth band the colour alternates between gear
-    // and background many times (z₂ = 61 teeth, about half of them in view).
+    // Teeth: along a column through the mesh (the line of centres runs across the view) the
+    // colour alternates between the gear and the rest at every tooth.
     let mut transitions = 0;
     let mut last = None;
-    // Scan a row across the upper half of the gear, where teeth meet the background.
-    for y in 60..140 {
+    for x in 340..1270 {
         last = None;
         let mut t = 0;
-        for x in 700..1270 {
+        for y in 20..450 {
             let i = 4 * (y * w + x) as usize;
             let b = blue([px[i], px[i + 1], px[i + 2], 255]);
             if last.is_some_and(|l| l != b) {
@@ -315,7 +326,7 @@ fn the_default_scene_renders_offscreen_with_gears_teeth_and_the_line_of_action()
     }
     let _ = last;
     assert!(
-        transitions >= 10,
+        transitions >= 6,
         "no teeth on the gear outline ({transitions} transitions)"
     );
     assert!(h.samples() >= 1);
@@ -423,7 +434,7 @@ fn each_gear_face_covers_its_outline_exactly_once() {
         bearings: [vec![0.05, 0.25], vec![0.05, 0.25]],
         pedestals: true,
     };
-    let scene = hcr_explorer::scene::build(&pair, &frame, &layout, 1.0, None);
+    let scene = hcr_explorer::scene::build(&pair, &frame, &layout, 1.0, None, None);
     let front_z = nodes[nodes.len() / 2] as f32 + pair.spec.face_width as f32 / 2.0;
     for (member, base) in [
         (0, hcr_explorer::scene::colors::PINION),
@@ -976,6 +987,71 @@ fn a_design_added_to_the_comparison_has_the_command_line_s_numbers_in_the_table_
     assert_eq!(a.sweep.points.len(), 2);
 }
 
+/// The design in the editor, not yet added to the compared set, is compared too: after the
+/// release of an edit it gets a column in the table (the live run's steady state, at the
+/// table's speed) and a curve in the sweep from its own background sweep, with the numbers
+/// the command line computes for the same design; added to the set, it is no longer shown
+/// twice.
+#[test]
+fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
+    let mut a = app("HCR");
+    a.study.sweep.speed_min_rpm = 7000.0;
+    a.study.sweep.speed_max_rpm = 9000.0;
+    a.study.sweep.speed_step_rpm = 500.0;
+    assert!(a.edited_uncompared().is_none(), "a study design as written");
+    a.editor.params.pressure_angle_deg = 20.0;
+    a.apply(Intent::DesignEdited { restart: true });
+    assert!(a.edited_uncompared().is_some());
+    assert!(
+        a.edited_sweep.running,
+        "the release starts the edited design's sweep"
+    );
+    pump_until(&mut a, 120, "the edited column filled", &|a| {
+        a.edited_column().is_some_and(|c| c.1.is_some())
+    });
+    let column = a.edited_column().unwrap().1.unwrap().dmf.rms;
+    pump_until(&mut a, 300, "the edited sweep finished", &|a| {
+        !a.edited_sweep.running
+    });
+    let swept = a.edited_sweep.points[0].clone();
+    assert_eq!(swept.len(), 5);
+    // The exported sweep figure has the edited design's curve, point for point.
+    let figures = a.figures();
+    let sweep = &figures.iter().find(|f| f.0 == "sweep").unwrap().1;
+    let name = a.design_name();
+    let series = sweep.plot.series.iter().find(|s| s.name == name).unwrap();
+    assert_eq!(series.points, swept);
+    // Added under a name: the same design, now a compared one, computed by the study layer
+    // and the command line's sweep.
+    a.apply(Intent::AddToComparison("HCR at 20".into()));
+    assert!(a.edited_uncompared().is_none(), "no longer shown twice");
+    assert!(a.edited_column().is_none());
+    let study = &a.study;
+    let d = hcr_explorer::study::prepare(study, study.design("HCR at 20").unwrap()).unwrap();
+    let red = d.reduced(&study.run_settings, 3000.0).unwrap();
+    let want = d
+        .steady_state(Some(&red), 3000.0, &study.run_settings, false)
+        .unwrap()
+        .0
+        .dmf
+        .rms;
+    assert!((column - want).abs() <= 1e-9 * want, "{column} vs {want}");
+    let speeds: Vec<f64> = swept.iter().map(|p| p.0).collect();
+    assert_eq!(speeds, [7000.0, 7500.0, 8000.0, 8500.0, 9000.0]);
+    let cli = hcr_explorer::sim::gearbox::sweep(&[d], &speeds, &study.run_settings, &|_, _| {});
+    for ((speed, shown), p) in swept.iter().zip(&cli[0].points) {
+        let want = p
+            .as_ref()
+            .map_err(ToString::to_string)
+            .and_then(hcr_explorer::output::figures::shown_dmf_rms);
+        match (shown, want) {
+            (Some(v), Ok(w)) => assert!((v - w).abs() <= 1e-9 * w, "{speed}: {v} vs {w}"),
+            (None, Err(_)) => {}
+            (v, w) => panic!("{speed}: window {v:?}, command line {w:?}"),
+        }
+    }
+}
+
 /// The model's validity warnings in the window are the command line's: the HCR pair at module
 /// 7.5 mm is outside the Sainsot fit's range and 50 % from ISO 6336 (the window once said "OK:
 /// all geometry checks pass" there).
@@ -1099,6 +1175,56 @@ fn the_sliders_mark_where_the_geometry_checks_fail() {
     a.apply(Intent::DesignEdited { restart: false });
     let (alo18, _) = a.editor.limits[0].valid.unwrap();
     assert!(alo18 > alo, "{alo18} vs {alo}");
+
+    // The sliders under "More geometry" are marked too, each against the check that limits
+    // it: the pinion's teeth (a logarithmic track) from below, its profile shift from above.
+    let a = app("HCR");
+    for (k, f) in hcr_explorer::app::LIMITED_FIELDS.iter().enumerate() {
+        let limit = &a.editor.limits[k];
+        let (lo, hi) = limit.valid.expect("the design's own value is valid");
+        let own = (f.get)(&a.editor.params);
+        assert!(
+            lo <= own && own <= hi,
+            "{}: {own} in {lo}..{hi}",
+            f.field.key
+        );
+        // Each end of the valid range passes; just beyond it (where the range is not the
+        // slider's whole track) fails with the reason shown.
+        for (bound, reason, dir) in [(lo, &limit.reasons[0], -1.0), (hi, &limit.reasons[1], 1.0)] {
+            let mut p = a.editor.params.clone();
+            (f.set)(&mut p, bound);
+            assert!(check(&p).is_ok(), "{} at {bound}", f.field.key);
+            if let Some(why) = reason {
+                let t = hcr_explorer::app::slider_position(f.field, bound)
+                    + dir / (hcr_explorer::app::LIMIT_SAMPLES - 1) as f64;
+                let mut q = a.editor.params.clone();
+                let beyond = f.field.min + (f.field.max - f.field.min) * t.clamp(0.0, 1.0);
+                let beyond = if hcr_explorer::app::logarithmic_slider(f.field) {
+                    (f.field.min.ln() + t * (f.field.max.ln() - f.field.min.ln())).exp()
+                } else {
+                    beyond
+                };
+                (f.set)(&mut q, beyond);
+                let failed = check(&q).err();
+                if f.field.key == "teeth" {
+                    // Whole teeth: the next sample may round to a neighbour of the one scanned.
+                    assert!(failed.is_some(), "teeth {beyond}");
+                } else {
+                    assert_eq!(failed.as_ref(), Some(why), "{} at {beyond}", f.field.key);
+                }
+            }
+        }
+    }
+    let teeth = &a.editor.limits[3];
+    let (z_lo, _) = teeth.valid.unwrap();
+    assert!(z_lo > 5.0 && z_lo < 36.0, "few pinion teeth fail: {z_lo}");
+    assert!(teeth.reasons[0].is_some(), "and say why");
+    let shift = &a.editor.limits[5];
+    let (_, x_hi) = shift.valid.unwrap();
+    assert!(
+        x_hi < 1.5,
+        "a large profile shift points the pinion's tip: {x_hi}"
+    );
 }
 
 /// The window at 1024 × 640, 1280 × 800 and 1920 × 1080 (the whole layout, driven through

@@ -250,7 +250,7 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
     );
     // The legend, wrapped to the close-up's width.
     let legend = painter.layout(
-        "path A–E: red 1 pair · amber 2 · green 3 in contact; discs: share of the load".into(),
+        "path A–E: red 1 pair · amber 2 · green 3 in contact · discs: load share".into(),
         FontId::proportional(14.0),
         Color32::from_gray(60),
         rect.width() - 20.0,

@@ -13,7 +13,7 @@ use super::panels::{
     editor_ui, error_ui, export_ui, live_ui, stats_ui, ste_ui, sweep_ui, tvms_ui, view_ui,
 };
 use super::{App, Intent};
-use crate::render::{Gpu, OrbitCamera, SceneRenderer};
+use crate::render::{Gpu, SceneRenderer};
 
 /// The egui renderer and the scene renderer, both drawing into one pass.
 pub struct FrameRenderer {
@@ -179,12 +179,18 @@ impl FrameRenderer {
             viewport[2] > 0 && viewport[3] > 0,
         ) {
             let loaded = app.running_loaded();
-            let scene =
-                crate::scene::build(pair, frame, &info.layout, app.view.amplification, loaded);
-            let cam = *app
-                .view
-                .camera
-                .get_or_insert_with(|| OrbitCamera::framing(scene.bounds.0, scene.bounds.1));
+            let scene = crate::scene::build(
+                pair,
+                frame,
+                &info.layout,
+                app.view.amplification,
+                loaded,
+                app.view.camera.map(|c| c.distance),
+            );
+            let cam = *app.view.camera.get_or_insert_with(|| {
+                let aspect = viewport[2] as f32 / viewport[3].max(1) as f32;
+                app.view.framing.camera(&scene, aspect)
+            });
             self.scene
                 .prepare(gpu, [viewport[2], viewport[3]], &scene, &cam);
             draw_scene = true;
@@ -251,6 +257,14 @@ impl FrameRenderer {
 /// The mesh close-up(s) in `rect`: the running design with its live contacts, or the study's
 /// Standard and HCR designs one above the other at the run's pinion angle (their loaded
 /// contacts' shares at the gearbox's torque).
+/// Text over the 3D view on a pale backing, readable over the teeth close up.
+fn caption(painter: &egui::Painter, at: egui::Pos2, text: String, size: f32, color: Color32) {
+    let galley = painter.layout_no_wrap(text, egui::FontId::proportional(size), color);
+    let backing = egui::Rect::from_min_size(at, galley.size()).expand(3.0);
+    painter.rect_filled(backing, 3.0, Color32::from_white_alpha(190));
+    painter.galley(at, galley, color);
+}
+
 fn closeup_ui(app: &App, ui: &egui::Ui, rect: egui::Rect) {
     use super::closeup::{draw, kinematic_contacts, Closeup};
     let painter = ui.painter_at(rect);
@@ -402,6 +416,7 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     app.live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
                 stats_ui(
                     &app.compare,
+                    app.edited_column(),
                     &app.sweep,
                     channels,
                     app.view.channel,
@@ -413,7 +428,17 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                 let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
                 // The plot takes what the table and its notes leave of the column.
                 let h = 132.0 + grow;
-                intents.extend(sweep_ui(&app.sweep, &app.compare, range, &mut cols[2], h));
+                let edited = app
+                    .edited_uncompared()
+                    .map(|_| (app.design_name(), &app.edited_sweep));
+                intents.extend(sweep_ui(
+                    &app.sweep,
+                    edited,
+                    &app.compare,
+                    range,
+                    &mut cols[2],
+                    h,
+                ));
             });
         });
     egui::CentralPanel::default().frame(bare(4.0)).show(ui, |ui| {
@@ -454,7 +479,7 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     ),
                     _ => "starting...".into(),
                 };
-                painter.text(rect.left_top() + egui::vec2(10.0, 8.0), egui::Align2::LEFT_TOP, info, egui::FontId::proportional(16.0), Color32::from_gray(20));
+                caption(&painter, rect.left_top() + egui::vec2(10.0, 8.0), info, 16.0, Color32::from_gray(20));
                 let pairs = app.live.frame.as_ref().map_or(0, |f| f.contacts.len());
                 let state = app.live.frame.as_ref().map_or(crate::sim::gearbox::nonlinear::Contact::Drive, |f| f.contact);
                 let text = match state {
@@ -468,13 +493,7 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the\nbacklash); {pairs} pair(s) in mesh, grey"),
                     crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit,\nviolet); {pairs} pair(s)"),
                 };
-                painter.text(
-                    rect.left_top() + egui::vec2(10.0, 48.0),
-                    egui::Align2::LEFT_TOP,
-                    text,
-                    egui::FontId::proportional(14.0),
-                    Color32::from_gray(40),
-                );
+                caption(&painter, rect.left_top() + egui::vec2(10.0, 48.0), text, 14.0, Color32::from_gray(40));
                 // Where the amplified deflection is no longer small beside the gears, the
                 // picture stops showing a deflection: said so over the view.
                 if let (Some(f), Some(pair)) = (&app.live.frame, &app.live.frame_pair) {

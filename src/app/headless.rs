@@ -174,9 +174,11 @@ pub fn screenshot_of(
     sweep: bool,
     map: Option<&str>,
     closeup: super::CloseupMode,
+    framing: super::Framing,
 ) -> anyhow::Result<()> {
     let mut app = App::new(study, Some(design), speed_rpm, None)?;
     app.view.closeup = closeup;
+    app.view.framing = framing;
     let mut dynamic = false;
     if let Some(key) = map {
         let metrics = crate::study::map::METRICS;
@@ -225,7 +227,9 @@ fn shoot(mut h: Headless, out: &Path, sweep: bool) -> anyhow::Result<()> {
     if sweep {
         let _ = h.app.apply(super::Intent::StartSweep);
         let start = Instant::now();
-        while h.app.sweep.running && start.elapsed() < Duration::from_secs(300) {
+        while (h.app.sweep.running || h.app.edited_sweep.running)
+            && start.elapsed() < Duration::from_secs(300)
+        {
             h.frame();
             std::thread::sleep(Duration::from_millis(30));
         }

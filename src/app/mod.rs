@@ -11,6 +11,7 @@ pub mod closeup;
 pub mod design_map;
 pub mod gfx;
 pub mod headless;
+pub mod limits;
 pub mod map_panel;
 pub mod panels;
 pub mod window;
@@ -33,6 +34,11 @@ use crate::sim::relief::Relief;
 use crate::sim::ste::LoadedContact;
 use crate::sim::tvms::Tvms;
 use crate::study::{PairConfig, PaperRole, ReliefConfig, Study};
+
+pub use limits::{
+    in_words, logarithmic_slider, slider_position, LimitedField, SliderLimit, LIMITED_FIELDS,
+    LIMIT_SAMPLES,
+};
 
 /// What a panel asks for.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,6 +88,8 @@ pub enum Intent {
     Zoom(f32),
     /// Frame the gearbox again.
     ResetCamera,
+    /// Frame the 3D view so (the mesh or the whole gearbox).
+    Frame(Framing),
     /// Restart the simulation thread after a panic.
     RestartRunner,
     /// The editor's tip relief changed: the loaded contact follows at once (about 30 µs, so
@@ -125,158 +133,6 @@ pub enum DesignChoice {
     Custom,
 }
 
-/// Where a slider's value gives a valid design, the rest of the design as it is: what the
-/// slider marks on its track and says on hover.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct SliderLimit {
-    /// The values of the slider's range that fail a geometry check, as intervals (file units).
-    pub invalid: Vec<(f64, f64)>,
-    /// The valid interval around the current value (or the first valid one), if any.
-    pub valid: Option<(f64, f64)>,
-    /// Why the design fails just below the valid interval, and just above it.
-    pub reasons: [Option<String>; 2],
-    /// The design (with this slider's field left out) the limit was found for.
-    key: Option<PairConfig>,
-}
-
-/// Samples a slider's range is scanned at for its limits.
-pub const LIMIT_SAMPLES: usize = 160;
-
-impl SliderLimit {
-    /// The limit of `field` (set through `set`) for `params`, scanning its whole range; kept as
-    /// it is when only this field changed since.
-    fn update(
-        &mut self,
-        params: &PairConfig,
-        field: crate::study::fields::Field,
-        get: fn(&PairConfig) -> f64,
-        set: fn(&mut PairConfig, f64),
-    ) {
-        let mut key = params.clone();
-        set(&mut key, field.min);
-        if self.key.as_ref() == Some(&key) {
-            return;
-        }
-        let (lo, hi) = (field.min, field.max);
-        let step = (hi - lo) / (LIMIT_SAMPLES - 1) as f64;
-        let check = |v: f64| {
-            let mut p = params.clone();
-            set(&mut p, v);
-            p.to_gear_pair(std::path::Path::new("explorer"))
-                .map(|_| ())
-                .map_err(|e| in_words(&e.to_string()))
-        };
-        let samples: Vec<(f64, Result<(), String>)> = (0..LIMIT_SAMPLES)
-            .map(|i| {
-                let v = lo + step * i as f64;
-                (v, check(v))
-            })
-            .collect();
-        let mut invalid: Vec<(f64, f64)> = Vec::new();
-        for (i, (v, r)) in samples.iter().enumerate() {
-            if r.is_err() {
-                let a = if i == 0 { lo } else { v - 0.5 * step };
-                let b = if i + 1 == samples.len() {
-                    hi
-                } else {
-                    v + 0.5 * step
-                };
-                match invalid.last_mut() {
-                    Some(last) if (last.1 - a).abs() < 1e-9 * step.max(1.0) => last.1 = b,
-                    _ => invalid.push((a, b)),
-                }
-            }
-        }
-        // The valid run around the current value, else the first.
-        let mut runs: Vec<(usize, usize)> = Vec::new();
-        for (i, (_, r)) in samples.iter().enumerate() {
-            if r.is_ok() {
-                match runs.last_mut() {
-                    Some(run) if run.1 + 1 == i => run.1 = i,
-                    _ => runs.push((i, i)),
-                }
-            }
-        }
-        let value = get(params);
-        let run = runs
-            .iter()
-            .find(|(a, b)| samples[*a].0 - step <= value && value <= samples[*b].0 + step)
-            .or_else(|| runs.first())
-            .copied();
-        self.valid = run.map(|(a, b)| {
-            (
-                if a == 0 { lo } else { samples[a].0 },
-                if b + 1 == samples.len() {
-                    hi
-                } else {
-                    samples[b].0
-                },
-            )
-        });
-        self.reasons = match run {
-            Some((a, b)) => [
-                a.checked_sub(1).and_then(|i| samples[i].1.clone().err()),
-                samples.get(b + 1).and_then(|s| s.1.clone().err()),
-            ],
-            None => [samples.first().and_then(|s| s.1.clone().err()), None],
-        };
-        self.invalid = invalid;
-        self.key = Some(key);
-    }
-}
-
-/// A geometry message as the editor shows it: without the file and the pair (the window shows
-/// which design), the pair's fields by their names rather than their file keys, and the
-/// bounds of a range to four figures ("addendum coefficient = 1.6 is outside the range this
-/// design allows, 0.3 to 1.514").
-pub fn in_words(message: &str) -> String {
-    let mut m = message.replace("explorer: ", "");
-    if m.starts_with("pair \"") {
-        if let Some(i) = m.find("\": ") {
-            m = m[i + 3..].to_string();
-        }
-    }
-    use crate::study::fields::*;
-    for f in [
-        MODULE,
-        TEETH,
-        PRESSURE_ANGLE,
-        ADDENDUM,
-        CLEARANCE,
-        PROFILE_SHIFT,
-        FACE_WIDTH,
-        RACK_TIP_RADIUS,
-        BORE,
-        CENTER_DISTANCE,
-        BACKLASH,
-        HELIX_ANGLE,
-    ] {
-        m = m.replace(&format!("{} = ", f.key), &format!("{} = ", f.what));
-        m = m.replace(&format!("{}[", f.key), &format!("{}[", f.what));
-    }
-    const RANGE: &str = " is outside the allowed range [";
-    if let Some(i) = m.find(RANGE) {
-        let rest = &m[i + RANGE.len()..];
-        if let Some(j) = rest.find(']') {
-            let bounds: Vec<f64> = rest[..j]
-                .split(',')
-                .filter_map(|b| b.trim().parse().ok())
-                .collect();
-            if let [lo, hi] = bounds[..] {
-                let four = |v: f64| crate::units::significant(v, 4);
-                m = format!(
-                    "{} is outside the range this design allows, {} to {}{}",
-                    &m[..i],
-                    four(lo),
-                    four(hi),
-                    &rest[j + 1..]
-                );
-            }
-        }
-    }
-    m
-}
-
 /// The design being edited, its validation and its mesh stiffness, and the run's speed.
 #[derive(Debug, Clone)]
 pub struct DesignEditor {
@@ -300,8 +156,8 @@ pub struct DesignEditor {
     pub relief_error: Option<String>,
     /// The custom design while a study design is shown: "Custom" brings it back.
     pub custom: Option<PairConfig>,
-    /// The valid ranges of the pressure angle and addendum coefficient sliders.
-    pub limits: [SliderLimit; 2],
+    /// The valid ranges of the geometry sliders, in the order of [`LIMITED_FIELDS`].
+    pub limits: [SliderLimit; LIMITED_FIELDS.len()],
 }
 
 impl DesignEditor {
@@ -312,6 +168,10 @@ impl DesignEditor {
                 .designs
                 .get(i)
                 .map_or_else(|| self.params.name.clone(), |d| d.name.clone()),
+            // "custom from HCR" as it is; another name says that it is a custom design.
+            DesignChoice::Custom if self.params.name.to_lowercase().starts_with("custom") => {
+                self.params.name.clone()
+            }
             DesignChoice::Custom => format!("Custom ({})", self.params.name),
         }
     }
@@ -373,19 +233,9 @@ impl DesignEditor {
     /// Validates the edited design and computes its mesh stiffness and loaded contact (under a
     /// millisecond), with `map` its Harris map too (about 10 ms: on a slider's release).
     fn revalidate(&mut self, study: &Study, map: bool) {
-        use crate::study::fields::{ADDENDUM, PRESSURE_ANGLE};
-        self.limits[0].update(
-            &self.params,
-            PRESSURE_ANGLE,
-            |p| p.pressure_angle_deg,
-            |p, v| p.pressure_angle_deg = v,
-        );
-        self.limits[1].update(
-            &self.params,
-            ADDENDUM,
-            |p| p.addendum_coefficient,
-            |p, v| p.addendum_coefficient = v,
-        );
+        for (limit, f) in self.limits.iter_mut().zip(&LIMITED_FIELDS) {
+            limit.update(&self.params, f);
+        }
         self.geometry = self
             .params
             .to_gear_pair(std::path::Path::new("explorer"))
@@ -553,14 +403,52 @@ pub struct ViewState {
     pub time_scale: f64,
     /// Running or paused.
     pub running: bool,
-    /// The orbit camera (None: frame the gearbox at the next frame).
+    /// The orbit camera (None: frame [`Self::framing`] at the next frame).
     pub camera: Option<crate::render::OrbitCamera>,
+    /// What the 3D view frames when it starts and when a framing button is pressed.
+    pub framing: Framing,
     /// The output channel of the acceleration plot and the table's rows.
     pub channel: usize,
     /// What the loaded-contact plot shows.
     pub ste_view: SteView,
     /// What the mesh close-up beside the 3D view shows.
     pub closeup: CloseupMode,
+}
+
+/// What the 3D view's camera frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Framing {
+    /// The meshing teeth, close, from between the gears' front face and the bearings.
+    #[default]
+    Mesh,
+    /// The whole gearbox: both shafts, the gears, bearings and pedestals.
+    Gearbox,
+}
+
+impl Framing {
+    /// The camera of this framing for `scene` in a view of `aspect` (width / height).
+    pub fn camera(
+        self,
+        scene: &crate::scene::SceneData,
+        aspect: f32,
+    ) -> crate::render::OrbitCamera {
+        use crate::render::{OrbitCamera, FOV_Y};
+        match self {
+            Framing::Mesh => OrbitCamera::mesh(scene.mesh_view.0, scene.mesh_view.1),
+            // From the side and above, so that the shafts' length shows, just far enough for
+            // the bounding sphere to fit the narrower of the view's two angles.
+            Framing::Gearbox => {
+                let half_y = 0.5 * FOV_Y;
+                let half_x = ((0.5 * FOV_Y).tan() * aspect.max(0.05)).atan();
+                OrbitCamera {
+                    target: scene.bounds.0,
+                    yaw: 0.85,
+                    pitch: 0.35,
+                    distance: scene.bounds.1 / half_y.min(half_x).sin(),
+                }
+            }
+        }
+    }
 }
 
 /// What the mesh close-up beside the 3D view shows.
@@ -613,6 +501,11 @@ pub struct App {
     pub compare: Comparison,
     /// The speed sweep.
     pub sweep: SweepView,
+    /// The speed sweep of the design in the editor, where it is a custom one that is not in
+    /// the compared set (one design; empty otherwise). It starts when an edit is released.
+    pub edited_sweep: SweepView,
+    /// What that sweep was asked for (a release that changes none of it keeps it).
+    edited_requested: Option<RunConfig>,
     /// The live run.
     pub live: LiveRun,
     /// The view.
@@ -717,12 +610,15 @@ impl App {
                 jumps: vec![Vec::new(); n],
                 ..SweepView::default()
             },
+            edited_sweep: SweepView::default(),
+            edited_requested: None,
             live: LiveRun::default(),
             view: ViewState {
                 amplification: 300.0,
                 time_scale: 2e-4,
                 running: true,
                 camera: None,
+                framing: Framing::Mesh,
                 channel: 0,
                 ste_view: SteView::Ste,
                 closeup: CloseupMode::Running,
@@ -843,6 +739,9 @@ impl App {
         runner.configure(self.run_config(&self.design_name(), &pair, &relief, speed));
         self.live.stats = None;
         self.live.history = None;
+        // The edited design (where it is not one compared) gets its own sweep.
+        self.sweep_edited();
+        let Some(runner) = &self.runner else { return };
         // The table holds the study's designs: an edit of the run's design leaves it as it is.
         let designs = self.compared_configs(speed);
         if designs == self.compare.requested {
@@ -860,6 +759,77 @@ impl App {
         self.compare.requested = designs;
         self.sweeps_started += 1;
         self.compare.sweep_id = Some(self.sweeps_started);
+    }
+
+    /// The editor's design where it is a custom one that no compared design equals (its
+    /// geometry valid): the table's and the sweep's extra column and curve.
+    pub fn edited_uncompared(&self) -> Option<(GearPair, Relief)> {
+        if self.editor.choice != DesignChoice::Custom {
+            return None;
+        }
+        let pair = self.editor.geometry.as_ref().ok()?;
+        let relief = self.editor_relief(pair);
+        let compared = self
+            .study
+            .designs
+            .iter()
+            .any(|d| d.pair == *pair && d.relief == relief);
+        (!compared).then(|| (pair.clone(), relief))
+    }
+
+    /// Starts the speed sweep of the edited design in its own lane where it changed (its
+    /// design, gearbox or settings), or ends it where the editor no longer holds an
+    /// uncompared custom design.
+    fn sweep_edited(&mut self) {
+        let s = &self.study.sweep;
+        let wanted = self.edited_uncompared().map(|(pair, relief)| {
+            self.run_config(&self.design_name(), &pair, &relief, s.speed_min_rpm)
+        });
+        if wanted == self.edited_requested {
+            return;
+        }
+        let Some(runner) = &self.runner else { return };
+        let speeds = match &wanted {
+            Some(_) => speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm),
+            None => Vec::new(),
+        };
+        // No design: the lane's running sweep is cancelled and nothing starts.
+        runner.send(Command::StartSweep(SweepRequest {
+            designs: wanted.iter().cloned().collect(),
+            speeds,
+            lane: SweepLane::Edited,
+        }));
+        self.sweeps_started += 1;
+        self.edited_sweep = match wanted {
+            Some(_) => SweepView {
+                id: self.sweeps_started,
+                running: true,
+                points: vec![Vec::new()],
+                unstable: vec![Vec::new()],
+                separated: vec![Vec::new()],
+                down: vec![Vec::new()],
+                jumps: vec![Vec::new()],
+                ..SweepView::default()
+            },
+            None => SweepView::default(),
+        };
+        self.edited_requested = wanted;
+    }
+
+    /// The table's column of the edited design (where [`Self::edited_uncompared`]): its name
+    /// and the live run's steady state, where that run is this design at the table's speed.
+    pub fn edited_column(&self) -> Option<(String, Option<&SteadyState>)> {
+        self.edited_uncompared()?;
+        let name = self.design_name();
+        let stats = match (&self.live.run, &self.live.stats) {
+            (Some((_, info)), Some(s))
+                if info.name == name && (info.speed_rpm - self.compare.speed_rpm).abs() < 1e-9 =>
+            {
+                Some(s)
+            }
+            _ => None,
+        };
+        Some((name, stats))
     }
 
     /// Makes the design shown the start of a custom one.
@@ -1012,6 +982,10 @@ impl App {
                 }
             }
             Intent::ResetCamera => self.view.camera = None,
+            Intent::Frame(f) => {
+                self.view.framing = f;
+                self.view.camera = None;
+            }
             Intent::RestartRunner => self.restart_runner(),
         }
         Followup::None
@@ -1184,15 +1158,23 @@ impl App {
                         }
                     } else if sweep_id == self.sweep.id {
                         self.sweep.add(point, done, total);
+                    } else if sweep_id == self.edited_sweep.id {
+                        self.edited_sweep.add(point, done, total);
                     }
                 }
                 Event::SweepFinished { sweep_id, .. } if sweep_id == self.sweep.id => {
                     self.sweep.running = false
                 }
+                Event::SweepFinished { sweep_id, .. } if sweep_id == self.edited_sweep.id => {
+                    self.edited_sweep.running = false
+                }
                 Event::SweepFailed { sweep_id, error } => {
                     if sweep_id == self.sweep.id {
                         self.sweep.running = false;
                         self.sweep.error = Some(error.to_string());
+                    } else if sweep_id == self.edited_sweep.id {
+                        self.edited_sweep.running = false;
+                        self.edited_sweep.error = Some(error.to_string());
                     } else if Some(sweep_id) == self.compare.sweep_id {
                         self.live.error = Some(error.to_string());
                     }
@@ -1433,22 +1415,27 @@ impl App {
                 ));
             }
         }
-        if self.sweep.points.iter().any(|p| !p.is_empty()) {
+        let curve_of = |view: &SweepView, d: usize, pts: &[(f64, Option<f64>)]| SweepCurve {
+            points: pts
+                .iter()
+                .map(|&(speed, v)| (speed, v.ok_or_else(|| view.gap_reason(d, speed))))
+                .collect(),
+        };
+        // The edited design's own sweep, where it is not one compared.
+        let edited_data = self
+            .edited_uncompared()
+            .and(self.edited_sweep.points.first())
+            .filter(|pts| !pts.is_empty())
+            .map(|pts| curve_of(&self.edited_sweep, 0, pts));
+        if self.sweep.points.iter().any(|p| !p.is_empty()) || edited_data.is_some() {
             let data: Vec<SweepCurve> = self
                 .sweep
                 .points
                 .iter()
                 .enumerate()
-                .map(|(d, pts)| SweepCurve {
-                    points: pts
-                        .iter()
-                        .map(|&(speed, v)| {
-                            (speed, v.ok_or_else(|| self.sweep.gap_reason(d, speed)))
-                        })
-                        .collect(),
-                })
+                .map(|(d, pts)| curve_of(&self.sweep, d, pts))
                 .collect();
-            let curves: Vec<_> = self
+            let mut curves: Vec<_> = self
                 .compare
                 .designs
                 .iter()
@@ -1460,6 +1447,13 @@ impl App {
                     data: c,
                 })
                 .collect();
+            if let Some(c) = &edited_data {
+                curves.push(Curve {
+                    name: &name,
+                    color: edited,
+                    data: c,
+                });
+            }
             out.push(("sweep", figures::sweep(&curves, &self.sweep.critical)));
         }
         out

@@ -62,12 +62,11 @@ fn field_slider(ui: &mut egui::Ui, value: &mut f64, field: Field, label: &str) -
     } else {
         format!(" {}", field.unit)
     };
-    let wide = field.min > 0.0 && field.max / field.min > 100.0;
     ui.add(
         egui::Slider::new(value, field.range())
             .text(label)
             .suffix(unit)
-            .logarithmic(wide || field.max > 1000.0)
+            .logarithmic(super::logarithmic_slider(field))
             .clamping(egui::SliderClamping::Always),
     )
     .on_hover_text(format!(
@@ -83,16 +82,26 @@ fn field_slider(ui: &mut egui::Ui, value: &mut f64, field: Field, label: &str) -
     ))
 }
 
+/// A field's slider with its geometry limits marked on the track and said on hover.
+fn limited_slider(
+    ui: &mut egui::Ui,
+    value: &mut f64,
+    field: Field,
+    label: &str,
+    limit: &super::SliderLimit,
+) -> egui::Response {
+    let r = field_slider(ui, value, field, label);
+    mark_limits(ui, &r, field, limit);
+    r.on_hover_text(limit_text(field, limit))
+}
+
 /// Marks on a slider's track the values that fail a geometry check for the design as it is
 /// otherwise (a red bar under the track).
 fn mark_limits(ui: &egui::Ui, r: &egui::Response, field: Field, limit: &super::SliderLimit) {
     let width = ui.spacing().slider_width;
     let handle = r.rect.height() / 2.5;
     let (left, right) = (r.rect.left() + handle, r.rect.left() + width - handle);
-    let x = |v: f64| {
-        let t = ((v - field.min) / (field.max - field.min)).clamp(0.0, 1.0) as f32;
-        left + t * (right - left)
-    };
+    let x = |v: f64| left + super::slider_position(field, v) as f32 * (right - left);
     let y = r.rect.bottom() - 2.0;
     for &(a, b) in &limit.invalid {
         ui.painter().line_segment(
@@ -244,9 +253,7 @@ pub fn editor_ui(
     .into_iter()
     .zip(&editor.limits)
     {
-        let r = field_slider(ui, value, field, label);
-        mark_limits(ui, &r, field, limit);
-        let r = r.on_hover_text(limit_text(field, limit));
+        let r = limited_slider(ui, value, field, label, limit);
         if r.changed() || released(&r) {
             out.push(Intent::DesignEdited {
                 restart: released(&r),
@@ -260,30 +267,35 @@ pub fn editor_ui(
     egui::CollapsingHeader::new("More geometry and gearbox").show(ui, |ui| {
         let p = &mut editor.params;
         let mut z = p.teeth.map(f64::from);
-        let mut edits = vec![
-            field_slider(ui, &mut p.module_mm, fields::MODULE, "module"),
-            field_slider(ui, &mut z[0], fields::TEETH, "pinion teeth z₁"),
-            field_slider(ui, &mut z[1], fields::TEETH, "gear teeth z₂"),
-            field_slider(
-                ui,
-                &mut p.profile_shift[0],
-                fields::PROFILE_SHIFT,
-                "profile shift x₁",
-            ),
-            field_slider(
-                ui,
-                &mut p.profile_shift[1],
-                fields::PROFILE_SHIFT,
-                "profile shift x₂",
-            ),
-            field_slider(ui, &mut p.face_width_mm, fields::FACE_WIDTH, "face width b"),
-            field_slider(
-                ui,
-                &mut p.tip_clearance_coefficient,
-                fields::CLEARANCE,
-                "tip clearance c*",
-            ),
+        let [x1, x2] = &mut p.profile_shift;
+        let [z1, z2] = &mut z;
+        // Each with its limits marked (in the order of LIMITED_FIELDS from its third), but
+        // the face width, which no geometry check limits.
+        let limited = [
+            (&mut p.module_mm, fields::MODULE, "module"),
+            (z1, fields::TEETH, "pinion teeth z₁"),
+            (z2, fields::TEETH, "gear teeth z₂"),
+            (x1, fields::PROFILE_SHIFT, "profile shift x₁"),
+            (x2, fields::PROFILE_SHIFT, "profile shift x₂"),
         ];
+        let mut edits: Vec<egui::Response> = limited
+            .into_iter()
+            .zip(&editor.limits[2..7])
+            .map(|((value, field, label), limit)| limited_slider(ui, value, field, label, limit))
+            .collect();
+        edits.push(field_slider(
+            ui,
+            &mut p.face_width_mm,
+            fields::FACE_WIDTH,
+            "face width b",
+        ));
+        edits.push(limited_slider(
+            ui,
+            &mut p.tip_clearance_coefficient,
+            fields::CLEARANCE,
+            "tip clearance c*",
+            &editor.limits[7],
+        ));
         p.teeth = z.map(|v| v.round() as u32);
         for r in edits.drain(..) {
             if r.changed() || released(&r) {
@@ -644,8 +656,26 @@ pub fn view_ui(view: &mut ViewState, ui: &mut egui::Ui) -> Vec<Intent> {
         if ui.button(label).clicked() {
             out.push(Intent::SetRunning(!view.running));
         }
-        if ui.button("Reset camera").clicked() {
-            out.push(Intent::ResetCamera);
+        ui.label("3D view:");
+        for (f, label, hover) in [
+            (
+                super::Framing::Mesh,
+                "mesh",
+                "the meshing teeth, close (double-click the view to come back)",
+            ),
+            (
+                super::Framing::Gearbox,
+                "whole gearbox",
+                "both shafts, the gears, bearings and pedestals",
+            ),
+        ] {
+            if ui
+                .selectable_label(view.framing == f, label)
+                .on_hover_text(hover)
+                .clicked()
+            {
+                out.push(Intent::Frame(f));
+            }
         }
     });
     out
@@ -990,7 +1020,8 @@ pub fn ste_ui(
         .flatten()
         .map(|(l, t)| {
             (
-                format!("{} (editor)", editor.params.name),
+                // As the stiffness legend and the table name it.
+                "edited".to_string(),
                 l,
                 EDITED_COLOR,
                 t.pinion_base_radius,
@@ -1190,6 +1221,7 @@ type Measure = dyn Fn(&SteadyState) -> f64;
 /// reduction of the others against the baseline.
 pub fn stats_ui(
     compare: &Comparison,
+    edited: Option<(String, Option<&SteadyState>)>,
     sweep: &SweepView,
     channels: &[Channel],
     channel: usize,
@@ -1218,25 +1250,54 @@ pub fn stats_ui(
     // rather than cut a column off.
     egui::ScrollArea::horizontal()
         .id_salt("stats_scroll")
-        .show(ui, |ui| stats_grid(compare, label, channel, ui));
+        .show(ui, |ui| stats_grid(compare, edited, label, channel, ui));
     stats_notes(compare, sweep, ui);
 }
 
-/// The table's grid: a row per quantity, a column per design and its reduction.
-fn stats_grid(compare: &Comparison, label: Option<String>, channel: usize, ui: &mut egui::Ui) {
+/// The table's grid: a row per quantity, a column per design and its reduction; the edited
+/// design (where it is not one compared) last, in the edited colour, pending until the live
+/// run's steady state is in.
+fn stats_grid(
+    compare: &Comparison,
+    edited: Option<(String, Option<&SteadyState>)>,
+    label: Option<String>,
+    channel: usize,
+    ui: &mut egui::Ui,
+) {
     let base = compare.baseline;
     let base_name = compare
         .designs
         .get(base)
         .map_or_else(String::new, |d| d.name.clone());
+    // (name, colour, steady state, whether it is being computed).
+    let mut columns: Vec<(String, Color32, Option<&SteadyState>)> = compare
+        .designs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| (d.name.clone(), design_color(i), d.stats.as_ref()))
+        .collect();
+    let edited_hover = edited.as_ref().map(|(name, _)| {
+        format!(
+            "{name}: the design in the editor, not in the compared set (\"Add editor's design\" \
+             keeps it); its steady state is the live run's"
+        )
+    });
+    // Headed "edited", as the stiffness legend names it; the hover gives its name.
+    if let Some((_, stats)) = edited {
+        columns.push(("edited".into(), EDITED_COLOR, stats));
+    }
+    let n = columns.len();
     egui::Grid::new("stats")
         .spacing([6.0, 3.0])
         .striped(true)
-        .num_columns(2 * compare.designs.len())
+        .num_columns(2 * n)
         .show(ui, |ui| {
             ui.label("");
-            for (i, d) in compare.designs.iter().enumerate() {
-                ui.colored_label(design_color(i), &d.name);
+            for (i, (name, color, _)) in columns.iter().enumerate() {
+                let r = ui.colored_label(*color, name);
+                if let (Some(h), true) = (&edited_hover, i == compare.designs.len()) {
+                    r.on_hover_text(h);
+                }
                 if i != base {
                     ui.label(format!("vs {base_name}"))
                         .on_hover_text(format!("reduction against {base_name}, the baseline"));
@@ -1263,16 +1324,14 @@ fn stats_grid(compare: &Comparison, label: Option<String>, channel: usize, ui: &
             }
             for (label, f) in rows {
                 ui.label(label);
-                let value = |d: &super::ComparedDesign| {
-                    d.stats
-                        .as_ref()
-                        .and_then(|s| (s.status == RunStatus::Converged).then(|| f(s)))
+                let value = |stats: Option<&SteadyState>| {
+                    stats.and_then(|s| (s.status == RunStatus::Converged).then(|| f(s)))
                 };
-                let base_value = compare.designs.get(base).and_then(value);
-                for (i, d) in compare.designs.iter().enumerate() {
+                let base_value = columns.get(base).and_then(|c| value(c.2));
+                for (i, (_, _, stats)) in columns.iter().enumerate() {
                     // The linear mesh's teeth separated: the flag the command line prints.
-                    let apart = d.stats.as_ref().is_some_and(figures::linear_apart);
-                    match (value(d), &d.stats) {
+                    let apart = stats.is_some_and(figures::linear_apart);
+                    match (value(*stats), stats) {
                         (Some(v), _) if apart => ui
                             .label(
                                 RichText::new(format!("{} (apart)", thousands(v)))
@@ -1291,7 +1350,7 @@ fn stats_grid(compare: &Comparison, label: Option<String>, channel: usize, ui: &
                         (None, None) => ui.spinner(),
                     };
                     if i != base {
-                        match (base_value, value(d)) {
+                        match (base_value, value(*stats)) {
                             (Some(b), Some(v)) => {
                                 ui.label(format!("{:+.1} %", 100.0 * (b - v) / b))
                             }
@@ -1342,9 +1401,11 @@ fn stats_notes(compare: &Comparison, sweep: &SweepView, ui: &mut egui::Ui) {
     }
 }
 
-/// The sweep panel: start/cancel, progress, DMF RMS against speed with critical speeds.
+/// The sweep panel: start/cancel, progress, DMF RMS against speed with critical speeds; with
+/// `edited` (its name and sweep), the design in the editor's curve too.
 pub fn sweep_ui(
     sweep: &SweepView,
+    edited: Option<(String, &SweepView)>,
     compare: &Comparison,
     speed_range: (f64, f64, f64),
     ui: &mut egui::Ui,
@@ -1375,28 +1436,117 @@ pub fn sweep_ui(
         {
             out.push(Intent::StartSweep);
         }
+        // The edited design's own sweep, started by the release of an edit.
+        if let Some((name, e)) = &edited {
+            if e.running {
+                let (d, t) = e.progress;
+                ui.label(
+                    RichText::new(format!("{name}: {d}/{t}"))
+                        .color(EDITED_COLOR)
+                        .small(),
+                )
+                .on_hover_text("the edited design's sweep, in the background");
+            }
+        }
     });
-    if let Some(e) = &sweep.error {
+    for e in [
+        sweep.error.as_ref(),
+        edited.as_ref().and_then(|e| e.1.error.as_ref()),
+    ]
+    .into_iter()
+    .flatten()
+    {
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
     }
-    let coexisting = sweep.coexisting();
     // No legend over the small plot: the colours are the table's (Standard red, HCR blue).
-    ui.small(if sweep.down.iter().any(|d| !d.is_empty()) {
-        "colours as in the table, pale: run-down · grey: critical speeds · crosses: no stable \
-         orbit · diamonds: hysteresis · arrows: jumps · dashed: the table's speed"
-    } else {
-        "grey: critical speeds · crosses: unstable · circles: teeth apart (a gap in the \
-         curve) · dashed: the table's speed"
+    let down = sweep.down.iter().any(|d| !d.is_empty());
+    ui.small(match (down, edited.is_some()) {
+        (true, _) => {
+            "colours as in the table, pale: run-down · grey: critical speeds · crosses: no \
+             stable orbit · diamonds: hysteresis · arrows: jumps · dashed: the table's speed"
+        }
+        (false, false) => {
+            "grey: critical speeds · crosses: unstable · circles: teeth apart (a gap in the \
+             curve) · dashed: the table's speed"
+        }
+        (false, true) => {
+            "colours as in the table (green: the edited design) · grey: critical speeds · \
+             crosses: unstable · circles: teeth apart (a gap) · dashed: the table's speed"
+        }
     });
-    // A logarithmic DMF axis, as in the command line's plots: the nonlinear mesh's large
-    // orbits (MN near the Standard's main resonance) would flatten every other curve on a
-    // linear one. The plot's y values are log₁₀(N); the axis and the hover read in N.
-    let log = |v: f64| (v > 0.0 && v.is_finite()).then(|| v.log10());
+    // What is drawn: the compared designs' sweep, then the edited design's, each with the
+    // names and colours of its designs.
+    let compared: Vec<(String, Color32)> = compare
+        .designs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| (d.name.clone(), design_color(i)))
+        .collect();
+    let mut views: Vec<(&SweepView, Vec<(String, Color32)>)> = vec![(sweep, compared)];
+    if let Some((name, e)) = edited {
+        views.push((e, vec![(name, EDITED_COLOR)]));
+    }
+    // Markers sit on the bottom of the data.
+    let floor = views
+        .iter()
+        .flat_map(|(v, _)| v.points.iter().chain(&v.down))
+        .flatten()
+        .filter_map(|(_, v)| log_n((*v)?))
+        .fold(f64::INFINITY, f64::min);
+    let floor = if floor.is_finite() { floor - 0.1 } else { 0.0 };
+    let ui_text_color = ui.visuals().strong_text_color();
+    // What the header and caption leave of the column, never past its bottom.
+    let height = height.min(ui.available_height() - 4.0).max(60.0);
+    let shown = plot("sweep")
+        .height(height)
+        .x_axis_label("pinion speed (rpm)")
+        .y_axis_label("DMF RMS (N)")
+        .y_grid_spacer(log_marks)
+        .y_axis_formatter(|mark, _| log_label(mark))
+        .label_formatter(|hover| {
+            let p = match hover {
+                egui_plot::HoverPosition::NearDataPoint { position, .. } => position,
+                egui_plot::HoverPosition::Elsewhere { position } => position,
+            };
+            Some(format!("{:.0} rpm\n{} N", p.x, thousands(10f64.powf(p.y))))
+        })
+        .show(ui, |plot| {
+            for (view, styles) in &views {
+                sweep_items(plot, view, styles, floor);
+            }
+            // The table's speed: where the numbers beside the plot are.
+            plot.vline(
+                VLine::new("table speed", compare.speed_rpm)
+                    .color(ui_text_color)
+                    .width(1.5)
+                    .style(egui_plot::LineStyle::dashed_loose()),
+            );
+            for (s, _) in &sweep.critical {
+                plot.vline(VLine::new("", *s).color(Color32::GRAY));
+            }
+        });
+    outline(ui, &shown.response);
+    out
+}
+
+/// log₁₀ of a DMF for the sweep plot's logarithmic axis; None for what it cannot show.
+fn log_n(v: f64) -> Option<f64> {
+    (v > 0.0 && v.is_finite()).then(|| v.log10())
+}
+
+/// The curves and markers of one sweep, its designs named and coloured by `styles`, markers
+/// on `floor` (log₁₀ N).
+fn sweep_items(
+    plot: &mut egui_plot::PlotUi<'_>,
+    sweep: &SweepView,
+    styles: &[(String, Color32)],
+    floor: f64,
+) {
     // A speed without a physical steady state is a gap: the curve is drawn in pieces.
     let curve = |pts: &[(f64, Option<f64>)]| -> Vec<Vec<[f64; 2]>> {
         let mut pieces: Vec<Vec<[f64; 2]>> = vec![Vec::new()];
         for (s, v) in pts {
-            match v.and_then(log) {
+            match v.and_then(log_n) {
                 Some(y) => {
                     if let Some(p) = pieces.last_mut() {
                         p.push([*s, y]);
@@ -1408,116 +1558,70 @@ pub fn sweep_ui(
         pieces.retain(|p| !p.is_empty());
         pieces
     };
-    // Markers sit on the bottom of the data.
-    let floor = sweep
-        .points
-        .iter()
-        .chain(&sweep.down)
-        .flatten()
-        .filter_map(|(_, v)| log((*v)?))
-        .fold(f64::INFINITY, f64::min);
-    let floor = if floor.is_finite() { floor - 0.1 } else { 0.0 };
-    let ui_text_color = ui.visuals().strong_text_color();
-    // What the header and caption leave of the column, never past its bottom.
-    let height = height.min(ui.available_height() - 4.0).max(60.0);
-    let shown = plot("sweep")
-        .height(height)
-        .x_axis_label("pinion speed (rpm)")
-        .y_axis_label("DMF RMS (N)")
-        .y_grid_spacer(log_marks)
-        .y_axis_formatter(|mark, _| {
-            // 1, 2 and 5 times a power of ten, in N with thousands separated.
-            let v = 10f64.powf(mark.value);
-            let lead = v / 10f64.powf(mark.value.floor());
-            if [1.0, 2.0, 5.0].iter().any(|k| (lead - k).abs() < 1e-6 * k) {
-                thousands(v)
-            } else {
-                String::new()
-            }
-        })
-        .label_formatter(|hover| {
-            let p = match hover {
-                egui_plot::HoverPosition::NearDataPoint { position, .. } => position,
-                egui_plot::HoverPosition::Elsewhere { position } => position,
-            };
-            Some(format!("{:.0} rpm\n{} N", p.x, thousands(10f64.powf(p.y))))
-        })
-        .show(ui, |plot| {
-            for (i, (d, pts)) in compare.designs.iter().zip(&sweep.points).enumerate() {
-                for piece in curve(pts) {
-                    plot.line(
-                        Line::new(d.name.clone(), PlotPoints::from(piece))
-                            .color(design_color(i))
-                            .width(2.0),
-                    );
-                }
-            }
-            for (i, (d, pts)) in compare.designs.iter().zip(&sweep.down).enumerate() {
-                for piece in curve(pts) {
-                    plot.line(
-                        Line::new(format!("{} (run-down)", d.name), PlotPoints::from(piece))
-                            .color(design_color(i).gamma_multiply(0.45))
-                            .width(2.0),
-                    );
-                }
-            }
-            // The table's speed: where the numbers beside the plot are.
-            plot.vline(
-                VLine::new("table speed", compare.speed_rpm)
-                    .color(ui_text_color)
-                    .width(1.5)
-                    .style(egui_plot::LineStyle::dashed_loose()),
+    for ((name, color), pts) in styles.iter().zip(&sweep.points) {
+        for piece in curve(pts) {
+            plot.line(
+                Line::new(name.clone(), PlotPoints::from(piece))
+                    .color(*color)
+                    .width(2.0),
             );
-            // Unnamed items stay out of the legend; the caption above explains them.
-            for i in 0..compare.designs.len() {
-                let (from, to): (Vec<[f64; 2]>, Vec<[f64; 2]>) = sweep
-                    .jump_arrows(i)
-                    .into_iter()
-                    .filter_map(|(a, b)| Some(([a[0], log(a[1])?], [b[0], log(b[1])?])))
-                    .unzip();
-                if !from.is_empty() {
-                    plot.arrows(
-                        egui_plot::Arrows::new("", from, to)
-                            .color(design_color(i))
-                            .tip_length(12.0),
-                    );
-                }
+        }
+    }
+    for ((name, color), pts) in styles.iter().zip(&sweep.down) {
+        for piece in curve(pts) {
+            plot.line(
+                Line::new(format!("{name} (run-down)"), PlotPoints::from(piece))
+                    .color(color.gamma_multiply(0.45))
+                    .width(2.0),
+            );
+        }
+    }
+    // Unnamed items stay out of the legend; the caption above explains them.
+    for (i, (_, color)) in styles.iter().enumerate() {
+        let (from, to): (Vec<[f64; 2]>, Vec<[f64; 2]>) = sweep
+            .jump_arrows(i)
+            .into_iter()
+            .filter_map(|(a, b)| Some(([a[0], log_n(a[1])?], [b[0], log_n(b[1])?])))
+            .unzip();
+        if !from.is_empty() {
+            plot.arrows(
+                egui_plot::Arrows::new("", from, to)
+                    .color(*color)
+                    .tip_length(12.0),
+            );
+        }
+    }
+    let at_floor = |list: &[f64]| -> Vec<[f64; 2]> { list.iter().map(|&s| [s, floor]).collect() };
+    for ((_, color), list) in styles.iter().zip(&sweep.coexisting()) {
+        let pts = at_floor(list);
+        if !pts.is_empty() {
+            plot.points(
+                egui_plot::Points::new("", pts)
+                    .shape(egui_plot::MarkerShape::Diamond)
+                    .radius(5.0)
+                    .color(*color),
+            );
+        }
+    }
+    for ((_, color), (unstable, separated)) in styles
+        .iter()
+        .zip(sweep.unstable.iter().zip(&sweep.separated))
+    {
+        for (list, shape) in [
+            (unstable, egui_plot::MarkerShape::Cross),
+            (separated, egui_plot::MarkerShape::Circle),
+        ] {
+            let pts = at_floor(list);
+            if !pts.is_empty() {
+                plot.points(
+                    egui_plot::Points::new("", pts)
+                        .shape(shape)
+                        .radius(4.0)
+                        .color(*color),
+                );
             }
-            for (i, list) in coexisting.iter().enumerate() {
-                let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, floor]).collect();
-                if !pts.is_empty() {
-                    plot.points(
-                        egui_plot::Points::new("", pts)
-                            .shape(egui_plot::MarkerShape::Diamond)
-                            .radius(5.0)
-                            .color(design_color(i)),
-                    );
-                }
-            }
-            for (s, _) in &sweep.critical {
-                plot.vline(VLine::new("", *s).color(Color32::GRAY));
-            }
-            for (i, (unstable, separated)) in
-                sweep.unstable.iter().zip(&sweep.separated).enumerate()
-            {
-                for (list, shape) in [
-                    (unstable, egui_plot::MarkerShape::Cross),
-                    (separated, egui_plot::MarkerShape::Circle),
-                ] {
-                    let pts: Vec<[f64; 2]> = list.iter().map(|&s| [s, floor]).collect();
-                    if !pts.is_empty() {
-                        plot.points(
-                            egui_plot::Points::new("", pts)
-                                .shape(shape)
-                                .radius(4.0)
-                                .color(design_color(i)),
-                        );
-                    }
-                }
-            }
-        });
-    outline(ui, &shown.response);
-    out
+        }
+    }
 }
 
 /// Grid marks of a linear axis at 1, 2 or 5 × 10ⁿ, about four over the visible range, so that
@@ -1546,28 +1650,47 @@ fn nice_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
         .collect()
 }
 
-/// Grid marks of a log₁₀ axis: every k × 10ⁿ (k = 1…9), the decades strongest, 2 and 5 × 10ⁿ
-/// next (their labels), the rest faint.
+/// Grid marks of a logarithmic axis (values log₁₀): labelled marks at 1, 2 and 5 × 10ⁿ where
+/// the plot is tall enough for their labels, else at 1 and 3 × 10ⁿ, else at the powers of ten
+/// alone; unlabelled lines at the other integers. A labelled mark's step size is its gap to
+/// the next label (egui_plot shows a label when that gap is at least 20 points), an
+/// unlabelled one's 0.1.
 fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     let (lo, hi) = input.bounds;
-    if !(lo.is_finite() && hi.is_finite()) || hi - lo > 30.0 {
+    if !(lo.is_finite() && hi.is_finite()) || hi - lo > 30.0 || input.base_step_size <= 0.0 {
         return Vec::new();
     }
+    // Points per decade: the base step is the plot's smallest grid spacing, 8 points.
+    let per_decade = 8.0 / input.base_step_size;
+    let fits = |gap: f64| gap * per_decade > 22.0;
+    let (labelled, gap): (&[i32], f64) = if fits(2f64.log10()) {
+        (&[1, 2, 5], 2f64.log10())
+    } else if fits(3f64.log10()) {
+        (&[1, 3], 3f64.log10())
+    } else {
+        (&[1], 1.0)
+    };
     let mut out = Vec::new();
     for n in (lo.floor() as i32)..=(hi.ceil() as i32) {
         for k in 1..=9 {
             let value = f64::from(n) + f64::from(k).log10();
             if (lo..=hi).contains(&value) {
-                let step_size = match k {
-                    1 => 1.0,
-                    2 | 5 => 0.3,
-                    _ => 0.1,
-                };
+                let step_size = if labelled.contains(&k) { gap } else { 0.1 };
                 out.push(egui_plot::GridMark { value, step_size });
             }
         }
     }
     out
+}
+
+/// A logarithmic axis's label: the value in N with thousands separated at the marks
+/// [`log_marks`] labels, nothing at the others.
+fn log_label(mark: egui_plot::GridMark) -> String {
+    if mark.step_size > 0.2 {
+        thousands(10f64.powf(mark.value))
+    } else {
+        String::new()
+    }
 }
 
 /// `v` rounded to a whole number with commas between thousands ("3,000,000"); below 10

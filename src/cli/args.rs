@@ -192,6 +192,18 @@ pub struct ScreenshotArgs {
     /// Standard and HCR pairs one above the other, or nothing.
     #[arg(long, value_enum, default_value_t = CloseupArg::Running)]
     pub closeup: CloseupArg,
+    /// What the 3D view frames: the meshing teeth, close, or the whole gearbox.
+    #[arg(long, value_enum, default_value_t = FramingArg::Mesh)]
+    pub view: FramingArg,
+}
+
+/// What the 3D view of a screenshot frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FramingArg {
+    /// The meshing teeth, seen from between the gears' front face and the bearings.
+    Mesh,
+    /// Both shafts, the gears, bearings and pedestals.
+    Gearbox,
 }
 
 /// The mesh close-up of a screenshot.

@@ -113,6 +113,9 @@ impl Gpu {
     }
 }
 
+/// The cameras' vertical field of view, rad.
+pub const FOV_Y: f32 = 0.75;
+
 /// An orbit camera around a target.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OrbitCamera {
@@ -137,6 +140,16 @@ impl OrbitCamera {
         }
     }
 
+    /// The mesh view: looking at `target` from `distance`, a little from the right and above.
+    pub fn mesh(target: Vec3, distance: f32) -> Self {
+        Self {
+            target,
+            yaw: crate::scene::MESH_YAW,
+            pitch: crate::scene::MESH_PITCH,
+            distance,
+        }
+    }
+
     /// Camera position, m.
     pub fn eye(&self) -> Vec3 {
         let (sy, cy) = self.yaw.sin_cos();
@@ -148,7 +161,7 @@ impl OrbitCamera {
     pub fn view_proj(&self, aspect: f32) -> Mat4 {
         let view = glam::camera::rh::view::look_at_mat4(self.eye(), self.target, Vec3::Y);
         let proj = glam::camera::rh::proj::directx::perspective(
-            0.75,
+            FOV_Y,
             aspect.max(0.01),
             self.distance * 0.02,
             self.distance * 10.0,
@@ -164,7 +177,7 @@ impl OrbitCamera {
 
     /// Zooms by a scroll of `delta` (positive: closer).
     pub fn zoom(&mut self, delta: f32) {
-        self.distance = (self.distance * (-delta * 0.002).exp()).clamp(0.02, 10.0);
+        self.distance = (self.distance * (-delta * 0.002).exp()).clamp(0.005, 10.0);
     }
 }
 

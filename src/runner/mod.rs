@@ -112,6 +112,9 @@ pub enum SweepLane {
     Table,
     /// The speed sweep the user started (cancelled by `CancelSweep` or a new speed sweep).
     Speed,
+    /// The speed sweep of the design in the editor, started when an edit is released
+    /// (cancelled by the next one).
+    Edited,
 }
 
 impl SweepLane {
@@ -119,6 +122,7 @@ impl SweepLane {
         match self {
             SweepLane::Table => 0,
             SweepLane::Speed => 1,
+            SweepLane::Edited => 2,
         }
     }
 }
@@ -339,7 +343,7 @@ pub(crate) struct Shared {
     pub(crate) current_run: AtomicU64,
     /// Cancel flag of the running sweep of each lane (a new sweep cancels the previous one of
     /// its lane).
-    pub(crate) sweep_cancel: [Mutex<Arc<AtomicBool>>; 2],
+    pub(crate) sweep_cancel: [Mutex<Arc<AtomicBool>>; 3],
     /// Prepared designs of recent configurations.
     pub(crate) designs: cache::DesignCache,
 }

@@ -554,10 +554,11 @@ fn start_sweep(sweep_id: u64, req: SweepRequest, tx: Sender<Event>, shared: Arc<
         .name(match req.lane {
             SweepLane::Speed => "hcr-sweep".into(),
             SweepLane::Table => "hcr-table".into(),
+            SweepLane::Edited => "hcr-sweep-edited".into(),
         })
         .spawn(move || {
             let pool = match req.lane {
-                SweepLane::Speed => {
+                SweepLane::Speed | SweepLane::Edited => {
                     lower_priority_of_this_thread();
                     background_pool()
                 }
