@@ -1236,10 +1236,19 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
     use egui_kittest::kittest::Queryable;
     use hcr_explorer::app::gfx::layout;
     let mut heights = Vec::new();
-    for (w, h) in [(1024.0f32, 640.0f32), (1280.0, 800.0), (1920.0, 1080.0)] {
+    let sizes = [(1024.0f32, 640.0f32), (1280.0, 800.0), (1920.0, 1080.0)];
+    // The study's design, and an edited one (a third curve, column and strip in each plot).
+    for (k, (w, h)) in sizes.into_iter().chain(sizes).enumerate() {
+        let edited = k >= sizes.len();
         let mut a = app("HCR");
+        if edited {
+            a.editor.params.pressure_angle_deg = 20.0;
+            a.apply(Intent::DesignEdited { restart: true });
+        }
         pump_until(&mut a, 120, "the table filled", &|a| {
-            a.compare.designs.iter().all(|d| d.stats.is_some()) && a.live.frame.is_some()
+            a.compare.designs.iter().all(|d| d.stats.is_some())
+                && a.live.frame.is_some()
+                && a.edited_column().is_none_or(|c| c.1.is_some())
         });
         let mut harness = egui_kittest::Harness::builder()
             .with_size(egui::vec2(w, h))
@@ -1252,6 +1261,21 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
         harness.run();
         let screen = egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w, h));
         let rect = |label: &str| harness.get_by_label(label).rect();
+        // The plots' panel holds its content: what does not fit would push its top up over
+        // the 3D view and under the panel's own top line.
+        let plots_top = h - (h * 0.4).clamp(330.0, 560.0);
+        for label in [
+            "Mesh stiffness (thin: one pair), ε:",
+            "Steady state at 3,000 rpm",
+            "Speed sweep",
+        ] {
+            let r = rect(label);
+            assert!(
+                r.top() >= plots_top,
+                "{w}×{h} (edited: {edited}): \"{label}\" at {r:?} is above the plots' panel \
+                 (from {plots_top})"
+            );
+        }
         for label in [
             "Run sweep",
             "vs Standard",
@@ -1260,7 +1284,9 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
             "load share",
             "STE",
         ] {
-            let r = rect(label);
+            // The first of each: with more designs than the table's column holds, the table
+            // scrolls sideways (its later columns are reached by scrolling).
+            let r = harness.get_all_by_label(label).next().unwrap().rect();
             assert!(
                 screen.expand(0.5).contains_rect(r),
                 "{w}×{h}: \"{label}\" at {r:?} is outside the window"
@@ -1284,7 +1310,9 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
                 .any(|r| r.right() <= table.left() && r.left() > live.left()),
             "{w}×{h}: the channel picker runs into the table ({directions:?} vs {table:?})"
         );
-        heights.push(h - rect("Run sweep").top());
+        if !edited {
+            heights.push(h - rect("Run sweep").top());
+        }
     }
     // The sweep plot (under "Run sweep") grows with the window.
     assert!(heights[2] > heights[0] + 40.0, "{heights:?}");

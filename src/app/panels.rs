@@ -872,6 +872,7 @@ pub fn tvms_ui(
     pinion_angle: Option<f64>,
     ui: &mut egui::Ui,
     height: f32,
+    reserve: f32,
 ) {
     let edited = (editor.choice == DesignChoice::Custom)
         .then_some(editor.tvms.as_ref())
@@ -899,19 +900,22 @@ pub fn tvms_ui(
     // The title and the key above the plot, not over its curves.
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 6.0;
-        ui.label(RichText::new("Mesh stiffness (thin: one pair)").strong());
+        ui.label(RichText::new("Mesh stiffness (thin: one pair), ε:").strong());
         for (name, t, color) in &curves {
             ui.add(
                 egui::Label::new(
-                    RichText::new(format!("{name} ε = {:.2}", t.contact_ratio)).color(*color),
+                    RichText::new(format!("{name} {:.2}", t.contact_ratio)).color(*color),
                 )
                 .wrap_mode(egui::TextWrapMode::Extend),
             );
         }
     });
-    // The plot and the pairs-in-contact strips under it share the height.
+    // The plot and the pairs-in-contact strips under it share the height, and leave
+    // `reserve` of the column to what comes under them.
     let strip = 12.0;
-    let height = (height - strip * curves.len() as f32 - 2.0).max(40.0);
+    let height = (height - strip * curves.len() as f32 - 2.0)
+        .min(ui.available_height() - reserve - strip * curves.len() as f32 - 4.0)
+        .max(40.0);
     let shown = plot("tvms")
         .height(height)
         .x_axis_label("pinion angle in the mesh cycle (°)")
@@ -1008,7 +1012,8 @@ pub fn ste_ui(
     height: f32,
 ) {
     ui.horizontal_wrapped(|ui| {
-        ui.label(RichText::new("Loaded contact:").strong());
+        ui.label(RichText::new("Loaded:").strong())
+            .on_hover_text("the loaded tooth contact of each design at the gearbox's torque");
         ui.radio_value(&mut view.ste_view, SteView::Ste, "STE")
             .on_hover_text("the loaded static transmission error over one mesh cycle");
         ui.radio_value(&mut view.ste_view, SteView::Share, "load share")
@@ -1046,10 +1051,15 @@ pub fn ste_ui(
     };
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 6.0;
+        // The quantity once, then a number per design.
+        ui.label(match view.ste_view {
+            SteView::Ste => "P-P (µm):",
+            SteView::Share => "loaded ε:",
+        });
         for (name, l, color, _) in &curves {
             let text = match view.ste_view {
-                SteView::Ste => format!("{name} P-P {:.2} µm", l.ste.peak_to_peak * 1e6),
-                SteView::Share => format!("{name} loaded ε {:.2}", l.loaded_contact_ratio),
+                SteView::Ste => format!("{name} {:.2}", l.ste.peak_to_peak * 1e6),
+                SteView::Share => format!("{name} {:.2}", l.loaded_contact_ratio),
             };
             ui.colored_label(*color, text);
         }
