@@ -211,7 +211,7 @@ pub fn build(
     loaded: Option<&LoadedContact>,
     camera_distance: Option<f32>,
 ) -> SceneData {
-    let marker = camera_distance.map_or(1.0, |d| (d / 0.384).sqrt().clamp(0.2, 1.0));
+    let marker = camera_distance.map_or(1.0, |d| (d / MARKER_FULL_SIZE_AT).sqrt().clamp(0.2, 1.0));
     let mut s = SceneData::default();
     let aw = pair.center_distance as f32;
     let centres = [Vec3::ZERO, Vec3::new(aw, 0.0, 0.0)];
@@ -454,13 +454,22 @@ pub fn build(
     } else {
         (0.0, 0.3)
     };
-    let half = 0.5 * Vec3::new(aw, 0.0, z_hi - z_lo);
+    // Across: from the pinion's tip to the gear's, up and down the larger tip and the
+    // pedestals under the bearings.
+    let tips = [0, 1].map(|m| pair.gears[m].tip_radius as f32);
+    let (x_lo, x_hi) = (-tips[0], aw + tips[1]);
+    let y = tips[0].max(tips[1]).max(radii[1] * 1.3 + 0.05);
+    let half = 0.5 * Vec3::new(x_hi - x_lo, 2.0 * y, z_hi - z_lo);
     s.bounds = (
-        Vec3::new(0.5 * aw, 0.0, 0.5 * (z_lo + z_hi)),
+        Vec3::new(0.5 * (x_lo + x_hi), 0.0, 0.5 * (z_lo + z_hi)),
         half.length().max(0.05),
     );
     s
 }
+
+/// Camera distance from which the contact markers are drawn at full size, m (about the whole
+/// gearbox's); closer, they shrink with the square root of the distance.
+const MARKER_FULL_SIZE_AT: f32 = 0.384;
 
 /// Half the axial width of a drawn bearing, m.
 const BEARING_HALF_WIDTH: f32 = 0.006;

@@ -1015,6 +1015,26 @@ fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
     });
     let swept = a.edited_sweep.points[0].clone();
     assert_eq!(swept.len(), 5);
+    // A release that changes nothing keeps the sweep; while a slider is dragged away the
+    // column and the curve are those of the last release, so they are not shown (pending);
+    // dragged back and released, the same sweep is shown again, not computed again.
+    let id = a.edited_sweep.id;
+    a.apply(Intent::DesignEdited { restart: true });
+    assert_eq!(a.edited_sweep.id, id);
+    assert!(!a.edited_sweep.running);
+    a.editor.params.pressure_angle_deg = 21.0;
+    a.apply(Intent::DesignEdited { restart: false });
+    assert!(a.edited_sweep_shown().is_none());
+    assert!(
+        a.edited_column().unwrap().1.is_none(),
+        "pending while dragged"
+    );
+    a.editor.params.pressure_angle_deg = 20.0;
+    a.apply(Intent::DesignEdited { restart: true });
+    assert_eq!(a.edited_sweep_shown().map(|v| v.id), Some(id));
+    pump_until(&mut a, 120, "the edited column back", &|a| {
+        a.edited_column().is_some_and(|c| c.1.is_some())
+    });
     // The exported sweep figure has the edited design's curve, point for point.
     let figures = a.figures();
     let sweep = &figures.iter().find(|f| f.0 == "sweep").unwrap().1;
@@ -1242,6 +1262,8 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
         let edited = k >= sizes.len();
         let mut a = app("HCR");
         if edited {
+            // A short sweep: the layout, not the sweep, is under test.
+            a.study.sweep.speed_max_rpm = 2000.0;
             a.editor.params.pressure_angle_deg = 20.0;
             a.apply(Intent::DesignEdited { restart: true });
         }

@@ -202,6 +202,7 @@ fn a_speed_sweep_runs_below_the_window_in_priority_and_the_table_does_not() {
     let h = RunnerHandle::spawn(Box::new(|| {})).unwrap();
     let speeds: Vec<f64> = (10..=150).map(|k| f64::from(k) * 100.0).collect();
     h.send(Command::StartSweep(SweepRequest {
+        id: 1,
         designs: vec![config(3000.0)],
         speeds,
         lane: SweepLane::Speed,
@@ -231,6 +232,7 @@ fn a_speed_sweep_runs_below_the_window_in_priority_and_the_table_does_not() {
     h.send(Command::CancelSweep);
     // The table lane: its sweep thread stays at the process's priority.
     h.send(Command::StartSweep(SweepRequest {
+        id: 2,
         designs: vec![config(3000.0)],
         speeds: vec![3000.0],
         lane: SweepLane::Table,
@@ -267,6 +269,7 @@ fn the_explorers_steady_state_and_sweep_give_the_numbers_of_the_command_line() {
     assert_eq!(steady.dmf.pp.to_bits(), want.dmf.pp.to_bits());
     assert_eq!(steady.accel, want.accel);
     h.send(Command::StartSweep(SweepRequest {
+        id: 3,
         designs: vec![config_from(&study, rpm)],
         speeds: vec![rpm, 8000.0, 15000.0],
         lane: SweepLane::Speed,

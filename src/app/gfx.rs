@@ -254,9 +254,6 @@ impl FrameRenderer {
     }
 }
 
-/// The mesh close-up(s) in `rect`: the running design with its live contacts, or the study's
-/// Standard and HCR designs one above the other at the run's pinion angle (their loaded
-/// contacts' shares at the gearbox's torque).
 /// Text over the 3D view on a pale backing, readable over the teeth close up.
 fn caption(painter: &egui::Painter, at: egui::Pos2, text: String, size: f32, color: Color32) {
     let galley = painter.layout_no_wrap(text, egui::FontId::proportional(size), color);
@@ -265,6 +262,9 @@ fn caption(painter: &egui::Painter, at: egui::Pos2, text: String, size: f32, col
     painter.galley(at, galley, color);
 }
 
+/// The mesh close-up(s) in `rect`: the running design with its live contacts, or the study's
+/// Standard and HCR designs one above the other at the run's pinion angle (their loaded
+/// contacts' shares at the gearbox's torque).
 fn closeup_ui(app: &App, ui: &egui::Ui, rect: egui::Rect) {
     use super::closeup::{draw, kinematic_contacts, Closeup};
     let painter = ui.painter_at(rect);
@@ -442,9 +442,7 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                 let range = (s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
                 // The plot takes what the table and its notes leave of the column.
                 let h = 132.0 + grow;
-                let edited = app
-                    .edited_uncompared()
-                    .map(|_| (app.design_name(), &app.edited_sweep));
+                let edited = app.edited_sweep_shown().map(|v| (app.design_name(), v));
                 intents.extend(sweep_ui(
                     &app.sweep,
                     edited,

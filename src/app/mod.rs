@@ -86,7 +86,7 @@ pub enum Intent {
     Orbit(f32, f32),
     /// Zoom the 3D view (scroll points).
     Zoom(f32),
-    /// Frame the gearbox again.
+    /// Frame the 3D view again as it was chosen ([`ViewState::framing`]).
     ResetCamera,
     /// Frame the 3D view so (the mesh or the whole gearbox).
     Frame(Framing),
@@ -230,12 +230,21 @@ impl DesignEditor {
         }
     }
 
+    /// The sliders' limits for the design as it is: the first two (the panel's top sliders)
+    /// always, those under "More geometry" with `all` (on a release: 6 × 160 geometries on
+    /// every frame of a drag would slow it).
+    fn update_limits(&mut self, all: bool) {
+        for (k, (limit, f)) in self.limits.iter_mut().zip(&LIMITED_FIELDS).enumerate() {
+            if all || k < 2 {
+                limit.update(&self.params, f);
+            }
+        }
+    }
+
     /// Validates the edited design and computes its mesh stiffness and loaded contact (under a
     /// millisecond), with `map` its Harris map too (about 10 ms: on a slider's release).
     fn revalidate(&mut self, study: &Study, map: bool) {
-        for (limit, f) in self.limits.iter_mut().zip(&LIMITED_FIELDS) {
-            limit.update(&self.params, f);
-        }
+        self.update_limits(map);
         self.geometry = self
             .params
             .to_gear_pair(std::path::Path::new("explorer"))
@@ -506,6 +515,9 @@ pub struct App {
     pub edited_sweep: SweepView,
     /// What that sweep was asked for (a release that changes none of it keeps it).
     edited_requested: Option<RunConfig>,
+    /// That sweep, held back until the live run of the design has its steady state (the
+    /// table's column, wanted first).
+    edited_pending: Option<SweepRequest>,
     /// The live run.
     pub live: LiveRun,
     /// The view.
@@ -612,6 +624,7 @@ impl App {
             },
             edited_sweep: SweepView::default(),
             edited_requested: None,
+            edited_pending: None,
             live: LiveRun::default(),
             view: ViewState {
                 amplification: 300.0,
@@ -727,13 +740,15 @@ impl App {
 
     /// Restarts the run with the editor's last valid design, and the table at its speed.
     fn reconfigure(&mut self) {
+        if self.editor.geometry.is_err() {
+            // A design that fails a check is not compared: its sweep ends.
+            self.sweep_edited();
+            return;
+        }
         let Some(runner) = &self.runner else { return };
         let Some(pair) = self.editor.last_valid.clone() else {
             return;
         };
-        if self.editor.geometry.is_err() {
-            return;
-        }
         let speed = self.editor.speed_rpm;
         let relief = self.editor_relief(&pair);
         runner.configure(self.run_config(&self.design_name(), &pair, &relief, speed));
@@ -751,13 +766,14 @@ impl App {
             d.stats = None;
         }
         self.compare.speed_rpm = speed;
+        self.sweeps_started += 1;
         runner.send(Command::StartSweep(SweepRequest {
+            id: self.sweeps_started,
             designs: designs.clone(),
             speeds: vec![speed],
             lane: SweepLane::Table,
         }));
         self.compare.requested = designs;
-        self.sweeps_started += 1;
         self.compare.sweep_id = Some(self.sweeps_started);
     }
 
@@ -769,17 +785,20 @@ impl App {
         }
         let pair = self.editor.geometry.as_ref().ok()?;
         let relief = self.editor_relief(pair);
+        // The same dynamics as a compared design (the linear mesh runs no relief): that one.
+        let config = self.run_config("", pair, &relief, 0.0);
         let compared = self
             .study
             .designs
             .iter()
-            .any(|d| d.pair == *pair && d.relief == relief);
+            .any(|d| self.run_config("", &d.pair, &d.relief, 0.0) == config);
         (!compared).then(|| (pair.clone(), relief))
     }
 
-    /// Starts the speed sweep of the edited design in its own lane where it changed (its
-    /// design, gearbox or settings), or ends it where the editor no longer holds an
-    /// uncompared custom design.
+    /// Where the edited design changed (its design, gearbox or settings): ends its sweep
+    /// and holds a new one back until the live run's steady state is in
+    /// ([`Self::start_edited_sweep`]); where the editor no longer holds an uncompared custom
+    /// design, only ends it.
     fn sweep_edited(&mut self) {
         let s = &self.study.sweep;
         let wanted = self.edited_uncompared().map(|(pair, relief)| {
@@ -789,21 +808,19 @@ impl App {
             return;
         }
         let Some(runner) = &self.runner else { return };
-        let speeds = match &wanted {
-            Some(_) => speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm),
-            None => Vec::new(),
-        };
-        // No design: the lane's running sweep is cancelled and nothing starts.
+        // An empty request cancels the lane's running sweep and starts nothing.
+        self.sweeps_started += 1;
         runner.send(Command::StartSweep(SweepRequest {
-            designs: wanted.iter().cloned().collect(),
-            speeds,
+            id: self.sweeps_started,
+            designs: Vec::new(),
+            speeds: Vec::new(),
             lane: SweepLane::Edited,
         }));
-        self.sweeps_started += 1;
-        self.edited_sweep = match wanted {
+        let speeds = speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
+        self.edited_sweep = match &wanted {
             Some(_) => SweepView {
-                id: self.sweeps_started,
                 running: true,
+                progress: (0, speeds.len()),
                 points: vec![Vec::new()],
                 unstable: vec![Vec::new()],
                 separated: vec![Vec::new()],
@@ -813,23 +830,56 @@ impl App {
             },
             None => SweepView::default(),
         };
+        self.edited_pending = wanted.clone().map(|c| SweepRequest {
+            id: 0,
+            designs: vec![c],
+            speeds,
+            lane: SweepLane::Edited,
+        });
         self.edited_requested = wanted;
+    }
+
+    /// Sends the edited design's held-back sweep (the live run's steady state is in, or the
+    /// run failed).
+    fn start_edited_sweep(&mut self) {
+        let (Some(mut req), Some(runner)) = (self.edited_pending.take(), &self.runner) else {
+            return;
+        };
+        self.sweeps_started += 1;
+        req.id = self.sweeps_started;
+        runner.send(Command::StartSweep(req));
+        self.edited_sweep.id = self.sweeps_started;
     }
 
     /// The table's column of the edited design (where [`Self::edited_uncompared`]): its name
     /// and the live run's steady state, where that run is this design at the table's speed.
     pub fn edited_column(&self) -> Option<(String, Option<&SteadyState>)> {
-        self.edited_uncompared()?;
+        let (pair, _) = self.edited_uncompared()?;
         let name = self.design_name();
+        // The run of the design as it is now (not the last release's while a slider is
+        // dragged) at the table's speed: else pending.
         let stats = match (&self.live.run, &self.live.stats) {
             (Some((_, info)), Some(s))
-                if info.name == name && (info.speed_rpm - self.compare.speed_rpm).abs() < 1e-9 =>
+                if *info.pair == pair && (info.speed_rpm - self.compare.speed_rpm).abs() < 1e-9 =>
             {
                 Some(s)
             }
             _ => None,
         };
         Some((name, stats))
+    }
+
+    /// The edited design's sweep where it is of the design as it is now (while a slider is
+    /// dragged it is the last release's: not shown).
+    pub fn edited_sweep_shown(&self) -> Option<&SweepView> {
+        let (pair, relief) = self.edited_uncompared()?;
+        let now = self.run_config(
+            &self.design_name(),
+            &pair,
+            &relief,
+            self.study.sweep.speed_min_rpm,
+        );
+        (self.edited_requested.as_ref() == Some(&now)).then_some(&self.edited_sweep)
     }
 
     /// Makes the design shown the start of a custom one.
@@ -850,6 +900,7 @@ impl App {
                     self.editor.choice = DesignChoice::Study(i);
                     self.editor.params = d.config.clone();
                     self.editor.revalidate(&self.study, false);
+                    self.editor.update_limits(true);
                     self.reconfigure();
                     // The Harris map (about 10 ms) once the runner has the new design.
                     self.editor.reload(self.study.gearbox.input_torque, true);
@@ -864,6 +915,7 @@ impl App {
                             self.editor.choice = DesignChoice::Custom;
                             self.editor.params = c;
                             self.editor.revalidate(&self.study, false);
+                            self.editor.update_limits(true);
                             self.reconfigure();
                             self.editor.reload(self.study.gearbox.input_torque, true);
                             self.refresh_map(false);
@@ -882,6 +934,7 @@ impl App {
                 // the Harris map (about 10 ms) once the runner has the new design.
                 self.editor.revalidate(&self.study, false);
                 if restart {
+                    self.editor.update_limits(true);
                     self.reconfigure();
                     self.editor.reload(self.study.gearbox.input_torque, true);
                     self.refresh_map(false);
@@ -1040,12 +1093,13 @@ impl App {
         let Some(runner) = &self.runner else { return };
         let s = &self.study.sweep;
         let speeds = speed_grid(s.speed_min_rpm, s.speed_max_rpm, s.speed_step_rpm);
+        self.sweeps_started += 1;
         runner.send(Command::StartSweep(SweepRequest {
+            id: self.sweeps_started,
             designs: self.compared_configs(s.speed_min_rpm),
             speeds,
             lane: SweepLane::Speed,
         }));
-        self.sweeps_started += 1;
         let n = self.compare.designs.len();
         self.sweep = SweepView {
             id: self.sweeps_started,
@@ -1068,6 +1122,10 @@ impl App {
                 self.runner = Some(r);
                 self.live.error = None;
                 self.compare.requested.clear();
+                // The edited design's sweep went with the old runner: asked for again.
+                self.edited_requested = None;
+                self.edited_pending = None;
+                self.edited_sweep = SweepView::default();
                 self.reconfigure();
             }
             Err(e) => self.live.error = Some(format!("cannot start the simulation thread: {e}")),
@@ -1140,9 +1198,11 @@ impl App {
                 } if run_id == current => {
                     self.live.stats = Some(steady);
                     self.live.history = history;
+                    self.start_edited_sweep();
                 }
                 Event::Failed { run_id, error } if run_id == current => {
-                    self.live.error = Some(error.to_string())
+                    self.live.error = Some(error.to_string());
+                    self.start_edited_sweep();
                 }
                 Event::SweepPoint {
                     sweep_id,
@@ -1423,8 +1483,8 @@ impl App {
         };
         // The edited design's own sweep, where it is not one compared.
         let edited_data = self
-            .edited_uncompared()
-            .and(self.edited_sweep.points.first())
+            .edited_sweep_shown()
+            .and_then(|v| v.points.first())
             .filter(|pts| !pts.is_empty())
             .map(|pts| curve_of(&self.edited_sweep, 0, pts));
         if self.sweep.points.iter().any(|p| !p.is_empty()) || edited_data.is_some() {
@@ -1441,6 +1501,7 @@ impl App {
                 .iter()
                 .zip(&data)
                 .enumerate()
+                .filter(|(_, (_, c))| !c.points.is_empty())
                 .map(|(i, (d, c))| Curve {
                     name: &d.name,
                     color: figures::design_rgb(i),

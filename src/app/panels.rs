@@ -1469,11 +1469,18 @@ pub fn sweep_ui(
         ui.colored_label(Color32::from_rgb(200, 30, 30), format!("Sweep error: {e}"));
     }
     // No legend over the small plot: the colours are the table's (Standard red, HCR blue).
-    let down = sweep.down.iter().any(|d| !d.is_empty());
+    let down = std::iter::once(sweep)
+        .chain(edited.as_ref().map(|e| e.1))
+        .any(|v| v.down.iter().any(|d| !d.is_empty()));
     ui.small(match (down, edited.is_some()) {
-        (true, _) => {
+        (true, false) => {
             "colours as in the table, pale: run-down · grey: critical speeds · crosses: no \
              stable orbit · diamonds: hysteresis · arrows: jumps · dashed: the table's speed"
+        }
+        (true, true) => {
+            "colours as in the table (green: the edited design), pale: run-down · grey: \
+             critical speeds · crosses: no stable orbit · diamonds: hysteresis · arrows: jumps \
+             · dashed: the table's speed"
         }
         (false, false) => {
             "grey: critical speeds · crosses: unstable · circles: teeth apart (a gap in the \

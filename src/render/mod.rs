@@ -130,16 +130,6 @@ pub struct OrbitCamera {
 }
 
 impl OrbitCamera {
-    /// The default view of a scene with this bounding sphere: from the front-right, above.
-    pub fn framing(centre: Vec3, radius: f32) -> Self {
-        Self {
-            target: centre,
-            yaw: 0.12,
-            pitch: 0.22,
-            distance: radius * 2.4,
-        }
-    }
-
     /// The mesh view: looking at `target` from `distance`, a little from the right and above.
     pub fn mesh(target: Vec3, distance: f32) -> Self {
         Self {

@@ -97,6 +97,9 @@ impl RunConfig {
 /// A speed sweep request.
 #[derive(Debug, Clone)]
 pub struct SweepRequest {
+    /// The caller's number for it: its events carry it (numbered by the caller, a request
+    /// lost on a full queue shifts no other sweep's number).
+    pub id: u64,
     /// Designs to sweep.
     pub designs: Vec<RunConfig>,
     /// Speeds, rpm.

@@ -37,7 +37,6 @@ const STATS_DEBOUNCE_NEWMARK: Duration = Duration::from_millis(150);
 struct Controls {
     running: bool,
     time_scale: f64,
-    sweep_id: u64,
 }
 
 enum Flow {
@@ -130,8 +129,7 @@ fn handle(
             }
         }
         Command::StartSweep(req) => {
-            c.sweep_id += 1;
-            start_sweep(c.sweep_id, req, tx.clone(), shared.clone());
+            start_sweep(req.id, req, tx.clone(), shared.clone());
             waker();
         }
         Command::CancelSweep => {
@@ -158,7 +156,6 @@ fn run_loop(
     let mut c = Controls {
         running: true,
         time_scale: 1e-3,
-        sweep_id: 0,
     };
     let mut run_id: RunId = 0;
     loop {
