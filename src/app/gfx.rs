@@ -392,12 +392,13 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                 let h = ((cols[0].available_height() - 80.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
                 let angle = app.live.frame.as_ref().map(|f| f.pinion_angle);
                 // The stiffness plot carries the pairs-in-contact strips too: a little more of the column.
-                // What the loaded-contact plot under it needs at least: its two text rows
-                // (three when they wrap) and a plot of 60 points.
-                let reserve = if cols[0].available_width() < 300.0 {
+                // In a narrow column (1024 wide) the text rows wrap: the stiffness plot leaves
+                // the loaded-contact block under it at least its rows and a plot of 60 points
+                // (else that block's panel grows over the 3D view).
+                let reserve = if cols[0].available_width() < 250.0 {
                     140.0
                 } else {
-                    110.0
+                    0.0
                 };
                 tvms_ui(
                     &app.compare,

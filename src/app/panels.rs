@@ -1071,31 +1071,37 @@ pub fn ste_ui(
     });
     // What the column has left, up to `height` (narrow windows wrap the text rows above).
     let height = (ui.available_height() - 2.0).clamp(40.0, height);
+    let lines: Vec<(String, Color32, Vec<[f64; 2]>)> = curves
+        .iter()
+        .map(|(name, l, color, r)| {
+            let pts: Vec<[f64; 2]> = match view.ste_view {
+                SteView::Ste => l
+                    .positions
+                    .iter()
+                    .map(|p| [rad_to_deg(p.sigma / r), p.ste * 1e6])
+                    .collect(),
+                SteView::Share => l
+                    .load_share_along_path()
+                    .into_iter()
+                    .map(|(s, share)| [m_to_mm(s), share * 100.0])
+                    .collect(),
+            };
+            let label = match view.ste_view {
+                SteView::Ste => format!("{name}: P-P {:.2} µm", l.ste.peak_to_peak * 1e6),
+                SteView::Share => format!("{name}: loaded ε {:.2}", l.loaded_contact_ratio),
+            };
+            (label, *color, pts)
+        })
+        .collect();
     let shown = plot("ste")
         .height(height)
         .x_axis_label(x_label)
         .y_axis_label(y_label)
         .show(ui, |plot| {
-            for (name, l, color, r) in &curves {
-                let pts: Vec<[f64; 2]> = match view.ste_view {
-                    SteView::Ste => l
-                        .positions
-                        .iter()
-                        .map(|p| [rad_to_deg(p.sigma / r), p.ste * 1e6])
-                        .collect(),
-                    SteView::Share => l
-                        .load_share_along_path()
-                        .into_iter()
-                        .map(|(s, share)| [m_to_mm(s), share * 100.0])
-                        .collect(),
-                };
-                let label = match view.ste_view {
-                    SteView::Ste => format!("{name}: P-P {:.2} µm", l.ste.peak_to_peak * 1e6),
-                    SteView::Share => format!("{name}: loaded ε {:.2}", l.loaded_contact_ratio),
-                };
+            for (label, color, pts) in lines {
                 plot.line(
                     Line::new(label, PlotPoints::from(pts))
-                        .color(*color)
+                        .color(color)
                         .width(2.0),
                 );
             }
@@ -1641,6 +1647,16 @@ fn sweep_items(
     }
 }
 
+/// The smallest of 1, 2 and 5 × 10ⁿ at least `raw` (> 0).
+fn nice_step(raw: f64) -> f64 {
+    let decade = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0]
+        .into_iter()
+        .map(|m| m * decade)
+        .find(|s| *s >= raw)
+        .unwrap_or(10.0 * decade)
+}
+
 /// Grid marks of a linear axis at 1, 2 or 5 × 10ⁿ, about four over the visible range, so that
 /// a small plot labels its axis whatever the range (the default marks at powers of ten leave a
 /// range like 4–10 with no label at all).
@@ -1650,13 +1666,7 @@ fn nice_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     if !(lo.is_finite() && hi.is_finite() && range > 0.0) {
         return Vec::new();
     }
-    let raw = range / 4.0;
-    let decade = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .into_iter()
-        .map(|m| m * decade)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * decade);
+    let step = nice_step(range / 4.0);
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     (first..=last)
