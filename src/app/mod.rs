@@ -614,14 +614,7 @@ impl App {
                 limits: Default::default(),
             },
             compare,
-            sweep: SweepView {
-                points: vec![Vec::new(); n],
-                unstable: vec![Vec::new(); n],
-                separated: vec![Vec::new(); n],
-                down: vec![Vec::new(); n],
-                jumps: vec![Vec::new(); n],
-                ..SweepView::default()
-            },
+            sweep: SweepView::empty(n),
             edited_sweep: SweepView::default(),
             edited_requested: None,
             edited_pending: None,
@@ -821,12 +814,7 @@ impl App {
             Some(_) => SweepView {
                 running: true,
                 progress: (0, speeds.len()),
-                points: vec![Vec::new()],
-                unstable: vec![Vec::new()],
-                separated: vec![Vec::new()],
-                down: vec![Vec::new()],
-                jumps: vec![Vec::new()],
-                ..SweepView::default()
+                ..SweepView::empty(1)
             },
             None => SweepView::default(),
         };
@@ -1105,12 +1093,7 @@ impl App {
             id: self.sweeps_started,
             running: true,
             critical: std::mem::take(&mut self.sweep.critical),
-            points: vec![Vec::new(); n],
-            unstable: vec![Vec::new(); n],
-            separated: vec![Vec::new(); n],
-            down: vec![Vec::new(); n],
-            jumps: vec![Vec::new(); n],
-            ..SweepView::default()
+            ..SweepView::empty(n)
         };
     }
 
@@ -1358,12 +1341,10 @@ impl App {
         if swept {
             self.start_sweep();
         } else {
-            let n = self.compare.designs.len();
-            self.sweep.points = vec![Vec::new(); n];
-            self.sweep.unstable = vec![Vec::new(); n];
-            self.sweep.separated = vec![Vec::new(); n];
-            self.sweep.down = vec![Vec::new(); n];
-            self.sweep.jumps = vec![Vec::new(); n];
+            self.sweep = SweepView {
+                critical: std::mem::take(&mut self.sweep.critical),
+                ..SweepView::empty(self.compare.designs.len())
+            };
         }
         self.reconfigure();
     }
@@ -1640,6 +1621,18 @@ impl App {
 }
 
 impl SweepView {
+    /// A sweep of `n` designs with nothing in yet.
+    fn empty(n: usize) -> Self {
+        Self {
+            points: vec![Vec::new(); n],
+            unstable: vec![Vec::new(); n],
+            separated: vec![Vec::new(); n],
+            down: vec![Vec::new(); n],
+            jumps: vec![Vec::new(); n],
+            ..Self::default()
+        }
+    }
+
     /// Why design `d` has no value at `speed` (a gap in its curve).
     pub fn gap_reason(&self, d: usize, speed: f64) -> String {
         let listed = |l: &[Vec<f64>]| l.get(d).is_some_and(|l| l.contains(&speed));
