@@ -844,6 +844,17 @@ fn plot(id: &str) -> Plot<'_> {
         .y_axis_formatter(|mark, _| axis_number(mark.value, mark.step_size))
 }
 
+/// The y axis of a short plot (the column's two stacked plots in a small window): labels in
+/// a smaller type, allowed 12 to 16 points apart (egui_plot's 20, and a label no taller than
+/// its spacing, leave a plot of 40 points none).
+fn short_y_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
+    vec![egui_plot::AxisHints::new_y()
+        .label(label.to_string())
+        .formatter(|mark, _| axis_number(mark.value, mark.step_size))
+        .label_spacing(12.0..=16.0)
+        .tick_label_font(egui::FontId::proportional(11.0))]
+}
+
 /// An axis label: thousands separated, with the decimals the grid step needs (0.5 steps: one).
 fn axis_number(value: f64, step: f64) -> String {
     if step >= 1.0 || value == 0.0 {
@@ -919,7 +930,7 @@ pub fn tvms_ui(
     let shown = plot("tvms")
         .height(height)
         .x_axis_label("pinion angle in the mesh cycle (°)")
-        .y_axis_label("mesh stiffness (N/µm)")
+        .custom_y_axes(short_y_axis("mesh stiffness (N/µm)"))
         .show(ui, |plot| {
             for (name, t, color) in &curves {
                 let (t, color) = (*t, *color);
@@ -1093,19 +1104,34 @@ pub fn ste_ui(
             (label, *color, pts)
         })
         .collect();
-    let shown = plot("ste")
+    // A short plot (about 45 points of data at 1280 × 800): its y range out to whole steps
+    // and a short plot's axis, so that it keeps three labels or more.
+    let (lo, hi) = lines
+        .iter()
+        .flat_map(|l| l.2.iter().map(|p| p[1]))
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    let mut ste_plot = plot("ste")
         .height(height)
         .x_axis_label(x_label)
-        .y_axis_label(y_label)
-        .show(ui, |plot| {
-            for (label, color, pts) in lines {
-                plot.line(
-                    Line::new(label, PlotPoints::from(pts))
-                        .color(color)
-                        .width(2.0),
-                );
-            }
-        });
+        .custom_y_axes(short_y_axis(y_label));
+    if hi > lo {
+        let step = nice_step((hi - lo) / 3.0);
+        ste_plot = ste_plot
+            .include_y((lo / step).floor() * step)
+            .include_y((hi / step).ceil() * step);
+    }
+    let shown = ste_plot.show(ui, |plot| {
+        for (label, color, pts) in lines {
+            plot.line(
+                Line::new(label, PlotPoints::from(pts))
+                    .color(color)
+                    .width(2.0),
+            );
+        }
+    });
     outline(ui, &shown.response);
 }
 
