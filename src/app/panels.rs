@@ -839,6 +839,12 @@ fn plot(id: &str) -> Plot<'_> {
     Plot::new(id)
         .show_background(false)
         .allow_scroll(false)
+        // x labels down to 30 points apart (egui_plot's 60 suit long numbers; a label wider
+        // than its spacing is still left out): a 200-point plot keeps three or more. Thousands
+        // separated, as on the y axes.
+        .custom_x_axes(vec![egui_plot::AxisHints::new_x()
+            .label_spacing(30.0..=45.0)
+            .formatter(|mark, _| axis_number(mark.value, mark.step_size))])
         .x_grid_spacer(nice_marks)
         .y_grid_spacer(nice_marks)
         .y_axis_formatter(|mark, _| axis_number(mark.value, mark.step_size))
