@@ -119,21 +119,17 @@ impl SliderLimit {
         let (lo, hi) = (field.min, field.max);
         // Evenly along the track: in track units from here on, values only to check.
         let step = 1.0 / (LIMIT_SAMPLES - 1) as f64;
-        let check = |v: f64| {
-            let mut p = params.clone();
-            set(&mut p, v);
-            p.to_gear_pair(std::path::Path::new("explorer"))
-                .map(|_| ())
-                .map_err(|e| in_words(&e.to_string()))
-        };
-        // (track position, value as set, check).
+        // (track position, value as set, check): one design per sample, set and checked.
         let samples: Vec<(f64, f64, Result<(), String>)> = (0..LIMIT_SAMPLES)
             .map(|i| {
                 let t = step * i as f64;
                 let mut p = params.clone();
                 set(&mut p, slider_value(field, t));
-                let v = get(&p);
-                (t, v, check(v))
+                let checked = p
+                    .to_gear_pair(std::path::Path::new("explorer"))
+                    .map(|_| ())
+                    .map_err(|e| in_words(&e.to_string()));
+                (t, get(&p), checked)
             })
             .collect();
         let at = |t: f64| slider_value(field, t.clamp(0.0, 1.0));
