@@ -1248,13 +1248,15 @@ fn the_sliders_mark_where_the_geometry_checks_fail() {
 }
 
 /// The window at 1024 × 640, 1280 × 800 and 1920 × 1080 (the whole layout, driven through
-/// kittest): the controls of the plots and the table lie inside the window, each column's
-/// controls end before the next column starts, and at the large size the plots are taller
-/// than at the small one.
+/// kittest), with the study's two designs and with an edited third: the controls of the plots
+/// and the table lie inside the window, each column's controls end before the next column
+/// starts, every plot has three tick labels or more on each axis, and at the large size the
+/// plots are taller than at the small one.
 #[test]
 fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
     use egui_kittest::kittest::Queryable;
     use hcr_explorer::app::gfx::layout;
+    use hcr_explorer::app::panels::plot_id;
     let mut heights = Vec::new();
     let sizes = [(1024.0f32, 640.0f32), (1280.0, 800.0), (1920.0, 1080.0)];
     // The study's design, and an edited one (a third curve, column and strip in each plot).
@@ -1287,7 +1289,7 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
         // the 3D view and under the panel's own top line.
         let plots_top = h - (h * 0.4).clamp(330.0, 560.0);
         for label in [
-            "Mesh stiffness (thin: one pair), ε:",
+            "Mesh stiffness:",
             "Steady state at 3,000 rpm",
             "Speed sweep",
         ] {
@@ -1298,20 +1300,77 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
                  (from {plots_top})"
             );
         }
-        for label in [
+        // With a third column the reductions go under the values (the table keeps to its
+        // column); every column head is inside the window, none reached only by scrolling.
+        let reduction = if edited {
+            "under each: vs Standard"
+        } else {
+            "vs Standard"
+        };
+        let mut labels = vec![
             "Run sweep",
-            "vs Standard",
+            reduction,
             "Steady state at 3,000 rpm",
             "M4",
             "load share",
             "STE",
-        ] {
-            // The first of each: with more designs than the table's column holds, the table
-            // scrolls sideways (its later columns are reached by scrolling).
-            let r = harness.get_all_by_label(label).next().unwrap().rect();
+        ];
+        if edited {
+            labels.push("edited");
+        }
+        for label in labels {
+            for r in harness.get_all_by_label(label).map(|n| n.rect()) {
+                assert!(
+                    screen.expand(0.5).contains_rect(r),
+                    "{w}×{h} (edited: {edited}): \"{label}\" at {r:?} is outside the window"
+                );
+            }
+        }
+        // Every plot of the panel: inside the window, and three tick labels or more on each
+        // axis (the labels egui_plot painted: the numbers beside and under its frame).
+        let texts = painted_texts(&harness.output().shapes);
+        let number = |t: &str| {
+            !t.is_empty()
+                && t.chars().any(|c| c.is_ascii_digit())
+                && t.chars().all(|c| c.is_ascii_digit() || ",.-−".contains(c))
+        };
+        for name in ["tvms", "ste", "dmf", "accel", "sweep"] {
+            let frame = *egui_plot::PlotMemory::load(&harness.ctx, plot_id(name))
+                .unwrap_or_else(|| panic!("{w}×{h}: no plot \"{name}\""))
+                .transform()
+                .frame();
             assert!(
-                screen.expand(0.5).contains_rect(r),
-                "{w}×{h}: \"{label}\" at {r:?} is outside the window"
+                screen.contains_rect(frame) && frame.top() >= plots_top,
+                "{w}×{h} (edited: {edited}): plot {name} at {frame:?}"
+            );
+            let ys: Vec<&str> = texts
+                .iter()
+                .filter(|(t, r)| {
+                    number(t)
+                        // egui_plot ends a y label 4 points left of the frame.
+                        && (r.right() - (frame.left() - 4.0)).abs() < 3.0
+                        && frame.y_range().contains(r.center().y)
+                })
+                .map(|(t, _)| t.as_str())
+                .collect();
+            let xs: Vec<&str> = texts
+                .iter()
+                .filter(|(t, r)| {
+                    number(t)
+                        && r.top() >= frame.bottom() - 2.0
+                        && r.top() <= frame.bottom() + 16.0
+                        && frame
+                            .expand2(egui::vec2(12.0, 0.0))
+                            .x_range()
+                            .contains(r.center().x)
+                })
+                .map(|(t, _)| t.as_str())
+                .collect();
+            assert!(
+                ys.len() >= 3 && xs.len() >= 3,
+                "{w}×{h} (edited: {edited}): plot {name} ({:.0} points tall) has the tick \
+                 labels y {ys:?}, x {xs:?}",
+                frame.height()
             );
         }
         // The columns: the first's controls end before the second's start, and the second's
@@ -1338,6 +1397,24 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
     }
     // The sweep plot (under "Run sweep") grows with the window.
     assert!(heights[2] > heights[0] + 40.0, "{heights:?}");
+}
+
+/// The unrotated texts painted in a frame, with where they lie.
+fn painted_texts(shapes: &[egui::epaint::ClippedShape]) -> Vec<(String, egui::Rect)> {
+    fn walk(shape: &egui::Shape, out: &mut Vec<(String, egui::Rect)>) {
+        match shape {
+            egui::Shape::Text(t) if t.angle == 0.0 => {
+                out.push((t.galley.text().to_string(), t.visual_bounding_rect()));
+            }
+            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, out)),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for c in shapes {
+        walk(&c.shape, &mut out);
+    }
+    out
 }
 
 #[test]

@@ -254,12 +254,42 @@ impl FrameRenderer {
     }
 }
 
-/// Text over the 3D view on a pale backing, readable over the teeth close up.
-fn caption(painter: &egui::Painter, at: egui::Pos2, text: String, size: f32, color: Color32) {
-    let galley = painter.layout_no_wrap(text, egui::FontId::proportional(size), color);
-    let backing = egui::Rect::from_min_size(at, galley.size()).expand(3.0);
-    painter.rect_filled(backing, 3.0, Color32::from_white_alpha(190));
-    painter.galley(at, galley, color);
+/// "1 pair", "2 pairs".
+fn pair_count(n: usize) -> String {
+    if n == 1 {
+        "1 pair".into()
+    } else {
+        format!("{n} pairs")
+    }
+}
+
+/// Text over the 3D view on a pale backing (readable over the teeth close up), wrapped at
+/// `width`; `at` is its top left corner, or with `upward` its bottom left. Returns the rect it
+/// covers.
+fn caption(
+    painter: &egui::Painter,
+    at: egui::Pos2,
+    text: String,
+    size: f32,
+    color: Color32,
+    width: f32,
+    upward: bool,
+) -> egui::Rect {
+    let galley = painter.layout(
+        text,
+        egui::FontId::proportional(size),
+        color,
+        width.max(60.0),
+    );
+    let top_left = if upward {
+        at - egui::vec2(0.0, galley.size().y)
+    } else {
+        at
+    };
+    let covered = egui::Rect::from_min_size(top_left, galley.size()).expand(3.0);
+    painter.rect_filled(covered, 3.0, Color32::from_white_alpha(190));
+    painter.galley(top_left, galley, color);
+    covered
 }
 
 /// The mesh close-up(s) in `rect`: the running design with its live contacts, or the study's
@@ -391,22 +421,23 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                 // above them leave.
                 let h = ((cols[0].available_height() - 80.0) / 2.0).clamp(50.0, 125.0 + grow / 2.0);
                 let angle = app.live.frame.as_ref().map(|f| f.pinion_angle);
-                // The stiffness plot carries the pairs-in-contact strips too: a little more of the column.
-                // In a narrow column (1024 wide) the text rows wrap: the stiffness plot leaves
-                // the loaded-contact block under it at least its rows and a plot of 60 points
-                // (else that block's panel grows over the 3D view).
-                let reserve = if cols[0].available_width() < 250.0 {
-                    140.0
+                // The loaded-contact block's two rows of text wrap to three in a narrow column
+                // (1024 wide). Its STE plot has the stiffness plot's x axis: that one's title is
+                // left to it.
+                let below = if cols[0].available_width() < 250.0 {
+                    66.0
                 } else {
-                    0.0
+                    44.0
                 };
+                let shared_x = app.view.ste_view == super::SteView::Ste;
                 tvms_ui(
                     &app.compare,
                     &app.editor,
                     angle,
                     &mut cols[0],
                     h + 14.0,
-                    reserve,
+                    below,
+                    !shared_x,
                 );
                 let differs = app.editor_differs();
                 ste_ui(
@@ -415,7 +446,7 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     differs,
                     &mut app.view,
                     &mut cols[0],
-                    h - 14.0,
+                    h + 14.0 + super::panels::X_TITLE,
                 );
                 // Its two plots (the second 0.8 as tall) share what its text rows (up to five when
                 // they wrap) leave.
@@ -492,21 +523,24 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     ),
                     _ => "starting...".into(),
                 };
-                caption(&painter, rect.left_top() + egui::vec2(10.0, 8.0), info, 16.0, Color32::from_gray(20));
+                // Wrapped to the view (300 points wide in a 1,024-point window).
+                let wrap = rect.width() - 26.0;
+                let above = caption(&painter, rect.left_top() + egui::vec2(10.0, 8.0), info, 16.0, Color32::from_gray(20), wrap, false);
                 let pairs = app.live.frame.as_ref().map_or(0, |f| f.contacts.len());
                 let state = app.live.frame.as_ref().map_or(crate::sim::gearbox::nonlinear::Contact::Drive, |f| f.contact);
                 let text = match state {
                     crate::sim::gearbox::nonlinear::Contact::Drive => {
                         let relieved = app.running_loaded().is_some_and(|l| !l.relief.is_none());
                         format!(
-                            "line of action: {pairs} pair(s) in mesh, coloured and sized by\ntheir share of the load{}",
+                            "line of action: {} in mesh, coloured and sized by their share of the load{}",
+                            pair_count(pairs),
                             if relieved { "; orange: tip relief zones" } else { "" }
                         )
                     }
-                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the\nbacklash); {pairs} pair(s) in mesh, grey"),
-                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit,\nviolet); {pairs} pair(s)"),
+                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the backlash); {} in mesh, grey", pair_count(pairs)),
+                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit, violet); {}", pair_count(pairs)),
                 };
-                caption(&painter, rect.left_top() + egui::vec2(10.0, 48.0), text, 14.0, Color32::from_gray(40));
+                caption(&painter, egui::pos2(rect.left() + 10.0, above.bottom() + 6.0), text, 14.0, Color32::from_gray(40), wrap, false);
                 // Where the amplified deflection is no longer small beside the gears, the
                 // picture stops showing a deflection: said so over the view.
                 if let (Some(f), Some(pair)) = (&app.live.frame, &app.live.frame_pair) {
@@ -518,16 +552,18 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                         .fold(0.0, f64::max);
                     let drawn = largest * app.view.amplification;
                     if drawn > 0.25 * pair.center_distance {
-                        painter.text(
+                        caption(
+                            &painter,
                             rect.left_bottom() + egui::vec2(10.0, -44.0),
-                            egui::Align2::LEFT_BOTTOM,
                             format!(
                                 "deflection ×{:.0} draws {:.0} mm, a quarter of the centre distance: the shapes no longer show a small deflection",
                                 app.view.amplification,
                                 drawn * 1e3
                             ),
-                            egui::FontId::proportional(14.0),
+                            14.0,
                             Color32::from_rgb(190, 40, 30),
+                            wrap,
+                            true,
                         );
                     }
                 }
@@ -538,7 +574,8 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     let col = Color32::from_rgb((c.x * 255.0) as u8, (c.y * 255.0) as u8, (c.z * 255.0) as u8);
                     painter.rect_filled(egui::Rect::from_min_size(base + egui::vec2(k as f32 * 14.0, 0.0), egui::vec2(14.0, 12.0)), 0.0, col);
                 }
-                painter.text(base + egui::vec2(160.0, 6.0), egui::Align2::LEFT_CENTER, "share of the mesh force: 0 to 100 %", egui::FontId::proportional(13.0), Color32::from_gray(40));
+                let key = if rect.width() > 380.0 { "share of the mesh force: 0 to 100 %" } else { "load share 0–100 %" };
+                painter.text(base + egui::vec2(160.0, 6.0), egui::Align2::LEFT_CENTER, key, egui::FontId::proportional(13.0), Color32::from_gray(40));
                 if response.double_clicked() {
                     intents.push(Intent::ResetCamera);
                 }

@@ -837,6 +837,8 @@ pub fn error_ui(live: &LiveRun, runner_alive: bool, ui: &mut egui::Ui) -> Vec<In
 /// panning by the mouse wheel, framed by [`outline`].
 fn plot(id: &str) -> Plot<'_> {
     Plot::new(id)
+        // One of each in the window: an id of its own name, for the layout tests to find.
+        .id(plot_id(id))
         .show_background(false)
         .allow_scroll(false)
         // x labels down to 30 points apart (egui_plot's 60 suit long numbers; a label wider
@@ -845,17 +847,32 @@ fn plot(id: &str) -> Plot<'_> {
         .custom_x_axes(vec![egui_plot::AxisHints::new_x()
             .label_spacing(30.0..=45.0)
             .formatter(|mark, _| axis_number(mark.value, mark.step_size))])
-        .x_grid_spacer(nice_marks)
-        .y_grid_spacer(nice_marks)
+        // Marks far enough apart for their labels: 34 points for a number under the axis,
+        // 13 beside it, an 11-point label's height (egui_plot leaves out a label taller or
+        // wider than its spacing).
+        .x_grid_spacer(|input| nice_marks(input, 34.0))
+        .y_grid_spacer(|input| nice_marks(input, 13.0))
         .y_axis_formatter(|mark, _| axis_number(mark.value, mark.step_size))
+}
+
+/// The id of the window's plot named `name` ("tvms", "ste", "dmf", "accel", "sweep",
+/// "harris"): its egui_plot memory holds the frame it was drawn in.
+pub fn plot_id(name: &str) -> egui::Id {
+    egui::Id::unique(("hcr-explorer plot", name))
 }
 
 /// The y axis of a short plot (the column's two stacked plots in a small window): labels in
 /// a smaller type, allowed 12 to 16 points apart (egui_plot's 20, and a label no taller than
 /// its spacing, leave a plot of 40 points none).
-fn short_y_axis(label: &str) -> Vec<egui_plot::AxisHints<'static>> {
+///
+/// The title, turned along the axis, is `label` where the plot (`height` with its x axis) is
+/// long enough for it, else `short`: a title longer than its axis runs over the text above.
+fn short_y_axis(label: &str, short: &str, height: f32) -> Vec<egui_plot::AxisHints<'static>> {
+    // 11-point text: about 6 points a character; the x axis takes about 34 points.
+    let fits = |t: &str| t.chars().count() as f32 * 6.0 <= height - 34.0;
+    let title = if fits(label) { label } else { short };
     vec![egui_plot::AxisHints::new_y()
-        .label(label.to_string())
+        .label(RichText::new(title).size(11.0))
         .formatter(|mark, _| axis_number(mark.value, mark.step_size))
         .label_spacing(12.0..=16.0)
         .tick_label_font(egui::FontId::proportional(11.0))]
@@ -871,6 +888,39 @@ fn axis_number(value: f64, step: f64) -> String {
     }
 }
 
+/// `plot` (`height` tall with an x axis, `titled` or with numbers only) with its y range out
+/// to whole grid steps around `values`: two to four steps, each at least 18 points of its
+/// frame, so that the axis has a labelled mark at each end and three or more in all (the
+/// marks of [`nice_marks`] are then that step or a finer one).
+fn whole_steps<'a>(
+    plot: Plot<'a>,
+    values: impl Iterator<Item = f64>,
+    height: f32,
+    titled: bool,
+) -> Plot<'a> {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+    if hi <= lo {
+        return plot;
+    }
+    let frame = height - if titled { 34.0 } else { 18.0 };
+    let steps = (frame / 18.0).floor().clamp(2.0, 4.0);
+    let step = nice_step((hi - lo) / f64::from(steps));
+    let bottom = (lo / step).floor() * step;
+    let mut top = (hi / step).ceil() * step;
+    // All the values inside one step: a second, for a third mark.
+    if top - bottom < 1.5 * step {
+        top += step;
+    }
+    plot.include_y(bottom).include_y(top)
+}
+
+/// The height of an x axis title under its tick labels (points).
+pub const X_TITLE: f32 = 16.0;
+
 /// The thin frame around a plot's area.
 fn outline(ui: &egui::Ui, plot: &egui::Response) {
     ui.painter().rect_stroke(
@@ -882,14 +932,17 @@ fn outline(ui: &egui::Ui, plot: &egui::Response) {
 }
 
 /// The stiffness plot: total and one pair over a mesh cycle for every compared design and the
-/// edited one.
+/// edited one, up to `height` tall. It and the loaded-contact plot under it share the column
+/// (less `below`, that block's text rows) so that their data areas are as tall; without
+/// `x_title` (the plot under it has the same x axis and says it) its x axis has only numbers.
 pub fn tvms_ui(
     compare: &Comparison,
     editor: &DesignEditor,
     pinion_angle: Option<f64>,
     ui: &mut egui::Ui,
     height: f32,
-    reserve: f32,
+    below: f32,
+    x_title: bool,
 ) {
     let edited = (editor.choice == DesignChoice::Custom)
         .then_some(editor.tvms.as_ref())
@@ -914,59 +967,73 @@ pub fn tvms_ui(
         })
         .chain(edited)
         .collect();
-    // The title and the key above the plot, not over its curves.
+    // The title and the key above the plot, not over its curves; each design's contact ratio
+    // beside its strip under the plot (a row of text fewer for the plots).
     ui.horizontal_wrapped(|ui| {
         ui.spacing_mut().item_spacing.x = 6.0;
-        ui.label(RichText::new("Mesh stiffness (thin: one pair), ε:").strong());
-        for (name, t, color) in &curves {
+        ui.label(RichText::new("Mesh stiffness:").strong())
+            .on_hover_text(
+                "thick lines: the mesh stiffness, all pairs in contact; thin: one pair along \
+                 its path. Under the plot: the pairs in contact over the cycle, each design's \
+                 contact ratio ε at the left",
+            );
+        for (name, _, color) in &curves {
             ui.add(
-                egui::Label::new(
-                    RichText::new(format!("{name} {:.2}", t.contact_ratio)).color(*color),
-                )
-                .wrap_mode(egui::TextWrapMode::Extend),
+                egui::Label::new(RichText::new(name).color(*color))
+                    .wrap_mode(egui::TextWrapMode::Extend),
             );
         }
     });
-    // The plot and the pairs-in-contact strips under it share the height, and leave
-    // `reserve` of the column to what comes under them.
+    // The pairs-in-contact strips under the plot, then the loaded-contact block: its rows and
+    // a plot whose x title is the 16 points this one may leave out.
     let strip = 12.0;
-    let height = (height - strip * curves.len() as f32 - 2.0)
-        .min(ui.available_height() - reserve - strip * curves.len() as f32 - 4.0)
+    let strips = strip * curves.len() as f32 + 2.0;
+    let untitled = if x_title { 0.0 } else { X_TITLE };
+    let height = ((ui.available_height() - strips - below - 12.0 - untitled) / 2.0)
+        .min(height)
         .max(40.0);
-    let shown = plot("tvms")
+    let values = curves.iter().flat_map(|(_, t, _)| {
+        t.regions
+            .iter()
+            .flat_map(|r| r.total.iter().chain(r.pair_stiffness.iter().flatten()))
+            .map(|k| k * 1e-6)
+    });
+    let mut tvms_plot = whole_steps(plot("tvms"), values, height, x_title)
         .height(height)
-        .x_axis_label("pinion angle in the mesh cycle (°)")
-        .custom_y_axes(short_y_axis("mesh stiffness (N/µm)"))
-        .show(ui, |plot| {
-            for (name, t, color) in &curves {
-                let (t, color) = (*t, *color);
-                let mut total = Vec::new();
-                let mut single = Vec::new();
-                for r in &t.regions {
-                    for k in 0..r.len() {
-                        let deg = rad_to_deg(r.sigma(k) / t.pinion_base_radius);
-                        total.push([deg, r.total[k] * 1e-6]);
-                        if let Some(first) = r.pair_stiffness.first() {
-                            single.push([deg, first[k] * 1e-6]);
-                        }
+        .custom_y_axes(short_y_axis("mesh stiffness (N/µm)", "N/µm", height));
+    if x_title {
+        tvms_plot = tvms_plot.x_axis_label("pinion angle in the mesh cycle (°)");
+    }
+    let shown = tvms_plot.show(ui, |plot| {
+        for (name, t, color) in &curves {
+            let (t, color) = (*t, *color);
+            let mut total = Vec::new();
+            let mut single = Vec::new();
+            for r in &t.regions {
+                for k in 0..r.len() {
+                    let deg = rad_to_deg(r.sigma(k) / t.pinion_base_radius);
+                    total.push([deg, r.total[k] * 1e-6]);
+                    if let Some(first) = r.pair_stiffness.first() {
+                        single.push([deg, first[k] * 1e-6]);
                     }
                 }
-                let eps = t.contact_ratio;
-                plot.line(
-                    Line::new(
-                        format!("{name} total (ε = {eps:.2})"),
-                        PlotPoints::from(total),
-                    )
-                    .color(color)
-                    .width(2.5),
-                );
-                plot.line(
-                    Line::new(format!("{name} one pair"), PlotPoints::from(single))
-                        .color(color.gamma_multiply(0.6))
-                        .width(1.0),
-                );
             }
-        });
+            let eps = t.contact_ratio;
+            plot.line(
+                Line::new(
+                    format!("{name} total (ε = {eps:.2})"),
+                    PlotPoints::from(total),
+                )
+                .color(color)
+                .width(2.5),
+            );
+            plot.line(
+                Line::new(format!("{name} one pair"), PlotPoints::from(single))
+                    .color(color.gamma_multiply(0.6))
+                    .width(1.0),
+            );
+        }
+    });
     outline(ui, &shown.response);
     // Pairs in contact over the cycle, one strip per design under the plot's own x axis, with
     // the run's angle moving along it.
@@ -995,17 +1062,20 @@ pub fn tvms_ui(
             painter.text(
                 band.center(),
                 egui::Align2::CENTER_CENTER,
-                format!("{} pairs", r.pairs),
+                match r.pairs {
+                    1 => "1 pair".to_string(),
+                    n => format!("{n} pairs"),
+                },
                 egui::FontId::proportional(10.0),
                 Color32::WHITE,
             );
         }
-        painter.rect_filled(
-            egui::Rect::from_min_size(
-                egui::pos2(rect.left(), top + 1.0),
-                egui::vec2(4.0, strip - 2.0),
-            ),
-            0.0,
+        // The contact ratio in the gutter under the plot's y axis, in the design's colour.
+        painter.text(
+            egui::pos2(shown.response.rect.left() - 3.0, top + strip / 2.0),
+            egui::Align2::RIGHT_CENTER,
+            format!("ε {:.2}", t.contact_ratio),
+            egui::FontId::proportional(10.5),
             *color,
         );
         if let Some(theta) = pinion_angle {
@@ -1059,11 +1129,12 @@ pub fn ste_ui(
         })
         .chain(edited)
         .collect();
-    let (x_label, y_label) = match view.ste_view {
-        SteView::Ste => ("pinion angle in the mesh cycle (°)", "STE (µm)"),
+    let (x_label, y_label, y_short) = match view.ste_view {
+        SteView::Ste => ("pinion angle in the mesh cycle (°)", "STE (µm)", "µm"),
         SteView::Share => (
             "position on the line of action from T₁ (mm)",
             "load share (%)",
+            "share (%)",
         ),
     };
     ui.horizontal_wrapped(|ui| {
@@ -1112,24 +1183,17 @@ pub fn ste_ui(
         .collect();
     // A short plot (about 45 points of data at 1280 × 800): its y range out to whole steps
     // and a short plot's axis, so that it keeps three labels or more.
-    let (lo, hi) = lines
-        .iter()
-        .flat_map(|l| l.2.iter().map(|p| p[1]))
-        .filter(|v| v.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-    let mut ste_plot = plot("ste")
+    let ste_plot = plot("ste")
         .height(height)
         .x_axis_label(x_label)
-        .custom_y_axes(short_y_axis(y_label));
-    if hi > lo {
-        let step = nice_step((hi - lo) / 3.0);
-        ste_plot = ste_plot
-            .include_y((lo / step).floor() * step)
-            .include_y((hi / step).ceil() * step);
-    }
-    let shown = ste_plot.show(ui, |plot| {
+        .custom_y_axes(short_y_axis(y_label, y_short, height));
+    let shown = whole_steps(
+        ste_plot,
+        lines.iter().flat_map(|l| l.2.iter().map(|p| p[1])),
+        height,
+        true,
+    )
+    .show(ui, |plot| {
         for (label, color, pts) in lines {
             plot.line(
                 Line::new(label, PlotPoints::from(pts))
@@ -1177,10 +1241,15 @@ pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: 
             .map(|&t| Some([(t - t0) * 1e3, h.periodic_value(&h.force, t)? - mean]))
             .collect()
     });
-    let shown = plot("dmf")
+    let values: Vec<f64> = dmf
+        .iter()
+        .chain(steady.iter().flatten())
+        .map(|p| p[1])
+        .collect();
+    let shown = whole_steps(plot("dmf"), values.into_iter(), height, true)
         .height(height)
         .x_axis_label("time in the trace (ms)")
-        .y_axis_label("DMF (N)")
+        .custom_y_axes(short_y_axis("DMF (N)", "N", height))
         .show(ui, |plot| {
             if let Some(s) = steady {
                 plot.line(
@@ -1206,10 +1275,14 @@ pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: 
                 .collect()
         })
         .unwrap_or_default();
-    let shown = plot("accel")
+    let shown = whole_steps(plot("accel"), acc.iter().map(|p| p[1]), height * 0.8, true)
         .height(height * 0.8)
         .x_axis_label("time in the trace (ms)")
-        .y_axis_label(format!("{label} ({})", Channel::UNIT))
+        .custom_y_axes(short_y_axis(
+            &format!("{label} ({})", Channel::UNIT),
+            Channel::UNIT,
+            height * 0.8,
+        ))
         .show(ui, |plot| {
             plot.line(
                 Line::new("acceleration", PlotPoints::from(acc))
@@ -1335,20 +1408,42 @@ fn stats_grid(
         columns.push(("edited".into(), EDITED_COLOR, stats));
     }
     let n = columns.len();
+    // Two designs: a column for each value and one for the reduction. Three or more: the
+    // reduction under each value, so that the table keeps to its column (at 1,024 wide too).
+    let stacked = n >= 3;
+    let reduction_hover = format!("reduction against {base_name}, the baseline");
     egui::Grid::new("stats")
-        .spacing([6.0, 3.0])
+        .spacing([if stacked { 10.0 } else { 6.0 }, 3.0])
         .striped(true)
-        .num_columns(2 * n)
+        .num_columns(if stacked { n + 1 } else { 2 * n })
         .show(ui, |ui| {
-            ui.label("");
+            if stacked {
+                ui.label(
+                    RichText::new(format!("under each: vs {base_name}"))
+                        .small()
+                        .color(Color32::from_gray(100)),
+                )
+                .on_hover_text(&reduction_hover);
+            } else {
+                ui.label("");
+            }
             for (i, (name, color, _)) in columns.iter().enumerate() {
-                let r = ui.colored_label(*color, name);
+                // A long name (an added design's) is cut to the width of a number; the hover
+                // gives it whole.
+                let long = stacked && name.chars().count() > 9;
+                let shown: String = if long {
+                    name.chars().take(7).chain(['…']).collect()
+                } else {
+                    name.clone()
+                };
+                let r = ui.colored_label(*color, shown);
+                let r = if long { r.on_hover_text(name) } else { r };
                 if let (Some(h), true) = (&edited_hover, i == compare.designs.len()) {
                     r.on_hover_text(h);
                 }
-                if i != base {
+                if i != base && !stacked {
                     ui.label(format!("vs {base_name}"))
-                        .on_hover_text(format!("reduction against {base_name}, the baseline"));
+                        .on_hover_text(&reduction_hover);
                 }
             }
             ui.end_row();
@@ -1377,38 +1472,57 @@ fn stats_grid(
                 };
                 let base_value = columns.get(base).and_then(|c| value(c.2));
                 for (i, (_, _, stats)) in columns.iter().enumerate() {
-                    // The linear mesh's teeth separated: the flag the command line prints.
-                    let apart = stats.is_some_and(figures::linear_apart);
-                    match (value(*stats), stats) {
-                        (Some(v), _) if apart => ui
-                            .label(
-                                RichText::new(format!("{} (apart)", thousands(v)))
-                                    .color(Color32::from_rgb(190, 40, 30)),
-                            )
-                            .on_hover_text(
-                                "the teeth separate: the linear result is not physical (the \
-                                 nonlinear mesh, --contact nonlinear, models contact loss)",
-                            ),
-                        (Some(v), _) => ui.label(if v.abs() >= 10.0 {
-                            thousands(v)
-                        } else {
-                            format!("{v:.2}")
-                        }),
-                        (None, Some(s)) => ui.label(s.status_text()),
-                        (None, None) => ui.spinner(),
+                    let reduction = match (base_value, value(*stats)) {
+                        (Some(b), Some(v)) => format!("{:+.1} %", 100.0 * (b - v) / b),
+                        _ => "—".to_string(),
                     };
-                    if i != base {
-                        match (base_value, value(*stats)) {
-                            (Some(b), Some(v)) => {
-                                ui.label(format!("{:+.1} %", 100.0 * (b - v) / b))
+                    if stacked {
+                        ui.vertical(|ui| {
+                            ui.spacing_mut().item_spacing.y = 0.0;
+                            value_cell(value(*stats), *stats, ui);
+                            if i != base {
+                                ui.label(
+                                    RichText::new(&reduction)
+                                        .small()
+                                        .color(Color32::from_gray(90)),
+                                );
                             }
-                            _ => ui.label("—"),
-                        };
+                        });
+                        continue;
+                    }
+                    value_cell(value(*stats), *stats, ui);
+                    if i != base {
+                        ui.label(reduction);
                     }
                 }
                 ui.end_row();
             }
         });
+}
+
+/// One value of the table: the number (flagged where the linear mesh's teeth separate), the
+/// status where the run did not converge, a spinner while it is computed.
+fn value_cell(value: Option<f64>, stats: Option<&SteadyState>, ui: &mut egui::Ui) {
+    // The linear mesh's teeth separated: the flag the command line prints.
+    let apart = stats.is_some_and(figures::linear_apart);
+    match (value, stats) {
+        (Some(v), _) if apart => ui
+            .label(
+                RichText::new(format!("{} (apart)", thousands(v)))
+                    .color(Color32::from_rgb(190, 40, 30)),
+            )
+            .on_hover_text(
+                "the teeth separate: the linear result is not physical (the nonlinear mesh, \
+                 --contact nonlinear, models contact loss)",
+            ),
+        (Some(v), _) => ui.label(if v.abs() >= 10.0 {
+            thousands(v)
+        } else {
+            format!("{v:.2}")
+        }),
+        (None, Some(s)) => ui.label(s.status_text()),
+        (None, None) => ui.spinner(),
+    };
 }
 
 /// Notes under the table: where two steady states coexist at its speed.
@@ -1510,25 +1624,19 @@ pub fn sweep_ui(
     let down = std::iter::once(sweep)
         .chain(edited.as_ref().map(|e| e.1))
         .any(|v| v.down.iter().any(|d| !d.is_empty()));
-    ui.small(match (down, edited.is_some()) {
-        (true, false) => {
-            "colours as in the table, pale: run-down · grey: critical speeds · crosses: no \
-             stable orbit · diamonds: hysteresis · arrows: jumps · dashed: the table's speed"
-        }
-        (true, true) => {
-            "colours as in the table (green: the edited design), pale: run-down · grey: \
-             critical speeds · crosses: no stable orbit · diamonds: hysteresis · arrows: jumps \
-             · dashed: the table's speed"
-        }
-        (false, false) => {
-            "grey: critical speeds · crosses: unstable · circles: teeth apart (a gap in the \
-             curve) · dashed: the table's speed"
-        }
-        (false, true) => {
-            "colours as in the table (green: the edited design) · grey: critical speeds · \
-             crosses: unstable · circles: teeth apart (a gap) · dashed: the table's speed"
-        }
-    });
+    // The key in as few words as say it (a row of text is a fifth of the plot at 1,024 × 640);
+    // the colours are the table's, its column heads name them.
+    ui.small(if down {
+        "pale: run-down · grey: critical speeds · crosses: no stable orbit · diamonds: \
+         hysteresis · arrows: jumps · dashed: the table's speed"
+    } else {
+        "grey: critical speeds · crosses: unstable · circles: teeth apart (a gap) · dashed: \
+         the table's speed"
+    })
+    .on_hover_text(
+        "colours as in the table's column heads (green: the edited design, while it is not \
+         in the compared set)",
+    );
     // What is drawn: the compared designs' sweep, then the edited design's, each with the
     // names and colours of its designs.
     let compared: Vec<(String, Color32)> = compare
@@ -1548,16 +1656,25 @@ pub fn sweep_ui(
         .flatten()
         .filter_map(|(_, v)| log_n((*v)?))
         .fold(f64::INFINITY, f64::min);
-    let floor = if floor.is_finite() { floor - 0.1 } else { 0.0 };
+    let marker_floor = if floor.is_finite() { floor - 0.1 } else { 0.0 };
     let ui_text_color = ui.visuals().strong_text_color();
     // What the header and caption leave of the column, never past its bottom.
     let height = height.min(ui.available_height() - 4.0).max(60.0);
-    let shown = plot("sweep")
+    // The study's speed range whatever has been computed; before anything has, 100 to
+    // 10,000 N (the decades a spur pair's DMF lies in), so that the axes are labelled.
+    let mut sweep_plot = plot("sweep")
+        .include_x(speed_range.0)
+        .include_x(speed_range.1);
+    if !floor.is_finite() {
+        sweep_plot = sweep_plot.include_y(2.0).include_y(4.0);
+    }
+    let shown = sweep_plot
         .height(height)
         .x_axis_label("pinion speed (rpm)")
-        .y_axis_label("DMF RMS (N)")
+        .custom_y_axes(vec![short_y_axis("DMF RMS (N)", "RMS (N)", height)
+            .remove(0)
+            .formatter(|mark, _| log_label(mark))])
         .y_grid_spacer(log_marks)
-        .y_axis_formatter(|mark, _| log_label(mark))
         .label_formatter(|hover| {
             let p = match hover {
                 egui_plot::HoverPosition::NearDataPoint { position, .. } => position,
@@ -1567,16 +1684,20 @@ pub fn sweep_ui(
         })
         .show(ui, |plot| {
             for (view, styles) in &views {
-                sweep_items(plot, view, styles, floor);
+                sweep_items(plot, view, styles, marker_floor);
             }
-            // The table's speed: where the numbers beside the plot are.
-            plot.vline(
-                VLine::new("table speed", compare.speed_rpm)
-                    .color(ui_text_color)
-                    .width(1.5)
-                    .style(egui_plot::LineStyle::dashed_loose()),
-            );
-            for (s, _) in &sweep.critical {
+            // The table's speed: where the numbers beside the plot are. It and the critical
+            // speeds only inside the sweep's range (a line outside would stretch the axis).
+            let inside = |s: f64| (speed_range.0..=speed_range.1).contains(&s);
+            if inside(compare.speed_rpm) {
+                plot.vline(
+                    VLine::new("table speed", compare.speed_rpm)
+                        .color(ui_text_color)
+                        .width(1.5)
+                        .style(egui_plot::LineStyle::dashed_loose()),
+                );
+            }
+            for (s, _) in sweep.critical.iter().filter(|c| inside(c.0)) {
                 plot.vline(VLine::new("", *s).color(Color32::GRAY));
             }
         });
@@ -1680,6 +1801,16 @@ fn sweep_items(
 }
 
 /// The smallest of 1, 2 and 5 × 10ⁿ at least `raw` (> 0).
+/// The largest 1, 2 or 5 × 10ⁿ not above `raw`.
+fn nice_floor(raw: f64) -> f64 {
+    let decade = 10f64.powf(raw.log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|m| m * decade)
+        .find(|s| *s <= raw * (1.0 + 1e-9))
+        .unwrap_or(decade)
+}
+
 fn nice_step(raw: f64) -> f64 {
     let decade = 10f64.powf(raw.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
@@ -1689,16 +1820,26 @@ fn nice_step(raw: f64) -> f64 {
         .unwrap_or(10.0 * decade)
 }
 
-/// Grid marks of a linear axis at 1, 2 or 5 × 10ⁿ, about four over the visible range, so that
-/// a small plot labels its axis whatever the range (the default marks at powers of ten leave a
-/// range like 4–10 with no label at all).
-fn nice_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
+/// Grid marks of a linear axis at 1, 2 or 5 × 10ⁿ, about four over the visible range and at
+/// least `min_points` apart, so that a small plot labels its axis whatever the range (the
+/// default marks at powers of ten leave a range like 4–10 with no label at all).
+fn nice_marks(input: egui_plot::GridInput, min_points: f64) -> Vec<egui_plot::GridMark> {
     let (lo, hi) = input.bounds;
     let range = hi - lo;
     if !(lo.is_finite() && hi.is_finite() && range > 0.0) {
         return Vec::new();
     }
-    let step = nice_step(range / 4.0);
+    // Three to five marks where that spacing allows: the coarser of 1-2-5 steps that gives
+    // five intervals or fewer, unless it leaves fewer than three, then the finer one that
+    // gives three or more. Never closer than `min_points` (the base step is the value of
+    // egui_plot's smallest grid spacing, 8 points).
+    let coarse = nice_step(range / 5.0);
+    let wanted = if range / coarse >= 3.0 {
+        coarse
+    } else {
+        nice_floor(range / 3.0)
+    };
+    let step = wanted.max(nice_step(input.base_step_size * min_points / 8.0));
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     (first..=last)
@@ -1721,7 +1862,8 @@ fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     }
     // Points per decade: the base step is the plot's smallest grid spacing, 8 points.
     let per_decade = 8.0 / input.base_step_size;
-    let fits = |gap: f64| gap * per_decade > 22.0;
+    // Labels in the short axis's 11-point type, 14 points apart or more.
+    let fits = |gap: f64| gap * per_decade > 14.0;
     let (labelled, gap): (&[i32], f64) = if fits(2f64.log10()) {
         (&[1, 2, 5], 2f64.log10())
     } else if fits(3f64.log10()) {
@@ -1772,5 +1914,52 @@ mod tests {
         assert_eq!(super::thousands(999.6), "1,000");
         assert_eq!(super::thousands(100.0), "100");
         assert_eq!(super::thousands(2.5), "2.50");
+    }
+
+    /// A linear axis of any range over a plot of any size gets marks at a 1-2-5 step that are
+    /// at least the asked spacing apart; three or more of them wherever the plot is tall
+    /// enough for three at that spacing.
+    #[test]
+    fn linear_axis_marks_are_nice_apart_and_three_where_they_fit() {
+        for &(lo, range) in &[
+            (0.0, 0.07),
+            (0.0, 0.09),
+            (-0.83, 1.7),
+            (4.0, 6.0),
+            (180.0, 650.0),
+            (1000.0, 14000.0),
+            (-1234.5, 2469.0),
+        ] {
+            for &points in &[40.0f64, 52.0, 80.0, 200.0, 400.0] {
+                for &min in &[13.0f64, 34.0] {
+                    let marks = super::nice_marks(
+                        egui_plot::GridInput {
+                            bounds: (lo, lo + range),
+                            base_step_size: range / points * 8.0,
+                        },
+                        min,
+                    );
+                    let Some(step) = marks.first().map(|m| m.step_size) else {
+                        // A step of the spacing asked for puts no mark in the range.
+                        assert!(points < 3.0 * min * 2.5, "{lo}+{range} over {points}");
+                        continue;
+                    };
+                    let mantissa = step / 10f64.powf(step.log10().floor());
+                    assert!(
+                        [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-9),
+                        "step {step}"
+                    );
+                    assert!(step / range * points >= min - 1e-9, "{lo} {range} {points}");
+                    assert!(marks.iter().all(|m| (lo..=lo + range).contains(&m.value)));
+                    // A 1-2-5 step is at most 2.5 times the spacing: three steps fit in 7.5.
+                    if points >= 7.5 * min {
+                        assert!(
+                            marks.len() >= 3,
+                            "{lo}+{range} over {points} points: {marks:?}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
