@@ -6,8 +6,10 @@
 //! run, to its steady state and to the new steady-state table (a design slider and the speed
 //! slider, ten releases each). Prints a table; see the README for the numbers.
 //!
-//! `FRAMES=N` sets the frames per measurement (default 300).
+//! `FRAMES=N` sets the frames per measurement (default 300); `RELEASES_ONLY=1` measures the
+//! slider releases alone.
 
+use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
 
 use hcr_explorer::app::gfx::interactive_feathering;
@@ -29,14 +31,111 @@ fn timed_frame(h: &mut Headless) -> f64 {
 /// Slider releases of each kind measured.
 const RELEASES: usize = 10;
 
-/// Draws frames (as the window does, one after the other) until `done`; the time since `t0`, ms.
-fn frames_until(h: &mut Headless, t0: Instant, done: impl Fn(&App) -> bool) -> (f64, usize) {
+/// Draws frames by `schedule` until `done`; the time since `t0`, ms, and the frames drawn.
+fn frames_until(
+    h: &mut Headless,
+    wake: &Wake,
+    schedule: Schedule,
+    t0: Instant,
+    done: impl Fn(&App) -> bool,
+) -> (f64, usize) {
     let mut n = 0;
     while !done(&h.app) && t0.elapsed() < Duration::from_secs(60) {
-        h.frame();
+        if let Schedule::OnWakes = schedule {
+            // The release's own frame first; after it, wait for the runner (the window has
+            // no other reason to draw: no input).
+            if n > 0 {
+                let (woken, cv) = &**wake;
+                let mut w = woken.lock().unwrap_or_else(|e| e.into_inner());
+                while !*w {
+                    let (g, timeout) = cv
+                        .wait_timeout(w, Duration::from_millis(500))
+                        .unwrap_or_else(|e| e.into_inner());
+                    w = g;
+                    if timeout.timed_out() {
+                        break;
+                    }
+                }
+                *w = false;
+            }
+        }
+        if let Schedule::NoFrames = schedule {
+            std::thread::sleep(Duration::from_millis(2));
+            h.app.pump();
+        } else {
+            h.frame();
+        }
         n += 1;
     }
     (t0.elapsed().as_secs_f64() * 1e3, n)
+}
+
+/// How frames are drawn while a release is measured.
+#[derive(Clone, Copy)]
+enum Schedule {
+    /// As the window: a frame for the release, then one each time the runner wakes the
+    /// window (its events and live frames, about 60 a second while a run streams).
+    OnWakes,
+    /// One after the other, whatever the runner does.
+    BackToBack,
+    /// None: the app takes the runner's events every 2 ms (the floor: what the simulation and
+    /// the app's own work on a release take without drawing).
+    NoFrames,
+}
+
+impl Schedule {
+    fn words(self) -> &'static str {
+        match self {
+            Schedule::OnWakes => "frames on the runner's wakes, as the window",
+            Schedule::BackToBack => "frames back to back",
+            Schedule::NoFrames => "no frames drawn",
+        }
+    }
+}
+
+/// The runner's wakes: set by its waker, taken by a frame.
+type Wake = Arc<(Mutex<bool>, Condvar)>;
+
+/// Slider releases, alternately a design slider (a new pressure angle: the run's design is
+/// rebuilt, the table of the study's designs stays) and the speed slider (the table is
+/// recomputed at the new speed), with frames drawn by `schedule`: the times to the first
+/// frame of the new run, to the new design's steady state, to the speed's table and to the
+/// run's steady state at that speed, ms.
+fn releases(h: &mut Headless, wake: &Wake, schedule: Schedule) -> [Vec<f64>; 4] {
+    let mut first_frame = Vec::new();
+    let mut design_steady = Vec::new();
+    let mut speed_table = Vec::new();
+    let mut speed_steady = Vec::new();
+    for i in 0..RELEASES {
+        // A new value each time: nothing comes from the runner's cache of prepared designs.
+        h.app.editor.params.pressure_angle_deg = 19.0 + 0.1 * i as f64;
+        let t0 = Instant::now();
+        let _ = h.app.apply(Intent::DesignEdited { restart: true });
+        let old = h.app.live.run.as_ref().map(|r| r.0);
+        let (frame_ms, _) = frames_until(h, wake, schedule, t0, |app| {
+            let new_run = app.live.run.as_ref().map(|r| r.0) != old;
+            new_run
+                && app
+                    .live
+                    .frame
+                    .as_ref()
+                    .is_some_and(|f| Some(f.run_id) != old)
+        });
+        first_frame.push(frame_ms);
+        let (ms, _) = frames_until(h, wake, schedule, t0, |app| app.live.stats.is_some());
+        design_steady.push(ms);
+
+        h.app.editor.speed_rpm = if i % 2 == 0 { 5000.0 } else { 3000.0 } + 10.0 * i as f64;
+        let t0 = Instant::now();
+        let _ = h.app.apply(Intent::RunEdited { restart: true });
+        let (ms, _) = frames_until(h, wake, schedule, t0, |app| {
+            app.compare.designs.iter().all(|d| d.stats.is_some())
+        });
+        speed_table.push(ms);
+        let (ms, _) = frames_until(h, wake, schedule, t0, |app| app.live.stats.is_some());
+        speed_steady.push(ms);
+    }
+    [first_frame, design_steady, speed_table, speed_steady]
 }
 
 /// Median and 95th percentile, ms.
@@ -51,7 +150,14 @@ fn main() -> anyhow::Result<()> {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(300);
-    let app = App::new(Study::embedded_default()?, Some("HCR"), 3000.0, None)?;
+    let wake: Wake = Arc::new((Mutex::new(false), Condvar::new()));
+    let w = wake.clone();
+    let waker = Box::new(move || {
+        let (woken, cv) = &*w;
+        *woken.lock().unwrap_or_else(|e| e.into_inner()) = true;
+        cv.notify_one();
+    });
+    let app = App::new(Study::embedded_default()?, Some("HCR"), 3000.0, Some(waker))?;
     let mut h = Headless::new(app, 1280, 800)?;
     let feathering = interactive_feathering(&h.gpu);
     h.set_feathering(feathering);
@@ -62,6 +168,44 @@ fn main() -> anyhow::Result<()> {
         if feathering { "on" } else { "off" }
     );
     h.settle(Duration::from_millis(500), Duration::from_secs(120));
+
+    // The start-up sweep done first: the releases are measured with nothing else running.
+    while h.app.sweep.running {
+        h.frame();
+    }
+    // Slider releases, drawn as in the window (frames on the runner's wakes), then with frames
+    // back to back (the most drawing the cores can be asked for).
+    for schedule in [Schedule::OnWakes, Schedule::BackToBack, Schedule::NoFrames] {
+        let r = releases(&mut h, &wake, schedule);
+        let line = |what: &str, v: &[f64]| {
+            let max = v.iter().copied().fold(0.0, f64::max);
+            let (m, _) = stats(v.to_vec());
+            println!(
+                "{what} ({}): median {m:.0} ms, max {max:.0} ms ({} releases)",
+                schedule.words(),
+                v.len()
+            );
+        };
+        line(
+            "design slider release to the first frame of the new run",
+            &r[0],
+        );
+        line(
+            "design slider release to the new design's steady state",
+            &r[1],
+        );
+        line(
+            "speed slider release to the new steady-state table (every study design)",
+            &r[2],
+        );
+        line(
+            "speed slider release to the run's steady state at the new speed",
+            &r[3],
+        );
+    }
+    if std::env::var("RELEASES_ONLY").is_ok() {
+        return Ok(());
+    }
 
     let times: Vec<f64> = (0..frames).map(|_| timed_frame(&mut h)).collect();
     let (m, p95) = stats(times);
@@ -129,67 +273,6 @@ fn main() -> anyhow::Result<()> {
             during.len()
         );
     }
-
-    // Slider releases, alternately a design slider (a new pressure angle: the run's design is
-    // rebuilt, the table of the study's designs stays) and the speed slider (the table is
-    // recomputed at the new speed). Frames are drawn throughout, as in the window.
-    let mut first_frame = Vec::new();
-    let mut design_steady = Vec::new();
-    let mut speed_table = Vec::new();
-    let mut speed_steady = Vec::new();
-    for i in 0..RELEASES {
-        // A new value each time: nothing comes from the runner's cache of prepared designs.
-        h.app.editor.params.pressure_angle_deg = 19.0 + 0.1 * i as f64;
-        let t0 = Instant::now();
-        let _ = h.app.apply(Intent::DesignEdited { restart: true });
-        let old = h.app.live.run.as_ref().map(|r| r.0);
-        let (frame_ms, _) = frames_until(&mut h, t0, |app| {
-            let new_run = app.live.run.as_ref().map(|r| r.0) != old;
-            new_run
-                && app
-                    .live
-                    .frame
-                    .as_ref()
-                    .is_some_and(|f| Some(f.run_id) != old)
-        });
-        first_frame.push(frame_ms);
-        let (ms, _) = frames_until(&mut h, t0, |app| app.live.stats.is_some());
-        design_steady.push(ms);
-
-        h.app.editor.speed_rpm = if i % 2 == 0 { 5000.0 } else { 3000.0 } + 10.0 * i as f64;
-        let t0 = Instant::now();
-        let _ = h.app.apply(Intent::RunEdited { restart: true });
-        let (ms, _) = frames_until(&mut h, t0, |app| {
-            app.compare.designs.iter().all(|d| d.stats.is_some())
-        });
-        speed_table.push(ms);
-        let (ms, _) = frames_until(&mut h, t0, |app| app.live.stats.is_some());
-        speed_steady.push(ms);
-    }
-    let line = |what: &str, v: &[f64]| {
-        let max = v.iter().copied().fold(0.0, f64::max);
-        let (m, _) = stats(v.to_vec());
-        println!(
-            "{what}: median {m:.0} ms, max {max:.0} ms ({} releases)",
-            v.len()
-        );
-    };
-    line(
-        "design slider release to the first frame of the new run",
-        &first_frame,
-    );
-    line(
-        "design slider release to the new design's steady state",
-        &design_steady,
-    );
-    line(
-        "speed slider release to the new steady-state table (every study design)",
-        &speed_table,
-    );
-    line(
-        "speed slider release to the run's steady state at the new speed",
-        &speed_steady,
-    );
 
     // The design map window opened: frames while its static grid fills, then while its
     // dynamics run in the background, against plain frames just before.

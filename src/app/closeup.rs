@@ -82,8 +82,9 @@ pub fn kinematic_contacts(pair: &GearPair, theta: f64) -> Vec<(f64, f64)> {
     s.into_iter().map(|p| (p, 1.0 / n)).collect()
 }
 
-/// Points per flank of the close-up's outlines (the 3D view uses fewer).
-const CLOSEUP_DETAIL: usize = 24;
+/// Points per flank of the close-up's outlines (the 3D view uses fewer): 14 keep a tooth of
+/// 100 points smooth; each point is two triangles a software renderer pays about 2 µs for.
+const CLOSEUP_DETAIL: usize = 14;
 
 /// The tooth outlines of both gears of `pair` at angle 0 ([`crate::scene::gear_outline`]),
 /// kept for the last few pairs drawn: the profiles take longer than a frame's drawing.
@@ -157,9 +158,11 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
     let centres = [[0.0, 0.0], [pair.center_distance, 0.0]];
     for (member, centre_m) in centres.iter().enumerate() {
         let r = pair.gears[member].base_radius;
-        let pts: Vec<Pos2> = (0..=720)
+        // 240 points: a circle up to a thousand points in radius on screen departs from its
+        // 1.5° chords by under 0.1 point (and each segment costs a software renderer).
+        let pts: Vec<Pos2> = (0..=240)
             .map(|k| {
-                let a = k as f64 / 720.0 * std::f64::consts::TAU;
+                let a = k as f64 / 240.0 * std::f64::consts::TAU;
                 to_screen([centre_m[0] + r * a.cos(), centre_m[1] + r * a.sin()])
             })
             .collect();
