@@ -1041,6 +1041,25 @@ fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
     let name = a.design_name();
     let series = sweep.plot.series.iter().find(|s| s.name == name).unwrap();
     assert_eq!(series.points, swept);
+    // And so has the CSV written beside the window's plots: a row per speed, the value or
+    // why there is none.
+    let csv = a.plotted_csv();
+    let rows: Vec<&str> = csv
+        .split("# speed sweep")
+        .nth(1)
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("edited,"))
+        .collect();
+    assert_eq!(rows.len(), swept.len(), "{rows:?}");
+    for (row, (speed, v)) in rows.iter().zip(&swept) {
+        let f: Vec<&str> = row.split(',').collect();
+        assert_eq!(f[1].parse::<f64>().unwrap(), *speed);
+        match v {
+            Some(v) => assert!((f[2].parse::<f64>().unwrap() - v).abs() < 1e-3, "{row}"),
+            None => assert!(f[2].parse::<f64>().is_err(), "{row}: a reason"),
+        }
+    }
     // Added under a name: the same design, now a compared one, computed by the study layer
     // and the command line's sweep.
     a.apply(Intent::AddToComparison("HCR at 20".into()));

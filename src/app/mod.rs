@@ -1532,9 +1532,17 @@ impl App {
         };
     }
 
-    /// The plotted data (mesh stiffness curves, live traces, sweep) as CSV with units in the
-    /// headers.
+    /// The plotted data (mesh stiffness curves, loaded contacts, live traces, the sweep's
+    /// curves with the edited design's while it is shown) as CSV with units in the headers.
     pub fn plotted_csv(&self) -> String {
+        // A design name as a CSV field: quoted where it holds a comma or a quote.
+        let field = |s: &str| {
+            if s.contains([',', '"', '\n']) {
+                format!("\"{}\"", s.replace('"', "\"\""))
+            } else {
+                s.to_string()
+            }
+        };
         let mut out = String::from(
             "# mesh stiffness over one mesh cycle\ndesign,pinion_angle_deg,k_total_n_per_mm,pairs_in_contact\n",
         );
@@ -1546,6 +1554,7 @@ impl App {
             .filter_map(|d| d.tvms.as_ref().map(|t| (d.name.clone(), t)))
             .chain(edited);
         for (name, t) in designs {
+            let name = field(&name);
             for r in &t.regions {
                 for i in 0..r.len() {
                     out += &format!(
@@ -1573,6 +1582,7 @@ impl App {
             .filter_map(|d| Some((d.name.clone(), d.loaded.as_ref()?, d.tvms.as_ref()?)))
             .chain(edited);
         for (name, l, t) in contacts {
+            let name = field(&name);
             for p in &l.positions {
                 for (j, q) in p.pairs.iter().enumerate() {
                     let share = l.share(q.force);
@@ -1604,16 +1614,23 @@ impl App {
             }
             out += "\n";
         }
+        // Every curve of the sweep plot: the compared designs', then the edited design's while
+        // it is shown; a gap says why, as the plot's hover does.
         out += "\n# speed sweep\ndesign,speed_rpm,dmf_rms_n\n";
-        for (d, pts) in self.compare.designs.iter().zip(&self.sweep.points) {
-            for (s, v) in pts {
-                out += &format!(
-                    "{},{s:.0},{}\n",
-                    d.name,
-                    v.map_or(String::from("no physical steady state"), |v| format!(
-                        "{v:.3}"
-                    ))
-                );
+        let compared = self
+            .compare
+            .designs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (d.name.clone(), &self.sweep, i));
+        let edited = self
+            .edited_sweep_shown()
+            .map(|v| ("edited".to_string(), v, 0));
+        for (name, view, i) in compared.chain(edited) {
+            let name = field(&name);
+            for (s, v) in view.points.get(i).into_iter().flatten() {
+                let value = v.map_or_else(|| view.gap_reason(i, *s), |v| format!("{v:.3}"));
+                out += &format!("{name},{s:.0},{value}\n");
             }
         }
         out
