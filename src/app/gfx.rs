@@ -179,18 +179,30 @@ impl FrameRenderer {
             viewport[2] > 0 && viewport[3] > 0,
         ) {
             let loaded = app.running_loaded();
-            let scene = crate::scene::build(
-                pair,
-                frame,
-                &info.layout,
-                app.view.amplification,
-                loaded,
-                app.view.camera.map(|c| c.distance),
-            );
-            let cam = *app.view.camera.get_or_insert_with(|| {
-                let aspect = viewport[2] as f32 / viewport[3].max(1) as f32;
-                app.view.framing.camera(&scene, aspect)
-            });
+            let build = |distance: Option<f32>| {
+                crate::scene::build(
+                    pair,
+                    frame,
+                    &info.layout,
+                    app.view.amplification,
+                    loaded,
+                    distance,
+                )
+            };
+            let mut scene = build(app.view.camera.map(|c| c.distance));
+            // A new framing: its camera comes from the scene, and the markers' size from the
+            // camera's distance, so the scene is built again for it (else the first frame
+            // after a framing change draws them full size).
+            let cam = match app.view.camera {
+                Some(c) => c,
+                None => {
+                    let aspect = viewport[2] as f32 / viewport[3].max(1) as f32;
+                    let c = app.view.framing.camera(&scene, aspect);
+                    scene = build(Some(c.distance));
+                    app.view.camera = Some(c);
+                    c
+                }
+            };
             self.scene
                 .prepare(gpu, [viewport[2], viewport[3]], &scene, &cam);
             draw_scene = true;
