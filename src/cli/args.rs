@@ -601,9 +601,12 @@ impl StudyArgs {
         }
         match self.relief {
             None | Some(ReliefArg::File) => {}
+            // The pair as written follows (the explorer's editor shows it, a saved study
+            // keeps it).
             Some(ReliefArg::None) => {
                 for d in &mut study.designs {
                     d.relief = crate::sim::relief::Relief::NONE;
+                    d.config.relief = None;
                 }
             }
             Some(ReliefArg::Optimal) => {
@@ -612,6 +615,8 @@ impl StudyArgs {
                     let d = &study.designs[i];
                     let relief = crate::study::designs::optimal_relief(&study, d, torque)?;
                     study.designs[i].relief = relief;
+                    study.designs[i].config.relief =
+                        Some(crate::study::ReliefConfig::from_relief(&relief));
                 }
             }
         }

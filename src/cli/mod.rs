@@ -606,6 +606,45 @@ pub fn load_study(config: Option<&Path>) -> anyhow::Result<Study> {
 mod tests {
     use super::*;
 
+    /// `--relief optimal` and `--relief none` change the pairs as written too: the explorer's
+    /// editor shows those (it once showed no relief beside loaded contacts that had one).
+    #[test]
+    fn a_relief_override_is_in_the_pair_as_written() {
+        #[derive(clap::Parser)]
+        struct Args {
+            #[command(flatten)]
+            study: args::StudyArgs,
+        }
+        use clap::Parser;
+        let optimal = Args::parse_from(["test", "--relief", "optimal"])
+            .study
+            .load()
+            .expect("study");
+        for d in &optimal.designs {
+            assert!(d.relief.pinion.amount > 0.0, "{}: a relief found", d.name);
+            let written = d.config.relief.as_ref().expect("written");
+            let path_mm = (d.pair.path_end - d.pair.path_start) * 1e3;
+            let back = written.to_relief(path_mm).expect("valid");
+            for (a, b) in [
+                (back.pinion.amount, d.relief.pinion.amount),
+                (back.pinion.length, d.relief.pinion.length),
+                (back.gear.amount, d.relief.gear.amount),
+                (back.gear.length, d.relief.gear.length),
+            ] {
+                assert!(
+                    (a - b).abs() <= 1e-12 * b.abs().max(1e-9),
+                    "{}: {a} vs {b}",
+                    d.name
+                );
+            }
+        }
+        let none = Args::parse_from(["test", "--relief", "none"])
+            .study
+            .load()
+            .expect("study");
+        assert!(none.designs.iter().all(|d| d.config.relief.is_none()));
+    }
+
     #[test]
     fn a_converged_newmark_run_at_an_unstable_speed_is_flagged() {
         // Standard at 10,300 rpm: the Newmark run's stopping rule says "converged" after
