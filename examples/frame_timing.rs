@@ -4,7 +4,8 @@
 //! frames with and without); a tip relief slider dragged; the design map window while its grid
 //! fills and its dynamics run; and the time from a slider release to the first frame of the new
 //! run, to its steady state and to the new steady-state table (a design slider and the speed
-//! slider, ten releases each). Prints a table; see the README for the numbers.
+//! slider, ten releases each, with frames drawn on the runner's wakes as the window draws them,
+//! back to back, and not at all). Prints a table; see the README for the numbers.
 //!
 //! `FRAMES=N` sets the frames per measurement (default 300); `RELEASES_ONLY=1` measures the
 //! slider releases alone.
@@ -170,7 +171,8 @@ fn main() -> anyhow::Result<()> {
     h.settle(Duration::from_millis(500), Duration::from_secs(120));
 
     // The start-up sweep done first: the releases are measured with nothing else running.
-    while h.app.sweep.running {
+    let start = Instant::now();
+    while h.app.sweep.running && start.elapsed() < Duration::from_secs(120) {
         h.frame();
     }
     // Slider releases, drawn as in the window (frames on the runner's wakes), then with frames

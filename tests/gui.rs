@@ -1049,15 +1049,15 @@ fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
         .nth(1)
         .unwrap()
         .lines()
-        .filter(|l| l.starts_with("edited,"))
+        .filter(|l| l.starts_with("edited,up,"))
         .collect();
     assert_eq!(rows.len(), swept.len(), "{rows:?}");
     for (row, (speed, v)) in rows.iter().zip(&swept) {
         let f: Vec<&str> = row.split(',').collect();
-        assert_eq!(f[1].parse::<f64>().unwrap(), *speed);
+        assert_eq!(f[2].parse::<f64>().unwrap(), *speed);
         match v {
-            Some(v) => assert!((f[2].parse::<f64>().unwrap() - v).abs() < 1e-3, "{row}"),
-            None => assert!(f[2].parse::<f64>().is_err(), "{row}: a reason"),
+            Some(v) => assert!((f[3].parse::<f64>().unwrap() - v).abs() < 1e-3, "{row}"),
+            None => assert!(f[3].parse::<f64>().is_err(), "{row}: a reason"),
         }
     }
     // Added under a name: the same design, now a compared one, computed by the study layer
@@ -1275,7 +1275,6 @@ fn the_sliders_mark_where_the_geometry_checks_fail() {
 fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
     use egui_kittest::kittest::Queryable;
     use hcr_explorer::app::gfx::layout;
-    use hcr_explorer::app::panels::plot_id;
     let mut heights = Vec::new();
     let sizes = [(1024.0f32, 640.0f32), (1280.0, 800.0), (1920.0, 1080.0)];
     // The study's design, and an edited one (a third curve, column and strip in each plot).
@@ -1346,52 +1345,9 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
             }
         }
         // Every plot of the panel: inside the window, and three tick labels or more on each
-        // axis (the labels egui_plot painted: the numbers beside and under its frame).
-        let texts = painted_texts(&harness.output().shapes);
-        let number = |t: &str| {
-            !t.is_empty()
-                && t.chars().any(|c| c.is_ascii_digit())
-                && t.chars().all(|c| c.is_ascii_digit() || ",.-−".contains(c))
-        };
-        for name in ["tvms", "ste", "dmf", "accel", "sweep"] {
-            let frame = *egui_plot::PlotMemory::load(&harness.ctx, plot_id(name))
-                .unwrap_or_else(|| panic!("{w}×{h}: no plot \"{name}\""))
-                .transform()
-                .frame();
-            assert!(
-                screen.contains_rect(frame) && frame.top() >= plots_top,
-                "{w}×{h} (edited: {edited}): plot {name} at {frame:?}"
-            );
-            let ys: Vec<&str> = texts
-                .iter()
-                .filter(|(t, r)| {
-                    number(t)
-                        // egui_plot ends a y label 4 points left of the frame.
-                        && (r.right() - (frame.left() - 4.0)).abs() < 3.0
-                        && frame.y_range().contains(r.center().y)
-                })
-                .map(|(t, _)| t.as_str())
-                .collect();
-            let xs: Vec<&str> = texts
-                .iter()
-                .filter(|(t, r)| {
-                    number(t)
-                        && r.top() >= frame.bottom() - 2.0
-                        && r.top() <= frame.bottom() + 16.0
-                        && frame
-                            .expand2(egui::vec2(12.0, 0.0))
-                            .x_range()
-                            .contains(r.center().x)
-                })
-                .map(|(t, _)| t.as_str())
-                .collect();
-            assert!(
-                ys.len() >= 3 && xs.len() >= 3,
-                "{w}×{h} (edited: {edited}): plot {name} ({:.0} points tall) has the tick \
-                 labels y {ys:?}, x {xs:?}",
-                frame.height()
-            );
-        }
+        // axis; in the loaded contact's other view too.
+        let what = format!("{w}×{h} (edited: {edited})");
+        plots_have_tick_labels(&harness, &what, plots_top);
         // The columns: the first's controls end before the second's start, and the second's
         // (the channel picker's last button) before the table.
         let live = harness.get_by_label_contains("Live:").rect();
@@ -1413,25 +1369,89 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
         if !edited {
             heights.push(h - rect("Run sweep").top());
         }
+        harness.state_mut().view.ste_view = hcr_explorer::app::SteView::Share;
+        harness.run();
+        plots_have_tick_labels(&harness, &format!("{what}, load share"), plots_top);
     }
     // The sweep plot (under "Run sweep") grows with the window.
     assert!(heights[2] > heights[0] + 40.0, "{heights:?}");
 }
 
-/// The unrotated texts painted in a frame, with where they lie.
+/// Each plot of the explorer's bottom panel lies inside the window under `plots_top`, with
+/// three or more tick labels on each axis: the numbers egui_plot painted, inside their clip,
+/// right-aligned 4 points left of the plot's frame (found in egui_plot's memory) or under it.
+fn plots_have_tick_labels(harness: &egui_kittest::Harness<'_, App>, what: &str, plots_top: f32) {
+    use hcr_explorer::app::panels::plot_id;
+    let screen = harness.ctx.content_rect();
+    let texts = painted_texts(&harness.output().shapes);
+    let number = |t: &str| {
+        !t.is_empty()
+            && t.chars().any(|c| c.is_ascii_digit())
+            && t.chars().all(|c| c.is_ascii_digit() || ",.-−".contains(c))
+    };
+    // (The Harris map in the left panel too, where that panel is not scrolled past its x
+    // axis: at 1024 × 640 its labels are below the window until the panel is scrolled.)
+    for name in ["tvms", "ste", "dmf", "accel", "sweep", "harris"] {
+        let frame = *egui_plot::PlotMemory::load(&harness.ctx, plot_id(name))
+            .unwrap_or_else(|| panic!("{what}: no plot \"{name}\""))
+            .transform()
+            .frame();
+        if name == "harris" && frame.bottom() + 20.0 > screen.bottom() {
+            continue;
+        }
+        assert!(
+            screen.contains_rect(frame) && (name == "harris" || frame.top() >= plots_top),
+            "{what}: plot {name} at {frame:?}"
+        );
+        let ys: Vec<&str> = texts
+            .iter()
+            .filter(|(t, r)| {
+                number(t)
+                    // egui_plot ends a y label 4 points left of the frame.
+                    && (r.right() - (frame.left() - 4.0)).abs() < 3.0
+                    && frame.y_range().contains(r.center().y)
+            })
+            .map(|(t, _)| t.as_str())
+            .collect();
+        let xs: Vec<&str> = texts
+            .iter()
+            .filter(|(t, r)| {
+                number(t)
+                    && r.top() >= frame.bottom() - 2.0
+                    && r.top() <= frame.bottom() + 16.0
+                    && frame
+                        .expand2(egui::vec2(12.0, 0.0))
+                        .x_range()
+                        .contains(r.center().x)
+            })
+            .map(|(t, _)| t.as_str())
+            .collect();
+        assert!(
+            ys.len() >= 3 && xs.len() >= 3,
+            "{what}: plot {name} ({:.0} points tall) has the tick labels y {ys:?}, x {xs:?}",
+            frame.height()
+        );
+    }
+}
+
+/// The unrotated texts painted in a frame and seen (their middle inside their clip), with
+/// where they lie.
 fn painted_texts(shapes: &[egui::epaint::ClippedShape]) -> Vec<(String, egui::Rect)> {
-    fn walk(shape: &egui::Shape, out: &mut Vec<(String, egui::Rect)>) {
+    fn walk(shape: &egui::Shape, clip: egui::Rect, out: &mut Vec<(String, egui::Rect)>) {
         match shape {
             egui::Shape::Text(t) if t.angle == 0.0 => {
-                out.push((t.galley.text().to_string(), t.visual_bounding_rect()));
+                let r = t.visual_bounding_rect();
+                if clip.contains(r.center()) {
+                    out.push((t.galley.text().to_string(), r));
+                }
             }
-            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, out)),
+            egui::Shape::Vec(v) => v.iter().for_each(|s| walk(s, clip, out)),
             _ => {}
         }
     }
     let mut out = Vec::new();
     for c in shapes {
-        walk(&c.shape, &mut out);
+        walk(&c.shape, c.clip_rect, &mut out);
     }
     out
 }

@@ -458,7 +458,13 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                     differs,
                     &mut app.view,
                     &mut cols[0],
-                    h + 14.0 + super::panels::X_TITLE,
+                    // As tall as the stiffness plot, and its x title where that one has none.
+                    h + 14.0
+                        + if shared_x {
+                            super::panels::X_TITLE
+                        } else {
+                            0.0
+                        },
                 );
                 // Its two plots (the second 0.8 as tall) share what its text rows (up to five when
                 // they wrap) leave.

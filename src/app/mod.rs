@@ -1537,7 +1537,7 @@ impl App {
     pub fn plotted_csv(&self) -> String {
         // A design name as a CSV field: quoted where it holds a comma or a quote.
         let field = |s: &str| {
-            if s.contains([',', '"', '\n']) {
+            if s.contains([',', '"', '\n', '\r']) {
                 format!("\"{}\"", s.replace('"', "\"\""))
             } else {
                 s.to_string()
@@ -1615,8 +1615,9 @@ impl App {
             out += "\n";
         }
         // Every curve of the sweep plot: the compared designs', then the edited design's while
-        // it is shown; a gap says why, as the plot's hover does.
-        out += "\n# speed sweep\ndesign,speed_rpm,dmf_rms_n\n";
+        // it is shown, each run-up ("up") and, with the nonlinear mesh, run-down ("down"); a
+        // gap says why, as the plot's hover does.
+        out += "\n# speed sweep\ndesign,branch,speed_rpm,dmf_rms_n\n";
         let compared = self
             .compare
             .designs
@@ -1628,9 +1629,12 @@ impl App {
             .map(|v| ("edited".to_string(), v, 0));
         for (name, view, i) in compared.chain(edited) {
             let name = field(&name);
-            for (s, v) in view.points.get(i).into_iter().flatten() {
-                let value = v.map_or_else(|| view.gap_reason(i, *s), |v| format!("{v:.3}"));
-                out += &format!("{name},{s:.0},{value}\n");
+            for (branch, list) in [("up", &view.points), ("down", &view.down)] {
+                for (s, v) in list.get(i).into_iter().flatten() {
+                    let value =
+                        v.map_or_else(|| field(&view.gap_reason(i, *s)), |v| format!("{v:.3}"));
+                    out += &format!("{name},{branch},{s:.0},{value}\n");
+                }
             }
         }
         out

@@ -889,9 +889,10 @@ fn axis_number(value: f64, step: f64) -> String {
 }
 
 /// `plot` (`height` tall with an x axis, `titled` or with numbers only) with its y range out
-/// to whole grid steps around `values`: two to four steps, each at least 18 points of its
-/// frame, so that the axis has a labelled mark at each end and three or more in all (the
-/// marks of [`nice_marks`] are then that step or a finer one).
+/// to whole grid steps around `values`: two to four steps aimed at (one more where the values
+/// straddle a step), each about 18 points of its frame or more, so that the axis has a
+/// labelled mark at each end and three or more in all (the marks of [`nice_marks`] are then
+/// that step or a finer one).
 fn whole_steps<'a>(
     plot: Plot<'a>,
     values: impl Iterator<Item = f64>,
@@ -1800,8 +1801,7 @@ fn sweep_items(
     }
 }
 
-/// The smallest of 1, 2 and 5 × 10ⁿ at least `raw` (> 0).
-/// The largest 1, 2 or 5 × 10ⁿ not above `raw`.
+/// The largest 1, 2 or 5 × 10ⁿ not above `raw` (> 0).
 fn nice_floor(raw: f64) -> f64 {
     let decade = 10f64.powf(raw.log10().floor());
     [5.0, 2.0, 1.0]
@@ -1811,6 +1811,7 @@ fn nice_floor(raw: f64) -> f64 {
         .unwrap_or(decade)
 }
 
+/// The smallest of 1, 2 and 5 × 10ⁿ at least `raw` (> 0).
 fn nice_step(raw: f64) -> f64 {
     let decade = 10f64.powf(raw.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
@@ -1840,6 +1841,10 @@ fn nice_marks(input: egui_plot::GridInput, min_points: f64) -> Vec<egui_plot::Gr
         nice_floor(range / 3.0)
     };
     let step = wanted.max(nice_step(input.base_step_size * min_points / 8.0));
+    // (A degenerate range or frame: no marks rather than endless ones.)
+    if !(step.is_finite() && step > 0.0) {
+        return Vec::new();
+    }
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     (first..=last)
@@ -1853,8 +1858,8 @@ fn nice_marks(input: egui_plot::GridInput, min_points: f64) -> Vec<egui_plot::Gr
 /// Grid marks of a logarithmic axis (values log₁₀): labelled marks at 1, 2 and 5 × 10ⁿ where
 /// the plot is tall enough for their labels, else at 1 and 3 × 10ⁿ, else at the powers of ten
 /// alone; unlabelled lines at the other integers. A labelled mark's step size is its gap to
-/// the next label (egui_plot shows a label when that gap is at least 20 points), an
-/// unlabelled one's 0.1.
+/// the next label (the sweep's short axis shows a label when that gap is over 12 points;
+/// these are 14 or more apart), an unlabelled one's 0.1.
 fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     let (lo, hi) = input.bounds;
     if !(lo.is_finite() && hi.is_finite()) || hi - lo > 30.0 || input.base_step_size <= 0.0 {
