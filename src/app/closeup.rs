@@ -199,19 +199,6 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
             Stroke::new(9.0, zone_color(pairs)),
         );
     }
-    let label = |p: Pos2, text: &str| {
-        painter.text(
-            p + egui::vec2(8.0, 4.0),
-            egui::Align2::LEFT_TOP,
-            text,
-            FontId::proportional(18.0),
-            Color32::from_gray(20),
-        );
-    };
-    label(p_t1, "T₁");
-    label(p_t2, "T₂");
-    label(to_screen(on_line(pair.path_start)), "A");
-    label(to_screen(on_line(pair.path_end)), "E");
     // The loaded contacts: a disc per pair, its size and colour its share of the load.
     for &(s, share) in &c.contacts {
         let p = to_screen(on_line(s));
@@ -227,6 +214,27 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
         };
         painter.circle(p, r, fill, Stroke::new(1.5, Color32::BLACK));
     }
+    // The points' names after the discs and beside the line, below it by more than the
+    // largest disc's radius (20 points): a contact at A or E no longer hides its letter.
+    let along = (p_t2 - p_t1).normalized();
+    let below = if along.x >= 0.0 {
+        egui::vec2(-along.y, along.x)
+    } else {
+        egui::vec2(along.y, -along.x)
+    };
+    let label = |p: Pos2, text: &str| {
+        painter.text(
+            p + 24.0 * below,
+            egui::Align2::CENTER_CENTER,
+            text,
+            FontId::proportional(18.0),
+            Color32::from_gray(20),
+        );
+    };
+    label(p_t1, "T₁");
+    label(p_t2, "T₂");
+    label(to_screen(on_line(pair.path_start)), "A");
+    label(to_screen(on_line(pair.path_end)), "E");
     // The count in large type, then the design and its contact ratio.
     let count = c.contacts.len();
     let headline = if c.apart {
