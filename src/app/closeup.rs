@@ -10,6 +10,15 @@ use egui::{Color32, FontId, Pos2, Rect, Stroke};
 
 use crate::sim::geometry::GearPair;
 
+/// "1 pair", "2 pairs".
+pub fn pair_count(n: usize) -> String {
+    if n == 1 {
+        "1 pair".into()
+    } else {
+        format!("{n} pairs")
+    }
+}
+
 /// Colour of a zone of the path of contact with `pairs` pairs in contact.
 pub fn zone_color(pairs: usize) -> Color32 {
     match pairs {
@@ -239,10 +248,8 @@ pub fn draw(painter: &egui::Painter, rect: Rect, c: &Closeup<'_>) {
     let count = c.contacts.len();
     let headline = if c.apart {
         "teeth apart".to_string()
-    } else if count == 1 {
-        "1 pair in contact".to_string()
     } else {
-        format!("{count} pairs in contact")
+        format!("{} in contact", pair_count(count))
     };
     let top = rect.left_top() + egui::vec2(10.0, 6.0);
     painter.text(

@@ -266,15 +266,6 @@ impl FrameRenderer {
     }
 }
 
-/// "1 pair", "2 pairs".
-fn pair_count(n: usize) -> String {
-    if n == 1 {
-        "1 pair".into()
-    } else {
-        format!("{n} pairs")
-    }
-}
-
 /// Text over the 3D view on a pale backing (readable over the teeth close up), wrapped at
 /// `width`; `at` is its top left corner, or with `upward` its bottom left. Returns the rect it
 /// covers.
@@ -551,12 +542,12 @@ pub fn layout(app: &mut App, ui: &mut egui::Ui, screen: [f32; 2]) -> (Vec<Intent
                         let relieved = app.running_loaded().is_some_and(|l| !l.relief.is_none());
                         format!(
                             "line of action: {} in mesh, coloured and sized by their share of the load{}",
-                            pair_count(pairs),
+                            super::closeup::pair_count(pairs),
                             if relieved { "; orange: tip relief zones" } else { "" }
                         )
                     }
-                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the backlash); {} in mesh, grey", pair_count(pairs)),
-                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit, violet); {}", pair_count(pairs)),
+                    crate::sim::gearbox::nonlinear::Contact::Free => format!("the teeth are APART (free flight across the backlash); {} in mesh, grey", super::closeup::pair_count(pairs)),
+                    crate::sim::gearbox::nonlinear::Contact::Back => format!("BACK-SIDE contact (the back flanks hit, violet); {}", super::closeup::pair_count(pairs)),
                 };
                 caption(&painter, egui::pos2(rect.left() + 10.0, above.bottom() + 6.0), text, 14.0, Color32::from_gray(40), wrap, false);
                 // Where the amplified deflection is no longer small beside the gears, the

@@ -1535,17 +1535,13 @@ impl App {
     /// The plotted data (mesh stiffness curves, loaded contacts, live traces, the sweep's
     /// curves with the edited design's while it is shown) as CSV with units in the headers.
     pub fn plotted_csv(&self) -> String {
-        // A design name as a CSV field: quoted where it holds a comma or a quote.
-        let field = |s: &str| {
-            if s.contains([',', '"', '\n', '\r']) {
-                format!("\"{}\"", s.replace('"', "\"\""))
-            } else {
-                s.to_string()
-            }
-        };
-        let mut out = String::from(
-            "# mesh stiffness over one mesh cycle\ndesign,pinion_angle_deg,k_total_n_per_mm,pairs_in_contact\n",
-        );
+        use figures::Rows;
+        let mut stiffness = Rows::new(&[
+            "design",
+            "pinion_angle_deg",
+            "k_total_n_per_mm",
+            "pairs_in_contact",
+        ]);
         let edited = self.editor.tvms.as_ref().map(|t| ("edited".to_string(), t));
         let designs = self
             .compare
@@ -1554,21 +1550,31 @@ impl App {
             .filter_map(|d| d.tvms.as_ref().map(|t| (d.name.clone(), t)))
             .chain(edited);
         for (name, t) in designs {
-            let name = field(&name);
             for r in &t.regions {
                 for i in 0..r.len() {
-                    out += &format!(
-                        "{name},{:.5},{:.1},{}\n",
-                        crate::units::rad_to_deg(r.sigma(i) / t.pinion_base_radius),
-                        crate::units::n_per_m_to_n_per_mm(r.total[i]),
-                        r.pairs
-                    );
+                    stiffness.row(&[
+                        name.clone(),
+                        format!(
+                            "{:.5}",
+                            crate::units::rad_to_deg(r.sigma(i) / t.pinion_base_radius)
+                        ),
+                        format!("{:.1}", crate::units::n_per_m_to_n_per_mm(r.total[i])),
+                        r.pairs.to_string(),
+                    ]);
                 }
             }
         }
-        out +=
-            "\n# loaded contact at the gearbox's torque: STE and pair loads over one mesh cycle\n\
-                design,torque_nm,pinion_angle_deg,ste_um,pair,s_mm,gap_um,force_n,share\n";
+        let mut loaded = Rows::new(&[
+            "design",
+            "torque_nm",
+            "pinion_angle_deg",
+            "ste_um",
+            "pair",
+            "s_mm",
+            "gap_um",
+            "force_n",
+            "share",
+        ]);
         let edited = self
             .editor_differs()
             .then_some(self.editor.loaded.as_ref())
@@ -1582,42 +1588,44 @@ impl App {
             .filter_map(|d| Some((d.name.clone(), d.loaded.as_ref()?, d.tvms.as_ref()?)))
             .chain(edited);
         for (name, l, t) in contacts {
-            let name = field(&name);
             for p in &l.positions {
                 for (j, q) in p.pairs.iter().enumerate() {
-                    let share = l.share(q.force);
-                    out += &format!(
-                        "{name},{:.3},{:.5},{:.6},{},{:.5},{:.6},{:.3},{share:.6}\n",
-                        l.torque,
-                        crate::units::rad_to_deg(p.sigma / t.pinion_base_radius),
-                        p.ste * 1e6,
-                        j + 1,
-                        q.s * 1e3,
-                        q.gap * 1e6,
-                        q.force
-                    );
+                    loaded.row(&[
+                        name.clone(),
+                        format!("{:.3}", l.torque),
+                        format!(
+                            "{:.5}",
+                            crate::units::rad_to_deg(p.sigma / t.pinion_base_radius)
+                        ),
+                        format!("{:.6}", p.ste * 1e6),
+                        (j + 1).to_string(),
+                        format!("{:.5}", q.s * 1e3),
+                        format!("{:.6}", q.gap * 1e6),
+                        format!("{:.3}", q.force),
+                        format!("{:.6}", l.share(q.force)),
+                    ]);
                 }
             }
         }
-        out += "\n# live trace of the current run\nt_s,mesh_force_n";
+        let mut header = vec!["t_s".to_string(), "mesh_force_n".to_string()];
         if let Some((_, info)) = &self.live.run {
-            for c in &info.channels {
-                out += &format!(",{}_m_s2", c.key());
-            }
+            header.extend(info.channels.iter().map(|c| format!("{}_m_s2", c.key())));
         }
-        out += "\n";
+        let mut live = Rows::new(&header.iter().map(String::as_str).collect::<Vec<_>>());
         let tr = &self.live.traces;
         for i in 0..tr.t.len() {
-            out += &format!("{:.9e},{:.3}", tr.t[i], tr.force[i]);
-            for q in &tr.channels {
-                out += &format!(",{:.5}", q.get(i).copied().unwrap_or(f64::NAN));
-            }
-            out += "\n";
+            let mut row = vec![format!("{:.9e}", tr.t[i]), format!("{:.3}", tr.force[i])];
+            row.extend(
+                tr.channels
+                    .iter()
+                    .map(|q| format!("{:.5}", q.get(i).copied().unwrap_or(f64::NAN))),
+            );
+            live.row(&row);
         }
         // Every curve of the sweep plot: the compared designs', then the edited design's while
         // it is shown, each run-up ("up") and, with the nonlinear mesh, run-down ("down"); a
         // gap says why, as the plot's hover does.
-        out += "\n# speed sweep\ndesign,branch,speed_rpm,dmf_rms_n\n";
+        let mut sweep = Rows::new(&["design", "branch", "speed_rpm", "dmf_rms_n"]);
         let compared = self
             .compare
             .designs
@@ -1628,16 +1636,30 @@ impl App {
             .edited_sweep_shown()
             .map(|v| ("edited".to_string(), v, 0));
         for (name, view, i) in compared.chain(edited) {
-            let name = field(&name);
             for (branch, list) in [("up", &view.points), ("down", &view.down)] {
                 for (s, v) in list.get(i).into_iter().flatten() {
-                    let value =
-                        v.map_or_else(|| field(&view.gap_reason(i, *s)), |v| format!("{v:.3}"));
-                    out += &format!("{name},{branch},{s:.0},{value}\n");
+                    sweep.row(&[
+                        name.clone(),
+                        branch.to_string(),
+                        format!("{s:.0}"),
+                        v.map_or_else(|| view.gap_reason(i, *s), |v| format!("{v:.3}")),
+                    ]);
                 }
             }
         }
-        out
+        [
+            ("mesh stiffness over one mesh cycle", stiffness),
+            (
+                "loaded contact at the gearbox's torque: STE and pair loads over one mesh cycle",
+                loaded,
+            ),
+            ("live trace of the current run", live),
+            ("speed sweep", sweep),
+        ]
+        .into_iter()
+        .map(|(title, rows)| format!("# {title}\n{}", rows.text()))
+        .collect::<Vec<_>>()
+        .join("\n")
     }
 }
 

@@ -867,15 +867,15 @@ pub fn plot_id(name: &str) -> egui::Id {
 ///
 /// The title, turned along the axis, is `label` where the plot (`height` with its x axis) is
 /// long enough for it, else `short`: a title longer than its axis runs over the text above.
-fn short_y_axis(label: &str, short: &str, height: f32) -> Vec<egui_plot::AxisHints<'static>> {
+fn short_y_axis(label: &str, short: &str, height: f32) -> egui_plot::AxisHints<'static> {
     // 11-point text: about 6 points a character; the x axis takes about 34 points.
     let fits = |t: &str| t.chars().count() as f32 * 6.0 <= height - 34.0;
     let title = if fits(label) { label } else { short };
-    vec![egui_plot::AxisHints::new_y()
+    egui_plot::AxisHints::new_y()
         .label(RichText::new(title).size(11.0))
         .formatter(|mark, _| axis_number(mark.value, mark.step_size))
         .label_spacing(12.0..=16.0)
-        .tick_label_font(egui::FontId::proportional(11.0))]
+        .tick_label_font(egui::FontId::proportional(11.0))
 }
 
 /// An axis label: thousands separated, with the decimals the grid step needs (0.5 steps: one).
@@ -993,21 +993,10 @@ pub fn tvms_ui(
     let height = ((ui.available_height() - strips - below - 12.0 - untitled) / 2.0)
         .min(height)
         .max(40.0);
-    let values = curves.iter().flat_map(|(_, t, _)| {
-        t.regions
-            .iter()
-            .flat_map(|r| r.total.iter().chain(r.pair_stiffness.iter().flatten()))
-            .map(|k| k * 1e-6)
-    });
-    let mut tvms_plot = whole_steps(plot("tvms"), values, height, x_title)
-        .height(height)
-        .custom_y_axes(short_y_axis("mesh stiffness (N/µm)", "N/µm", height));
-    if x_title {
-        tvms_plot = tvms_plot.x_axis_label("pinion angle in the mesh cycle (°)");
-    }
-    let shown = tvms_plot.show(ui, |plot| {
-        for (name, t, color) in &curves {
-            let (t, color) = (*t, *color);
+    // Each design's total and one pair's stiffness (degrees, N/µm), in the order of `curves`.
+    let lines: Vec<[Vec<[f64; 2]>; 2]> = curves
+        .iter()
+        .map(|(_, t, _)| {
             let mut total = Vec::new();
             let mut single = Vec::new();
             for r in &t.regions {
@@ -1019,7 +1008,19 @@ pub fn tvms_ui(
                     }
                 }
             }
-            let eps = t.contact_ratio;
+            [total, single]
+        })
+        .collect();
+    let values = lines.iter().flatten().flatten().map(|p| p[1]);
+    let mut tvms_plot = whole_steps(plot("tvms"), values, height, x_title)
+        .height(height)
+        .custom_y_axes(vec![short_y_axis("mesh stiffness (N/µm)", "N/µm", height)]);
+    if x_title {
+        tvms_plot = tvms_plot.x_axis_label("pinion angle in the mesh cycle (°)");
+    }
+    let shown = tvms_plot.show(ui, |plot| {
+        for ([total, single], (name, t, color)) in lines.into_iter().zip(&curves) {
+            let (eps, color) = (t.contact_ratio, *color);
             plot.line(
                 Line::new(
                     format!("{name} total (ε = {eps:.2})"),
@@ -1063,10 +1064,7 @@ pub fn tvms_ui(
             painter.text(
                 band.center(),
                 egui::Align2::CENTER_CENTER,
-                match r.pairs {
-                    1 => "1 pair".to_string(),
-                    n => format!("{n} pairs"),
-                },
+                super::closeup::pair_count(r.pairs),
                 egui::FontId::proportional(10.0),
                 Color32::WHITE,
             );
@@ -1187,7 +1185,7 @@ pub fn ste_ui(
     let ste_plot = plot("ste")
         .height(height)
         .x_axis_label(x_label)
-        .custom_y_axes(short_y_axis(y_label, y_short, height));
+        .custom_y_axes(vec![short_y_axis(y_label, y_short, height)]);
     let shown = whole_steps(
         ste_plot,
         lines.iter().flat_map(|l| l.2.iter().map(|p| p[1])),
@@ -1242,15 +1240,11 @@ pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: 
             .map(|&t| Some([(t - t0) * 1e3, h.periodic_value(&h.force, t)? - mean]))
             .collect()
     });
-    let values: Vec<f64> = dmf
-        .iter()
-        .chain(steady.iter().flatten())
-        .map(|p| p[1])
-        .collect();
-    let shown = whole_steps(plot("dmf"), values.into_iter(), height, true)
+    let values = dmf.iter().chain(steady.iter().flatten()).map(|p| p[1]);
+    let shown = whole_steps(plot("dmf"), values, height, true)
         .height(height)
         .x_axis_label("time in the trace (ms)")
-        .custom_y_axes(short_y_axis("DMF (N)", "N", height))
+        .custom_y_axes(vec![short_y_axis("DMF (N)", "N", height)])
         .show(ui, |plot| {
             if let Some(s) = steady {
                 plot.line(
@@ -1279,11 +1273,11 @@ pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: 
     let shown = whole_steps(plot("accel"), acc.iter().map(|p| p[1]), height * 0.8, true)
         .height(height * 0.8)
         .x_axis_label("time in the trace (ms)")
-        .custom_y_axes(short_y_axis(
+        .custom_y_axes(vec![short_y_axis(
             &format!("{label} ({})", Channel::UNIT),
             Channel::UNIT,
             height * 0.8,
-        ))
+        )])
         .show(ui, |plot| {
             plot.line(
                 Line::new("acceleration", PlotPoints::from(acc))
@@ -1672,9 +1666,9 @@ pub fn sweep_ui(
     let shown = sweep_plot
         .height(height)
         .x_axis_label("pinion speed (rpm)")
-        .custom_y_axes(vec![short_y_axis("DMF RMS (N)", "RMS (N)", height)
-            .remove(0)
-            .formatter(|mark, _| log_label(mark))])
+        .custom_y_axes(vec![
+            short_y_axis("DMF RMS (N)", "RMS (N)", height).formatter(|mark, _| log_label(mark))
+        ])
         .y_grid_spacer(log_marks)
         .label_formatter(|hover| {
             let p = match hover {

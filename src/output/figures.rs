@@ -54,21 +54,24 @@ fn paler((r, g, b): (u8, u8, u8)) -> (u8, u8, u8) {
 }
 
 /// CSV rows under `header`, written by the csv crate (it quotes what needs quoting).
-struct Rows(csv::Writer<Vec<u8>>);
+pub struct Rows(csv::Writer<Vec<u8>>);
 
 impl Rows {
-    fn new(header: &[&str]) -> Self {
+    /// Rows under `header`.
+    pub fn new(header: &[&str]) -> Self {
         let mut w = csv::Writer::from_writer(Vec::new());
         // Writing into memory cannot fail.
         let _ = w.write_record(header);
         Self(w)
     }
 
-    fn row(&mut self, fields: &[String]) {
+    /// One row.
+    pub fn row(&mut self, fields: &[String]) {
         let _ = self.0.write_record(fields);
     }
 
-    fn text(self) -> String {
+    /// The rows written, header first.
+    pub fn text(self) -> String {
         self.0
             .into_inner()
             .ok()
