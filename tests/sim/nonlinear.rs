@@ -570,3 +570,57 @@ fn pseudo_arclength_turns_where_fixed_speed_newton_loses_the_branch() {
         "fixed-speed Newton holds the branch to {last_found} rpm, the fold is at {f1:.2} rpm"
     );
 }
+
+#[test]
+fn the_run_down_impact_orbit_that_coexists_at_6000_rpm_is_stable_on_every_floquet_grid() {
+    use hcr_explorer::sim::gearbox::continuation::{follow, Branch};
+    use hcr_explorer::sim::gearbox::nonlinear::nonlinear_steady_state;
+    use hcr_explorer::sim::gearbox::speed_grid;
+    // Standard, the run-down of the default sweep from 15,000 rpm to 6,000 rpm: below the
+    // jump at 7,700 rpm it rides a large impact orbit (contact lost and back flanks hit every
+    // period) beside the run-up's small orbit with the teeth in contact. Whether a run-down
+    // lands on it depends on the transient after the jump; the orbit itself, once found, must
+    // not be an artefact of the Floquet grid: on grids 2 and 4 times finer (the measuring grid
+    // kept) Newton from it finds the same orbit, stable each time, its largest multiplier
+    // converging with a margin to 1 far above the change from grid to grid.
+    let s = RunSettings::default();
+    let d = design(0);
+    let speeds = speed_grid(6000.0, 15000.0, 100.0);
+    let down = follow(&d, &speeds, &s, Branch::Down, &|| false, &mut |_, _| {});
+    let at = &down[0];
+    let large = at.state.as_ref().unwrap();
+    assert!(
+        at.is_stable(),
+        "the run-down's orbit at 6,000 rpm is stable"
+    );
+    assert!(
+        large.contact.as_ref().unwrap().back_impacts > 0,
+        "the run-down is on the impact orbit at 6,000 rpm: {large:?}"
+    );
+    let up = follow(&d, &[6000.0], &s, Branch::Up, &|| false, &mut |_, _| {});
+    let small = up[0].state.as_ref().unwrap();
+    assert!(up[0].is_stable() && small.dmf.rms * 5.0 < large.dmf.rms);
+    let mut mu = Vec::new();
+    for f in [1usize, 2, 4] {
+        let mut sf = s;
+        sf.steps_per_period *= f;
+        sf.steps_per_mode_period *= f;
+        sf.refinement = s.refinement / f;
+        let red = d.reduced(&sf, 6000.0).unwrap();
+        let o = nonlinear_steady_state(&red, &d.modes, 6000.0, &sf, Some(&at.z0), false).unwrap();
+        assert!(
+            rel(o.state.dmf.rms, large.dmf.rms) < 1e-5,
+            "grid ×{f}: DMF RMS {} against {}",
+            o.state.dmf.rms,
+            large.dmf.rms
+        );
+        assert!(o.state.contact.unwrap().back_impacts > 0);
+        mu.push(o.state.max_multiplier().unwrap());
+    }
+    let (d1, d2) = ((mu[1] - mu[0]).abs(), (mu[2] - mu[1]).abs());
+    assert!(d2 < 0.5 * d1, "the multiplier converges: {mu:?}");
+    assert!(
+        1.0 - mu[2] > 5.0 * d1,
+        "stable by a margin above the grid's effect: {mu:?}"
+    );
+}

@@ -223,6 +223,11 @@ pub trait SweepObserver: Sync {
         let _ = (done, total);
     }
 
+    /// Every periodic orbit is found, with its stability, and the curves through the turning
+    /// points are traced: what follows are the long runs where no stable orbit exists (the
+    /// slow part, told by [`SweepObserver::progress`]).
+    fn orbits_done(&self) {}
+
     /// True to stop: points not yet started are left out (as [`SimError::Cancelled`]).
     fn cancelled(&self) -> bool {
         false
@@ -303,6 +308,13 @@ pub fn sweep(
             r
         })
         .collect();
+    // The curves through the turning points, from the branches' orbits.
+    let mut curves = if observer.cancelled() {
+        Vec::new()
+    } else {
+        turning_curves(designs, speeds, settings, &followed)
+    };
+    observer.orbits_done();
     // Where neither branch has a stable periodic orbit: the long run from the static state (one
     // per design and speed, shared by both branches).
     let unsettled: Vec<(usize, usize)> = (0..designs.len())
@@ -346,11 +358,6 @@ pub fn sweep(
             }
         }
     }
-    let mut curves = if observer.cancelled() {
-        Vec::new()
-    } else {
-        turning_curves(designs, speeds, settings, &followed)
-    };
     let mut it = results.into_iter();
     designs
         .iter()
