@@ -227,10 +227,12 @@ fn shoot(mut h: Headless, out: &Path, sweep: bool) -> anyhow::Result<()> {
     if sweep {
         let _ = h.app.apply(super::Intent::StartSweep);
         let start = Instant::now();
+        // The sweep's points are taken without drawing: on a software rasteriser the frames
+        // would take the cores the sweep runs on (the picture is drawn once it is done).
         while (h.app.sweep.running || h.app.edited_sweep.running)
             && start.elapsed() < Duration::from_secs(300)
         {
-            h.frame();
+            h.app.pump();
             std::thread::sleep(Duration::from_millis(30));
         }
     }
