@@ -11,7 +11,10 @@ use hcr_explorer::study::Study;
 use hcr_explorer::units::rpm_to_rad_s;
 
 fn bench(c: &mut Criterion) {
-    let study = Study::embedded_default().expect("embedded study");
+    // The linear mesh's step (tests/alloc.rs pins the same).
+    let study = Study::embedded_default()
+        .expect("embedded study")
+        .with_contact(hcr_explorer::sim::gearbox::ContactLaw::Linear);
     let mut group = c.benchmark_group("newmark_full_168dof");
     const STEPS: u64 = 1000;
     group.throughput(Throughput::Elements(STEPS));

@@ -23,7 +23,10 @@ use hcr_explorer::sim::tvms::Tvms;
 use hcr_explorer::study::Study;
 
 fn designs() -> Vec<PreparedDesign> {
-    let study = Study::embedded_default().expect("embedded study");
+    // The linear mesh (the nonlinear benches below say so where they use the other law).
+    let study = Study::embedded_default()
+        .expect("embedded study")
+        .with_contact(hcr_explorer::sim::gearbox::ContactLaw::Linear);
     study
         .designs
         .iter()

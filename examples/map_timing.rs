@@ -46,7 +46,9 @@ fn main() -> anyhow::Result<()> {
             .unwrap_or(default)
     };
     let (repeats, refinement) = (arg(1, 3), arg(2, 16));
-    let study = Study::embedded_default()?;
+    // The linear mesh, as docs/maps.md's timings are.
+    let study =
+        Study::embedded_default()?.with_contact(hcr_explorer::sim::gearbox::ContactLaw::Linear);
     let speeds = speed_grid(
         study.sweep.speed_min_rpm,
         study.sweep.speed_max_rpm,

@@ -48,7 +48,9 @@ fn main() -> anyhow::Result<()> {
     let step = args.first().copied().unwrap_or(1000.0);
     let min = args.get(1).copied().unwrap_or(1000.0);
     let max = args.get(2).copied().unwrap_or(15000.0);
-    let study = Study::embedded_default()?;
+    // The linear mesh, as the periodic solution compared is.
+    let study =
+        Study::embedded_default()?.with_contact(hcr_explorer::sim::gearbox::ContactLaw::Linear);
     let settings = study.run_settings;
     let designs = prepare_named(&study, &[])?;
     let speeds = speed_grid(min, max, step);

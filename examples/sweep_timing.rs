@@ -22,7 +22,9 @@ fn vm_hwm_kib() -> Option<u64> {
 fn main() -> anyhow::Result<()> {
     // As the program does (src/main.rs): freed large blocks go back to the system.
     hcr_explorer::units::return_freed_memory();
-    let study = Study::embedded_default()?;
+    // The linear mesh's sweep (the nonlinear one: nonlinear_sweep_timing).
+    let study =
+        Study::embedded_default()?.with_contact(hcr_explorer::sim::gearbox::ContactLaw::Linear);
     let t0 = Instant::now();
     let designs = prepare_named(&study, &[])?;
     println!(

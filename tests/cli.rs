@@ -1216,6 +1216,13 @@ fn relief_enters_the_dynamics_with_the_nonlinear_mesh() {
     };
     let nl = ["--contact", "nonlinear"];
     let (plain, _) = run(&nl);
+    // The nonlinear mesh is the default: no `--contact`, the same answer.
+    let (default, _) = run(&[]);
+    assert!(
+        !default["contact"].is_null(),
+        "the default mesh is the nonlinear one"
+    );
+    assert_eq!(default["dmf"]["rms"], plain["dmf"]["rms"]);
     let (opt, note) = run(&[&nl[..], &["--relief", "optimal"]].concat());
     assert_mentions(&note, &["\"Standard\"", "tip relief", "in the dynamics"]);
     // The optimal relief cuts the loaded STE P-P about tenfold (docs/ste.md: 4.35 → 0.42 µm at
@@ -1237,7 +1244,7 @@ fn relief_enters_the_dynamics_with_the_nonlinear_mesh() {
     assert!((mean(&opt) - mean(&plain)).abs() < 1e-6 * mean(&plain));
 
     // The linear mesh cannot carry it, and says so; `--relief none` runs the plain pair.
-    let (linear, note) = run(&["--relief", "optimal"]);
+    let (linear, note) = run(&["--contact", "linear", "--relief", "optimal"]);
     assert_mentions(&note, &["not in these dynamics", "--contact nonlinear"]);
     let (none, note) = run(&[&nl[..], &["--relief", "none"]].concat());
     assert!(!note.contains("tip relief"), "{note}");
@@ -1812,7 +1819,8 @@ fn a_mesh_force_figure_is_the_steady_state_that_run_reports() {
 
 #[test]
 fn a_sweep_figure_has_the_sweep_command_s_numbers_and_gaps_where_it_has_none() {
-    // A short sweep through the HCR's first resonance and the Standard's separated range.
+    // A short sweep through the HCR's first resonance and the Standard's separated range, on
+    // the paper's linear mesh (whose separated points are the gaps).
     let study = tmp("figure_sweep.toml");
     let text = hcr_explorer::study::DEFAULT_STUDY_TOML.to_string()
         + "\n[sweep]\nspeed_min_rpm = 7000\nspeed_max_rpm = 9000\nspeed_step_rpm = 250\n";
@@ -1820,7 +1828,14 @@ fn a_sweep_figure_has_the_sweep_command_s_numbers_and_gaps_where_it_has_none() {
     let out = tmp("sweep.svg");
     succeeded(
         bin()
-            .args(["figure", "--plot", "sweep", "--config"])
+            .args([
+                "figure",
+                "--plot",
+                "sweep",
+                "--contact",
+                "linear",
+                "--config",
+            ])
             .arg(&study)
             .arg("--out")
             .arg(&out),
@@ -1828,7 +1843,15 @@ fn a_sweep_figure_has_the_sweep_command_s_numbers_and_gaps_where_it_has_none() {
     let dir = tmp("figure_sweep_dir");
     let sweep = succeeded(
         bin()
-            .args(["sweep", "--no-plots", "--format", "json", "--config"])
+            .args([
+                "sweep",
+                "--no-plots",
+                "--contact",
+                "linear",
+                "--format",
+                "json",
+                "--config",
+            ])
             .arg(&study)
             .arg("--out-dir")
             .arg(&dir),

@@ -728,8 +728,8 @@ fn kittest_relief_sliders_and_optimise_drive_the_loaded_contact() {
         expected.ste.mean * 1e6,
         expected.ste.peak_to_peak * 1e6
     ));
-    // The study's linear mesh cannot carry the relief, and the panel says where it can.
-    let _ = h.get_by_label_contains("Not in the dynamics: the linear mesh");
+    // The study's nonlinear mesh (the default) carries the relief into the live run.
+    let _ = h.get_by_label_contains("In the dynamics: the live run loads each pair");
     h.get_by_label("Optimise").click();
     h.run();
     let best = h.state().app.editor.loaded.clone().unwrap();

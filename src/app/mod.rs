@@ -340,6 +340,9 @@ pub struct SweepView {
     /// With the nonlinear mesh: the speeds where a branch jumped to another orbit, and whether
     /// it is the down branch, per design.
     pub jumps: Vec<Vec<(f64, bool)>>,
+    /// The speeds without a value on the curve, with why (the command line's words), per
+    /// design (the up branch).
+    pub failed: Vec<Vec<(f64, String)>>,
 }
 
 impl SweepView {
@@ -1672,20 +1675,17 @@ impl SweepView {
             separated: vec![Vec::new(); n],
             down: vec![Vec::new(); n],
             jumps: vec![Vec::new(); n],
+            failed: vec![Vec::new(); n],
             ..Self::default()
         }
     }
 
     /// Why design `d` has no value at `speed` (a gap in its curve).
     pub fn gap_reason(&self, d: usize, speed: f64) -> String {
-        let listed = |l: &[Vec<f64>]| l.get(d).is_some_and(|l| l.contains(&speed));
-        if listed(&self.separated) {
-            figures::LINEAR_APART.to_string()
-        } else if listed(&self.unstable) {
-            RunStatus::Unstable.text().to_string()
-        } else {
-            "no steady state".to_string()
-        }
+        self.failed
+            .get(d)
+            .and_then(|l| l.iter().find(|(s, _)| *s == speed))
+            .map_or_else(|| "no steady state".to_string(), |(_, why)| why.clone())
     }
 
     /// One point of the running sweep.
@@ -1716,12 +1716,20 @@ impl SweepView {
         if s.is_some_and(|s| s.status == RunStatus::Unstable) {
             self.unstable[d].push(point.speed_rpm);
         }
+        let shown = point
+            .result
+            .as_ref()
+            .map_err(ToString::to_string)
+            .and_then(figures::shown_dmf_rms);
+        if let (Err(why), Some(f)) = (&shown, self.failed.get_mut(d)) {
+            f.push((point.speed_rpm, why.clone()));
+        }
         // The linear mesh's separated states are not physical; the nonlinear mesh's are. The
         // value shown is the one `figure` and the command line's sweep plot show.
         if converged.is_some_and(figures::linear_apart) {
             self.separated[d].push(point.speed_rpm);
         }
-        let v = s.and_then(|s| figures::shown_dmf_rms(s).ok());
+        let v = shown.ok();
         let pts = &mut self.points[d];
         pts.push((point.speed_rpm, v));
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));

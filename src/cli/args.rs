@@ -466,13 +466,15 @@ pub struct StudyArgs {
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
     /// Contact law of the mesh (overrides the file): `nonlinear`, contact loss and back-side
-    /// contact across the backlash, or `linear`, the paper's model (the teeth never separate).
+    /// contact across the backlash (the default), or `linear`, the paper's model (the teeth
+    /// never separate).
     #[arg(long, value_enum)]
     pub contact: Option<ContactArg>,
     /// Tip relief of every pair (overrides the file): `file`, the study file's [pair.relief]
     /// (default); `none`, the unmodified involutes; `optimal`, each pair's own relief that
     /// minimises its loaded STE P-P at the study's input torque (as `ste --optimise` finds
-    /// it). The dynamics use it with the nonlinear mesh (--contact nonlinear).
+    /// it). The dynamics use it with the nonlinear mesh (the default; not with --contact
+    /// linear).
     #[arg(long, value_enum)]
     pub relief: Option<ReliefArg>,
 }
@@ -590,8 +592,7 @@ impl StudyArgs {
                 ContactArg::Nonlinear => crate::sim::gearbox::ContactLaw::Nonlinear,
                 ContactArg::Linear => crate::sim::gearbox::ContactLaw::Linear,
             };
-            study.gearbox.contact = law;
-            study.gearbox_config.contact = law;
+            study = study.with_contact(law);
         }
         if let Some(m) = self.method {
             study.run_settings.method = match m {

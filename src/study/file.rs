@@ -41,7 +41,7 @@
 //! mesh_damping_ratio = 0.02
 //! rayleigh_damping_ratio = 0.01
 //! rayleigh_frequencies_hz = [500.0, 5000.0]
-//! contact = "linear"           # linear (the paper's model, default) | nonlinear
+//! contact = "nonlinear"        # nonlinear (teeth may separate, default) | linear (the paper's model)
 //! # measurement points (default: M1, M2 on the input shaft's pedestals, M3, M4 on the output's)
 //! measurement_points = [
 //!   { name = "M1", shaft = "input", position_mm = 50.0 },    # on = "pedestal" (default) | "shaft"
@@ -620,7 +620,7 @@ impl Default for GearboxConfig {
             mesh_damping_ratio: 0.02,
             rayleigh_damping_ratio: 0.01,
             rayleigh_frequencies_hz: [500.0, 5000.0],
-            contact: ContactLaw::Linear,
+            contact: ContactLaw::Nonlinear,
             input_shaft: reference_shaft(40.0, 0.0, 0.01),
             output_shaft: reference_shaft(50.0, 300.0, 0.1),
             measurement_points: Vec::new(),

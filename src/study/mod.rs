@@ -208,6 +208,14 @@ impl Study {
         Self::from_toml_str(DEFAULT_STUDY_TOML, Path::new(DEFAULT_STUDY_NAME))
     }
 
+    /// This study with the mesh's contact law `law` (the gearbox and its file section both):
+    /// `--contact` on the command line, and the linear mesh's benchmarks.
+    pub fn with_contact(mut self, law: crate::sim::gearbox::ContactLaw) -> Self {
+        self.gearbox.contact = law;
+        self.gearbox_config.contact = law;
+        self
+    }
+
     /// Reads and validates a study file.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
         let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {

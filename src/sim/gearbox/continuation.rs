@@ -267,17 +267,22 @@ fn step(
     // found, else the reason.
     let (found, from_branch) = match continued {
         Some(Ok(c)) => (Ok(c), true),
-        other => (
-            tried
-                .into_iter()
-                .find(|t| t.is_ok())
-                .or(other)
-                .unwrap_or(Err(SimError::NoOrbit {
-                    iterations: 0,
-                    residual: f64::NAN,
-                })),
-            false,
-        ),
+        other => {
+            // An orbit found from the transient or the linear solution, else why the branch's
+            // own Newton failed, else why those did.
+            let (ok, failed): (Vec<_>, Vec<_>) = tried.into_iter().partition(|t| t.is_ok());
+            (
+                ok.into_iter()
+                    .next()
+                    .or(other)
+                    .or(failed.into_iter().next())
+                    .unwrap_or(Err(SimError::NoOrbit {
+                        iterations: 0,
+                        residual: f64::NAN,
+                    })),
+                false,
+            )
+        }
     };
     match found {
         Ok(s) => {

@@ -71,7 +71,9 @@ pub enum Housing {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ContactLaw {
-    /// F = k δ + c δ̇ always (the paper's model, the default); separations are counted.
+    /// F = k δ + c δ̇ always (the paper's model, and the reference gearbox's of
+    /// [`GearboxSpec::reference`]; a study file's default is [`ContactLaw::Nonlinear`]);
+    /// separations are counted.
     #[default]
     Linear,
     /// Drive-side contact for δ > 0, free flight (no force) for −b ≤ δ ≤ 0, back-side contact
