@@ -1078,6 +1078,33 @@ fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
     let speeds: Vec<f64> = swept.iter().map(|p| p.0).collect();
     assert_eq!(speeds, [7000.0, 7500.0, 8000.0, 8500.0, 9000.0]);
     let cli = hcr_explorer::sim::gearbox::sweep(&[d], &speeds, &study.run_settings, &|_, _| {});
+    // The CSV's run-down rows: each value, or each gap with the command line's reason on that
+    // branch (the nonlinear mesh, the default, follows both).
+    let down = &cli[0]
+        .branches
+        .as_ref()
+        .expect("the nonlinear mesh follows both branches")
+        .down;
+    let down_rows: Vec<&str> = csv
+        .split("# speed sweep")
+        .nth(1)
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("edited,down,"))
+        .collect();
+    assert_eq!(down_rows.len(), speeds.len(), "{down_rows:?}");
+    for (row, p) in down_rows.iter().zip(down) {
+        let f: Vec<&str> = row.splitn(4, ',').collect();
+        match p
+            .state
+            .as_ref()
+            .map_err(ToString::to_string)
+            .and_then(hcr_explorer::output::figures::shown_dmf_rms)
+        {
+            Ok(w) => assert!((f[3].parse::<f64>().unwrap() - w).abs() < 1e-3, "{row}"),
+            Err(why) => assert_eq!(f[3].trim_matches('"'), why, "{row}"),
+        }
+    }
     for ((speed, shown), p) in swept.iter().zip(&cli[0].points) {
         let want = p
             .as_ref()

@@ -249,13 +249,19 @@ fn the_explorers_steady_state_and_sweep_give_the_numbers_of_the_command_line() {
     // and a speed sweep through the runner give the core's numbers, bit for bit, whatever the
     // sweep's range.
     use hcr_explorer::runner::{Command, SweepLane, SweepRequest};
-    use hcr_explorer::sim::gearbox::periodic_steady_state;
     use hcr_explorer::study::prepare_named;
     let study = Study::embedded_default().unwrap();
     let rpm = 1000.0;
     let d = &prepare_named(&study, &["HCR".to_string()]).unwrap()[0];
     let red = d.reduced(&study.run_settings, rpm).unwrap();
-    let (want, _) = periodic_steady_state(&red, &d.modes, rpm, &study.run_settings, false).unwrap();
+    // The core's answer by the study's own contact law (the nonlinear mesh by default).
+    let (want, _) = d
+        .steady_state(Some(&red), rpm, &study.run_settings, false)
+        .unwrap();
+    assert!(
+        want.contact.is_some(),
+        "the study's default is the nonlinear mesh"
+    );
 
     let h = RunnerHandle::spawn(Box::new(|| {})).unwrap();
     h.configure(config_from(&study, rpm));

@@ -235,6 +235,9 @@ fn shoot(mut h: Headless, out: &Path, sweep: bool) -> anyhow::Result<()> {
             h.app.pump();
             std::thread::sleep(Duration::from_millis(30));
         }
+        if h.app.sweep.running || h.app.edited_sweep.running {
+            eprintln!("warning: the speed sweep was not done within 300 s; the picture shows what there is");
+        }
     }
     if !h.settle(Duration::from_millis(1500), Duration::from_secs(300)) {
         eprintln!(

@@ -340,9 +340,9 @@ pub struct SweepView {
     /// With the nonlinear mesh: the speeds where a branch jumped to another orbit, and whether
     /// it is the down branch, per design.
     pub jumps: Vec<Vec<(f64, bool)>>,
-    /// The speeds without a value on the curve, with why (the command line's words), per
-    /// design (the up branch).
-    pub failed: Vec<Vec<(f64, String)>>,
+    /// The speeds without a value on a curve, with why (the command line's words), per design:
+    /// (speed, on the down branch, why).
+    pub failed: Vec<Vec<(f64, bool, String)>>,
 }
 
 impl SweepView {
@@ -1641,11 +1641,15 @@ impl App {
         for (name, view, i) in compared.chain(edited) {
             for (branch, list) in [("up", &view.points), ("down", &view.down)] {
                 for (s, v) in list.get(i).into_iter().flatten() {
+                    let down = branch == "down";
                     sweep.row(&[
                         name.clone(),
                         branch.to_string(),
                         format!("{s:.0}"),
-                        v.map_or_else(|| view.gap_reason(i, *s), |v| format!("{v:.3}")),
+                        v.map_or_else(
+                            || view.branch_gap_reason(i, *s, down),
+                            |v| format!("{v:.3}"),
+                        ),
                     ]);
                 }
             }
@@ -1680,12 +1684,17 @@ impl SweepView {
         }
     }
 
-    /// Why design `d` has no value at `speed` (a gap in its curve).
+    /// Why design `d` has no value at `speed` (a gap in its curve; the up branch).
     pub fn gap_reason(&self, d: usize, speed: f64) -> String {
+        self.branch_gap_reason(d, speed, false)
+    }
+
+    /// Why design `d` has no value at `speed` on the down branch (`down`) or the up one.
+    pub fn branch_gap_reason(&self, d: usize, speed: f64, down: bool) -> String {
         self.failed
             .get(d)
-            .and_then(|l| l.iter().find(|(s, _)| *s == speed))
-            .map_or_else(|| "no steady state".to_string(), |(_, why)| why.clone())
+            .and_then(|l| l.iter().find(|(s, b, _)| *s == speed && *b == down))
+            .map_or_else(|| "no steady state".to_string(), |(_, _, why)| why.clone())
     }
 
     /// One point of the running sweep.
@@ -1705,6 +1714,14 @@ impl SweepView {
                 j.push((point.speed_rpm, point.down));
             }
         }
+        let shown = point
+            .result
+            .as_ref()
+            .map_err(ToString::to_string)
+            .and_then(figures::shown_dmf_rms);
+        if let (Err(why), Some(f)) = (&shown, self.failed.get_mut(d)) {
+            f.push((point.speed_rpm, point.down, why.clone()));
+        }
         if point.down {
             // The down branch: its stable orbits (contact loss is physical there).
             if let Some(pts) = self.down.get_mut(d) {
@@ -1715,14 +1732,6 @@ impl SweepView {
         }
         if s.is_some_and(|s| s.status == RunStatus::Unstable) {
             self.unstable[d].push(point.speed_rpm);
-        }
-        let shown = point
-            .result
-            .as_ref()
-            .map_err(ToString::to_string)
-            .and_then(figures::shown_dmf_rms);
-        if let (Err(why), Some(f)) = (&shown, self.failed.get_mut(d)) {
-            f.push((point.speed_rpm, why.clone()));
         }
         // The linear mesh's separated states are not physical; the nonlinear mesh's are. The
         // value shown is the one `figure` and the command line's sweep plot show.

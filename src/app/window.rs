@@ -58,8 +58,9 @@ pub fn run_explorer(
         |waker| {
             let mut app = App::new(study, None, 3000.0, Some(waker))?;
             app.view.closeup = closeup;
-            // The speed sweep of the study's designs is quick (seconds): run it at once, so
-            // that the sweep plot is filled when the window opens.
+            // The speed sweep of the study's designs: run it at once, so that the sweep plot
+            // fills while the window opens (seconds on a GPU, about a minute on lavapipe with
+            // the nonlinear mesh, whose frames share the cores).
             app.apply(Intent::StartSweep);
             Ok(app)
         },

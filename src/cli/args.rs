@@ -180,7 +180,8 @@ pub struct ScreenshotArgs {
     #[arg(long, default_value = "HCR")]
     pub design: String,
     /// Leave the speed sweep out (the window runs it at start-up; by default the screenshot
-    /// waits for it too, a few seconds, so that the sweep plot is filled).
+    /// waits for it too, about 12 s on two cores with the nonlinear mesh, so that the sweep
+    /// plot is filled).
     #[arg(long)]
     pub no_sweep: bool,
     /// Open the design map window on this metric (a column of `map.csv`, e.g. contact_ratio or

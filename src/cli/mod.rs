@@ -649,8 +649,11 @@ mod tests {
     fn a_converged_newmark_run_at_an_unstable_speed_is_flagged() {
         // Standard at 10,300 rpm: the Newmark run's stopping rule says "converged" after
         // 10,944 mesh periods (its blocks agree while the response grows at 0.44 1/s); the
-        // Floquet multipliers say no steady state exists. At 3,000 rpm both agree.
-        let study = Study::embedded_default().expect("study");
+        // Floquet multipliers say no steady state exists. At 3,000 rpm both agree. The paper's
+        // linear mesh, as the Newmark run and the stability verdict compared here are.
+        let study = Study::embedded_default()
+            .expect("study")
+            .with_contact(crate::sim::gearbox::ContactLaw::Linear);
         let design = study.design("Standard").expect("Standard");
         let d = crate::study::designs::prepare(&study, design).expect("design");
         let mut settings = study.run_settings;

@@ -105,7 +105,7 @@ pub struct StudyConfig {
     /// The gear pairs.
     #[serde(rename = "pair")]
     pub pairs: Vec<PairConfig>,
-    /// The gearbox (default: the reference gearbox).
+    /// The gearbox (default: the reference gearbox, with the nonlinear mesh).
     #[serde(default)]
     pub gearbox: GearboxConfig,
     /// Time integration settings.
