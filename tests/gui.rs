@@ -788,6 +788,9 @@ fn the_design_map_fills_and_a_clicked_cell_is_loaded_into_the_editor() {
     use hcr_explorer::app::design_map::{COARSE_CELLS, FINE_CELLS};
     use hcr_explorer::study::map::CellStatus;
     let mut a = app("HCR");
+    // The map's cells sweep the study's speeds (idle priority, the nonlinear mesh by default):
+    // a short range, the map and not the sweep is under test.
+    a.study.sweep.speed_max_rpm = 3000.0;
     let wait = |a: &mut App, done: &dyn Fn(&App) -> bool| {
         let start = std::time::Instant::now();
         while !done(a) {
@@ -1314,10 +1317,14 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
             a.editor.params.pressure_angle_deg = 20.0;
             a.apply(Intent::DesignEdited { restart: true });
         }
+        // The table filled and a millisecond of live trace (on a busy machine the first frames
+        // carry only a few steps, and a trace 0.05 ms long has two time marks).
         pump_until(&mut a, 120, "the table filled", &|a| {
+            let t = &a.live.traces.t;
             a.compare.designs.iter().all(|d| d.stats.is_some())
                 && a.live.frame.is_some()
                 && a.edited_column().is_none_or(|c| c.1.is_some())
+                && t.back().zip(t.front()).is_some_and(|(b, f)| b - f >= 1e-3)
         });
         let mut harness = egui_kittest::Harness::builder()
             .with_size(egui::vec2(w, h))

@@ -1849,11 +1849,35 @@ fn nice_marks(input: egui_plot::GridInput, min_points: f64) -> Vec<egui_plot::Gr
         .collect()
 }
 
-/// Grid marks of a logarithmic axis (values log₁₀): labelled marks at 1, 2 and 5 × 10ⁿ where
-/// the plot is tall enough for their labels, else at 1 and 3 × 10ⁿ, else at the powers of ten
-/// alone; unlabelled lines at the other integers. A labelled mark's step size is its gap to
-/// the next label (the sweep's short axis shows a label when that gap is over 12 points;
-/// these are 14 or more apart), an unlabelled one's 0.1.
+/// The mantissas a logarithmic axis labels, richest first: where a decade is tall enough for
+/// more labels (a range under a decade, as a short sweep's), more of them.
+const LOG_LABELS: [&[i32]; 6] = [
+    &[1, 2, 3, 4, 5, 6, 7, 8, 9],
+    &[1, 2, 3, 4, 5, 6, 8],
+    &[1, 2, 3, 5, 7],
+    &[1, 2, 5],
+    &[1, 3],
+    &[1],
+];
+
+/// The step size of the unlabelled marks of a logarithmic axis (below every labelled gap).
+const LOG_UNLABELLED_STEP: f64 = 0.01;
+
+/// The smallest gap in log₁₀ between two neighbouring labels of `mantissas` (the last one to
+/// the next decade's first included).
+fn log_gap(mantissas: &[i32]) -> f64 {
+    let logs: Vec<f64> = mantissas.iter().map(|&k| f64::from(k).log10()).collect();
+    logs.windows(2)
+        .map(|w| w[1] - w[0])
+        .chain(logs.last().map(|l| 1.0 - l))
+        .fold(1.0, f64::min)
+}
+
+/// Grid marks of a logarithmic axis (values log₁₀): labelled marks at the richest set of
+/// mantissas ([`LOG_LABELS`]: 1–9, …, 1-2-5, 1-3, the powers of ten alone) whose labels are
+/// 14 points apart or more; unlabelled lines at the other integers. A labelled mark's step
+/// size is the smallest gap between two labels (the sweep's short axis shows a label when that
+/// gap is over 12 points), an unlabelled one's [`LOG_UNLABELLED_STEP`].
 fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     let (lo, hi) = input.bounds;
     if !(lo.is_finite() && hi.is_finite()) || hi - lo > 30.0 || input.base_step_size <= 0.0 {
@@ -1862,20 +1886,22 @@ fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
     // Points per decade: the base step is the plot's smallest grid spacing, 8 points.
     let per_decade = 8.0 / input.base_step_size;
     // Labels in the short axis's 11-point type, 14 points apart or more.
-    let fits = |gap: f64| gap * per_decade > 14.0;
-    let (labelled, gap): (&[i32], f64) = if fits(2f64.log10()) {
-        (&[1, 2, 5], 2f64.log10())
-    } else if fits(3f64.log10()) {
-        (&[1, 3], 3f64.log10())
-    } else {
-        (&[1], 1.0)
-    };
+    let labelled = LOG_LABELS
+        .iter()
+        .copied()
+        .find(|m| log_gap(m) * per_decade > 14.0)
+        .unwrap_or(&[1]);
+    let gap = log_gap(labelled);
     let mut out = Vec::new();
     for n in (lo.floor() as i32)..=(hi.ceil() as i32) {
         for k in 1..=9 {
             let value = f64::from(n) + f64::from(k).log10();
             if (lo..=hi).contains(&value) {
-                let step_size = if labelled.contains(&k) { gap } else { 0.1 };
+                let step_size = if labelled.contains(&k) {
+                    gap
+                } else {
+                    LOG_UNLABELLED_STEP
+                };
                 out.push(egui_plot::GridMark { value, step_size });
             }
         }
@@ -1886,7 +1912,7 @@ fn log_marks(input: egui_plot::GridInput) -> Vec<egui_plot::GridMark> {
 /// A logarithmic axis's label: the value in N with thousands separated at the marks
 /// [`log_marks`] labels, nothing at the others.
 fn log_label(mark: egui_plot::GridMark) -> String {
-    if mark.step_size > 0.2 {
+    if mark.step_size > LOG_UNLABELLED_STEP {
         thousands(10f64.powf(mark.value))
     } else {
         String::new()
@@ -1913,6 +1939,47 @@ mod tests {
         assert_eq!(super::thousands(999.6), "1,000");
         assert_eq!(super::thousands(100.0), "100");
         assert_eq!(super::thousands(2.5), "2.50");
+    }
+
+    /// A logarithmic axis's labels are 14 points apart or more, and a plot 62 points tall (the
+    /// sweep plot at its smallest) gets three or more over any of these ranges, less than a
+    /// decade included (a short sweep's: 1-2-5 alone gave 500 and 1,000).
+    #[test]
+    fn log_axis_marks_label_three_where_they_fit() {
+        for &(lo, hi) in &[
+            (400.0f64, 1500.0f64),
+            (800.0, 1200.0),
+            (100.0, 1e6),
+            (2.0, 60.0),
+        ] {
+            let (lo, hi) = (lo.log10(), hi.log10());
+            for &points in &[45.0f64, 62.0, 80.0, 200.0] {
+                let marks = super::log_marks(egui_plot::GridInput {
+                    bounds: (lo, hi),
+                    base_step_size: (hi - lo) / points * 8.0,
+                });
+                let labels: Vec<f64> = marks
+                    .iter()
+                    .filter(|m| !super::log_label(**m).is_empty())
+                    .map(|m| m.value)
+                    .collect();
+                let per_unit = points / (hi - lo);
+                // (Where not even a decade is 14 points, the powers of ten are all there is.)
+                assert!(
+                    per_unit <= 14.0
+                        || labels
+                            .windows(2)
+                            .all(|w| (w[1] - w[0]) * per_unit >= 14.0 - 1e-9),
+                    "{lo}..{hi} over {points}: {labels:?}"
+                );
+                if points >= 62.0 {
+                    assert!(
+                        labels.len() >= 3,
+                        "{lo}..{hi} over {points} points: {labels:?}"
+                    );
+                }
+            }
+        }
     }
 
     /// A linear axis of any range over a plot of any size gets marks at a 1-2-5 step that are
