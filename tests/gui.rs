@@ -1047,13 +1047,16 @@ fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
     // And so has the CSV written beside the window's plots: a row per speed, the value or
     // why there is none.
     let csv = a.plotted_csv();
-    let rows: Vec<&str> = csv
-        .split("# speed sweep")
-        .nth(1)
-        .unwrap()
-        .lines()
-        .filter(|l| l.starts_with("edited,up,"))
-        .collect();
+    let sweep_rows = |prefix: &str| -> Vec<String> {
+        csv.split("# speed sweep")
+            .nth(1)
+            .unwrap()
+            .lines()
+            .filter(|l| l.starts_with(prefix))
+            .map(str::to_string)
+            .collect()
+    };
+    let rows = sweep_rows("edited,up,");
     assert_eq!(rows.len(), swept.len(), "{rows:?}");
     for (row, (speed, v)) in rows.iter().zip(&swept) {
         let f: Vec<&str> = row.split(',').collect();
@@ -1088,13 +1091,7 @@ fn the_edited_design_has_its_own_column_and_sweep_curve_until_it_is_added() {
         .as_ref()
         .expect("the nonlinear mesh follows both branches")
         .down;
-    let down_rows: Vec<&str> = csv
-        .split("# speed sweep")
-        .nth(1)
-        .unwrap()
-        .lines()
-        .filter(|l| l.starts_with("edited,down,"))
-        .collect();
+    let down_rows = sweep_rows("edited,down,");
     assert_eq!(down_rows.len(), speeds.len(), "{down_rows:?}");
     for (row, p) in down_rows.iter().zip(down) {
         let f: Vec<&str> = row.splitn(4, ',').collect();
