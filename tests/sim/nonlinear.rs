@@ -572,6 +572,31 @@ fn pseudo_arclength_turns_where_fixed_speed_newton_loses_the_branch() {
 }
 
 #[test]
+fn a_fixed_speed_step_over_a_fold_is_a_jump_on_both_branches() {
+    use hcr_explorer::sim::gearbox::continuation::{follow, Branch};
+    // Standard at 2,400-2,700 rpm in 100 rpm steps: the softening overhang of the previous test
+    // lies inside one step, the lower branch ending at the fold near 2,561 rpm and the upper one
+    // at the fold near 2,520 rpm. Fixed-speed Newton steps from one branch onto the other
+    // without failing (both orbits are stable), so the jump must come from the fold check: the
+    // run-up can only jump between 2,500 and 2,600 rpm (it holds the lower branch at 2,500 and
+    // is on the upper one at 2,600), and the run-down in the same interval (the other way), so
+    // each flags it at the speed it lands on, and nowhere else.
+    let s = RunSettings::default();
+    let d = design(0);
+    let speeds = [2400.0, 2500.0, 2600.0, 2700.0];
+    let jumps = |b: Branch| -> Vec<f64> {
+        follow(&d, &speeds, &s, b, &|| false, &mut |_, _| {})
+            .iter()
+            .zip(speeds)
+            .filter(|(p, _)| p.jumped)
+            .map(|(_, v)| v)
+            .collect()
+    };
+    assert_eq!(jumps(Branch::Up), vec![2600.0], "the run-up");
+    assert_eq!(jumps(Branch::Down), vec![2500.0], "the run-down");
+}
+
+#[test]
 fn the_run_down_impact_orbit_that_coexists_at_6000_rpm_is_stable_on_every_floquet_grid() {
     use hcr_explorer::sim::gearbox::continuation::{follow, Branch};
     use hcr_explorer::sim::gearbox::nonlinear::nonlinear_steady_state;

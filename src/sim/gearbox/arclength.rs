@@ -64,7 +64,7 @@ pub enum TraceEnd {
     LeftWindow,
     /// The step length fell below its minimum (the corrector failed there).
     StepTooSmall,
-    /// [`MAX_POINTS`] points were taken.
+    /// The most points allowed ([`MAX_POINTS`] for [`trace`]) were taken.
     MaxPoints,
 }
 
@@ -104,6 +104,26 @@ pub fn trace(
     window: (f64, f64),
     rpm_scale: f64,
 ) -> Result<Curve, SimError> {
+    trace_limited(
+        design,
+        settings,
+        (start_rpm, z0, upward),
+        window,
+        rpm_scale,
+        (MAX_POINTS, TOLERANCE),
+    )
+}
+
+/// [`trace`] from `(start_rpm, z0, upward)` that ends after `max_points` points, its points
+/// corrected to the relative residual `tolerance`.
+pub(crate) fn trace_limited(
+    design: &PreparedDesign,
+    settings: &RunSettings,
+    (start_rpm, z0, upward): (f64, &[f64], bool),
+    window: (f64, f64),
+    rpm_scale: f64,
+    (max_points, tolerance): (usize, f64),
+) -> Result<Curve, SimError> {
     let red = design.reduced(settings, start_rpm)?;
     let steps = settings.steps_at(&design.modes, red.teeth_pinion, start_rpm);
     let n = z0.len();
@@ -115,6 +135,7 @@ pub fn trace(
     }
     let z_scale = DVector::from_column_slice(z0).norm().max(1e-30);
     let mut t = Tracer {
+        tolerance,
         red: &red,
         design,
         steps,
@@ -146,7 +167,7 @@ pub fn trace(
     let mut folds = Vec::new();
     let mut h = STEP_START;
     let end = loop {
-        if points.len() >= MAX_POINTS {
+        if points.len() >= max_points {
             break TraceEnd::MaxPoints;
         }
         if h < STEP_MIN {
@@ -219,6 +240,8 @@ fn fold_between(p: &[CurvePoint], s: &[f64]) -> Fold {
 
 /// The map and its derivatives on the fixed reduced model and step counts.
 struct Tracer<'a> {
+    /// Relative residual at which a corrected point is on the curve.
+    tolerance: f64,
     red: &'a ReducedModel,
     design: &'a PreparedDesign,
     steps: usize,
@@ -411,7 +434,7 @@ impl<'a> Tracer<'a> {
                 Err(SimError::Cancelled) => return Err(SimError::Cancelled),
                 Err(_) => return Ok(None),
             };
-            if size <= TOLERANCE {
+            if size <= self.tolerance {
                 return Ok(Some((u, it - 1)));
             }
             if size > 0.9 * last {

@@ -13,11 +13,15 @@
 //! found, no stable period-1 orbit exists here: the point is reported with the unstable orbit
 //! (or the reason none was found), and the next speed continues from that unstable orbit.
 //!
+//! Fixed-speed Newton can also step over a fold without failing, onto the stable orbit of the
+//! branch beyond it; a step where the contact regime changes, and every jump flagged, is
+//! therefore checked against the curve of orbits between its two speeds (`check_fold`).
+//!
 //! Where the up and down branches give two different stable orbits at one speed, both coexist:
 //! the hysteresis band is the set of such speeds, bounded by the jump-up and jump-down speeds.
 
 use super::newmark::SimError;
-use super::nonlinear::nonlinear_steady_state;
+use super::nonlinear::{nonlinear_steady_state, nonlinear_steady_state_from, NonlinearSteady};
 use super::reduced::ReducedModel;
 use super::response::{RunSettings, SteadyState};
 use super::sweep::PreparedDesign;
@@ -106,6 +110,12 @@ pub fn follow(
     let mut last: Option<Last> = None;
     for i in order {
         let rpm = speeds[i];
+        // The previous speed's orbit, where it was stable: the start of the fold check.
+        let before = last.as_ref().filter(|l| l.stable).map(|l| Before {
+            rpm: l.rpm,
+            z0: l.z0.clone(),
+            regime: l.regime,
+        });
         let point = if cancelled() {
             BranchPoint::failed(SimError::Cancelled)
         } else {
@@ -115,6 +125,9 @@ pub fn follow(
                     let mut p = step(design, &red, rpm, settings, &mut last);
                     if let (Ok(_), Some(l)) = (&p.state, &last) {
                         p.z0.clone_from(&l.z0);
+                    }
+                    if let Some(b) = &before {
+                        check_fold(design, settings, b, rpm, &mut p);
                     }
                     p
                 }
@@ -134,8 +147,142 @@ struct Last {
     model: std::sync::Arc<ReducedModel>,
     /// Its block state at the start of the period.
     z0: Vec<f64>,
+    /// Its orbit on the measuring grid less `z0` ([`NonlinearSteady::fine_offset`]).
+    fine_offset: Vec<f64>,
+    /// The orbit before it on the same model: its speed and fine offset.
+    earlier: Option<(f64, Vec<f64>)>,
+    /// Its speed, rpm.
+    rpm: f64,
+    /// Whether it is stable.
+    stable: bool,
+    /// Its contact regime.
+    regime: Regime,
     /// DMF RMS of the last stable orbit, N.
     stable_rms: Option<f64>,
+}
+
+/// The previous speed's stable orbit, where the fold check starts.
+struct Before {
+    rpm: f64,
+    z0: Vec<f64>,
+    regime: Regime,
+}
+
+/// Whether the teeth separate on an orbit, and whether they strike the back flank.
+type Regime = (bool, bool);
+
+fn regime(s: &SteadyState) -> Regime {
+    s.contact.as_ref().map_or((false, false), |c| {
+        (c.free_fraction > 0.0, c.back_fraction > 0.0)
+    })
+}
+
+/// Points a fold check may trace (one speed step takes a handful).
+const CHECK_POINTS: usize = 24;
+
+/// Relative residual of a fold check's points (it looks for the curve's turns, not for its
+/// orbits to round-off).
+const CHECK_TOLERANCE: f64 = 1e-6;
+
+/// Relative difference of DMF RMS within which a jump's orbit is the one the curve from the
+/// previous speed reaches (the curve is measured on the coarser Floquet grid of its start, and
+/// interpolated between its points).
+const SAME_ON_CURVE: f64 = 0.03;
+
+/// Checks the step from the stable orbit `before` to the stable point `p` at `rpm` against
+/// the curve of orbits between the two speeds, traced by pseudo-arclength
+/// ([`super::arclength`]). Fixed-speed Newton can step over a fold without failing: past the
+/// fold it converges to the orbit of the branch beyond, a stable orbit as well, and the step
+/// looks continued. A fold sits only where the teeth separate, so a continued step is checked
+/// where the contact regime changes between its two ends (separation or back-side impacts
+/// begin or end): the curve turning on the way, or passing `rpm` on another orbit than `p`'s,
+/// the step is a jump. A flagged jump is checked too (Newton also loses an orbit where it only
+/// stalls, near grazing): the curve passing to `rpm` without turning and reaching `p`'s orbit
+/// there, there was no jump. A check whose trace fails or runs out of points leaves the point
+/// as it is.
+fn check_fold(
+    design: &PreparedDesign,
+    settings: &RunSettings,
+    before: &Before,
+    rpm: f64,
+    p: &mut BranchPoint,
+) {
+    let Ok(now) = &p.state else { return };
+    if !stable(now) || before.z0.is_empty() {
+        return;
+    }
+    let continued = p.continued && !p.jumped;
+    if continued && regime(now) == before.regime {
+        return;
+    }
+    if !continued && !p.jumped {
+        return;
+    }
+    let gap = (rpm - before.rpm).abs();
+    let upward = rpm > before.rpm;
+    let window = if upward {
+        (before.rpm - gap, rpm)
+    } else {
+        (rpm, before.rpm + gap)
+    };
+    let Ok(curve) = super::arclength::trace_limited(
+        design,
+        settings,
+        (before.rpm, &before.z0, upward),
+        window,
+        gap,
+        (CHECK_POINTS, CHECK_TOLERANCE),
+    ) else {
+        return;
+    };
+    if !curve.folds.is_empty() {
+        p.jumped = true;
+        p.continued = false;
+        return;
+    }
+    if curve.end != super::arclength::TraceEnd::LeftWindow {
+        return;
+    }
+    // The curve passed `rpm` without turning: is `p`'s orbit where it passed (within the
+    // DMF RMS of the two points either side, widened by the grids' difference)?
+    let reached = curve.points.windows(2).find_map(|w| {
+        let (a, b) = (w[0].speed_rpm, w[1].speed_rpm);
+        (a.min(b) <= rpm && rpm <= a.max(b)).then(|| {
+            let (fa, fb) = (w[0].state.dmf.rms, w[1].state.dmf.rms);
+            let widen = SAME_ON_CURVE * fa.abs().max(fb.abs());
+            fa.min(fb) - widen <= now.dmf.rms && now.dmf.rms <= fa.max(fb) + widen
+        })
+    });
+    match reached {
+        // Continued to another orbit than the curve's: the step left the branch (the curve
+        // turns or loses stability further on).
+        Some(false) if continued => {
+            p.jumped = true;
+            p.continued = false;
+        }
+        // A flagged jump to the orbit the curve reaches: no jump.
+        Some(true) if !continued => p.jumped = false,
+        _ => {}
+    }
+}
+
+/// Where the measuring grid's chord iteration starts at `rpm`, as an offset from the coarse
+/// orbit, on `last`'s model: the last orbit's offset, extrapolated in speed through the one
+/// before where there is one (the grid's error grows and shrinks with the orbit; the step
+/// counts may differ by one or two between the speeds, which changes it by a few per cent).
+fn predicted_offset(last: &Last, rpm: f64) -> Vec<f64> {
+    let o1 = &last.fine_offset;
+    match &last.earlier {
+        Some((r0, o0))
+            if o0.len() == o1.len()
+                && (last.rpm - r0).abs() > 0.0
+                && (rpm - last.rpm).abs() <= 2.0 * (last.rpm - r0).abs() =>
+        {
+            let t = (rpm - last.rpm) / (last.rpm - r0);
+            o1.iter().zip(o0).map(|(a, b)| a + t * (a - b)).collect()
+        }
+        _ => o1.clone(),
+    }
 }
 
 /// Mesh periods a lost branch's state is integrated before Newton starts again from it.
@@ -181,11 +328,20 @@ fn step(
 ) -> BranchPoint {
     let modes = &design.modes;
     let stable_rms = last.as_ref().and_then(|l| l.stable_rms);
-    let remember = |s: &super::nonlinear::NonlinearSteady, last: &mut Option<Last>| {
+    let remember = |s: &NonlinearSteady, last: &mut Option<Last>| {
         let st = stable(&s.state);
+        let earlier = last
+            .take()
+            .filter(|l| std::sync::Arc::ptr_eq(&l.model, red))
+            .map(|l| (l.rpm, l.fine_offset));
         *last = Some(Last {
             model: red.clone(),
             z0: s.z0.clone(),
+            fine_offset: s.fine_offset.clone(),
+            earlier,
+            rpm,
+            stable: st,
+            regime: regime(&s.state),
             stable_rms: if st {
                 Some(s.state.dmf.rms)
             } else {
@@ -195,7 +351,15 @@ fn step(
     };
     let continued = last.as_ref().map(|l| {
         let start = red.transfer_from(&l.model, &l.z0);
-        nonlinear_steady_state(red, modes, rpm, settings, Some(&start), false)
+        let offset = std::sync::Arc::ptr_eq(&l.model, red).then(|| predicted_offset(l, rpm));
+        nonlinear_steady_state_from(
+            red,
+            modes,
+            rpm,
+            settings,
+            (Some(&start), offset.as_deref()),
+            false,
+        )
     });
     match &continued {
         Some(Ok(s)) if stable(&s.state) => {

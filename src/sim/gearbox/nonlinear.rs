@@ -1166,9 +1166,24 @@ pub fn refine(
     tol: f64,
     max_iter: usize,
 ) -> Result<Vec<f64>, SimError> {
+    refine_from(fine, coarse, None, tol, max_iter)
+}
+
+/// [`refine`] started from the coarse orbit moved by `offset` (the difference between the fine
+/// and the coarse orbit at a neighbouring speed, which changes slowly with the speed).
+fn refine_from(
+    fine: &NonlinearPeriod<'_>,
+    coarse: &Orbit,
+    offset: Option<&[f64]>,
+    tol: f64,
+    max_iter: usize,
+) -> Result<Vec<f64>, SimError> {
     let n = coarse.z0.len();
     let lu = (DMatrix::<f64>::identity(n, n) - &coarse.monodromy).lu();
     let mut z = DVector::from_column_slice(&coarse.z0);
+    if let Some(o) = offset.filter(|o| o.len() == n) {
+        z += DVector::from_column_slice(o);
+    }
     let mut residual = f64::INFINITY;
     for _ in 0..max_iter {
         let y = DVector::from_vec(fine.map(z.as_slice())?);
@@ -1199,6 +1214,9 @@ pub struct NonlinearSteady {
     pub history: Option<History>,
     /// The orbit's block state at the start of the period on the Floquet grid.
     pub z0: Vec<f64>,
+    /// The orbit on the measuring grid less `z0` (at the period's start): where the chord
+    /// iteration on the measuring grid may start at a neighbouring speed, from its `z0`.
+    pub fine_offset: Vec<f64>,
 }
 
 /// The periodic steady state of the nonlinear mesh of `red` at `speed_rpm` with the grids of
@@ -1211,6 +1229,21 @@ pub fn nonlinear_steady_state(
     speed_rpm: f64,
     settings: &RunSettings,
     start: Option<&[f64]>,
+    record: bool,
+) -> Result<NonlinearSteady, SimError> {
+    nonlinear_steady_state_from(red, modes, speed_rpm, settings, (start, None), record)
+}
+
+/// [`nonlinear_steady_state`] from `(start, fine_offset)`: with `fine_offset` (a neighbouring
+/// speed's [`NonlinearSteady::fine_offset`] on the same reduced model and step counts) the
+/// chord iteration on the measuring grid starts from the coarse orbit moved by it, nearer the
+/// fine orbit than the coarse orbit itself (the grid's error changes slowly with the speed).
+pub fn nonlinear_steady_state_from(
+    red: &ReducedModel,
+    modes: &Modes,
+    speed_rpm: f64,
+    settings: &RunSettings,
+    (start, fine_offset): (Option<&[f64]>, Option<&[f64]>),
     record: bool,
 ) -> Result<NonlinearSteady, SimError> {
     check_speed(speed_rpm)?;
@@ -1230,8 +1263,9 @@ pub fn nonlinear_steady_state(
     let mut z = if settings.refinement <= 1 {
         orbit.z0.clone()
     } else {
-        refine(&fine, &orbit, FINE_TOLERANCE, FINE_ITERATIONS)?
+        refine_from(&fine, &orbit, fine_offset, FINE_TOLERANCE, FINE_ITERATIONS)?
     };
+    let fine_offset = z.iter().zip(&orbit.z0).map(|(f, c)| f - c).collect();
     let mu = multipliers(&orbit.monodromy)?;
     let margin = margin(
         red,
@@ -1246,6 +1280,7 @@ pub fn nonlinear_steady_state(
         state,
         history,
         z0: orbit.z0,
+        fine_offset,
     })
 }
 

@@ -267,9 +267,16 @@ pub fn sweep(
         .filter(|&d| !nonlinear[d])
         .flat_map(|d| (0..speeds.len()).map(move |s| (d, s)))
         .collect();
-    let branch_jobs: Vec<(usize, Branch)> = (0..designs.len())
-        .filter(|&d| nonlinear[d])
-        .flat_map(|d| [(d, Branch::Up), (d, Branch::Down)])
+    // Every design's up branch, then every design's down branch: rayon halves the list between
+    // the cores, so each core follows one branch of every design (the designs' branches differ
+    // in cost far more than a design's two do; by design, one core could draw the two long ones).
+    let branch_jobs: Vec<(usize, Branch)> = [Branch::Up, Branch::Down]
+        .into_iter()
+        .flat_map(|b| {
+            (0..designs.len())
+                .filter(|&d| nonlinear[d])
+                .map(move |d| (d, b))
+        })
         .collect();
     let total = jobs.len() + branch_jobs.len() * speeds.len();
     let done = AtomicUsize::new(0);
