@@ -2,11 +2,11 @@
 //! the time of one dynamic cell goes.
 //!
 //! ```text
-//! cargo run --release --no-default-features --example map_timing [-- REPEATS [REFINEMENT]]
+//! cargo run --release --no-default-features --example map_timing [-- REPEATS [REFINEMENT [nonlinear]]]
 //! ```
 //!
 //! REFINEMENT (default 16, the study's) is the grid refinement of the dynamic map's steady
-//! states (`map --refinement`). Each line is the median of REPEATS runs (default 3) of a whole map over pressure angle and
+//! states (`map --refinement`); `nonlinear` times the nonlinear mesh (default: the linear one). Each line is the median of REPEATS runs (default 3) of a whole map over pressure angle and
 //! addendum coefficient about the embedded HCR design, on all cores (rayon): static maps of
 //! 60 × 60 and 100 × 100 cells, and a dynamic map of 4 × 4 cells over the default 141 speeds,
 //! from which the 30 × 30 map is extrapolated per cell. Then one feasible cell's phases, each
@@ -15,7 +15,7 @@
 
 use std::time::Instant;
 
-use hcr_explorer::sim::gearbox::{speed_grid, sweep};
+use hcr_explorer::sim::gearbox::{speed_grid, sweep_parts, SweepParts};
 use hcr_explorer::sim::geometry::GearPair;
 use hcr_explorer::sim::ste::LoadedContact;
 use hcr_explorer::study::map::{Axis, Map, MapSpec};
@@ -46,9 +46,14 @@ fn main() -> anyhow::Result<()> {
             .unwrap_or(default)
     };
     let (repeats, refinement) = (arg(1, 3), arg(2, 16));
-    // The linear mesh, as docs/maps.md's timings are.
-    let study =
-        Study::embedded_default()?.with_contact(hcr_explorer::sim::gearbox::ContactLaw::Linear);
+    // The linear mesh, as docs/maps.md's timings are, unless the third argument says
+    // `nonlinear` (the study's default contact law).
+    let contact = match std::env::args().nth(3).as_deref() {
+        Some("nonlinear") => hcr_explorer::sim::gearbox::ContactLaw::Nonlinear,
+        _ => hcr_explorer::sim::gearbox::ContactLaw::Linear,
+    };
+    println!("contact law: {contact:?}");
+    let study = Study::embedded_default()?.with_contact(contact);
     let speeds = speed_grid(
         study.sweep.speed_min_rpm,
         study.sweep.speed_max_rpm,
@@ -126,7 +131,15 @@ fn main() -> anyhow::Result<()> {
         let sw = time(repeats.min(2), || {
             // A fresh copy each time: the reduced models are built inside, as in a map cell.
             let fresh = prepare_with(&study.gearbox, hcr, &t);
-            fresh.map(|p| sweep(&[p], &speeds, &study.run_settings, &|_: usize, _: usize| {}))
+            fresh.map(|p| {
+                sweep_parts(
+                    &[p],
+                    &speeds,
+                    &study.run_settings,
+                    &|_: usize, _: usize| {},
+                    SweepParts::RUN_UP,
+                )
+            })
         }) - prep;
         let _ = prepared;
         println!("\none HCR cell on one thread:");

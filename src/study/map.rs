@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use super::fields::{self as f, Field};
 use super::{Design, GearboxConfig, PairConfig, ReliefConfig, Study};
-use crate::sim::gearbox::{sweep, RunSettings, SteadyState};
+use crate::sim::gearbox::{sweep_parts, RunSettings, SteadyState, SweepParts};
 use crate::sim::geometry::{GearPair, GeometryError, GeometryWarning, Member};
 use crate::sim::iso6336::iso6336;
 use crate::sim::ste::LoadedContact;
@@ -764,11 +764,14 @@ impl<'a> Map<'a> {
             name_floquet_modes: false,
             ..self.study.run_settings
         };
-        let swept = sweep(
+        // The metrics read the run-up's orbits and their stability (with the nonlinear mesh the
+        // run-down, the turning points and the long runs are left out: they change no metric).
+        let swept = sweep_parts(
             std::slice::from_ref(&prepared),
             &self.spec.speeds,
             &settings,
             &|_: usize, _: usize| {},
+            SweepParts::RUN_UP,
         );
         let points = swept.first().map(|s| s.points.as_slice()).unwrap_or(&[]);
         match dynamics(&self.spec.speeds, points) {

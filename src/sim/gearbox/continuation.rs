@@ -101,6 +101,20 @@ pub fn follow(
     cancelled: &dyn Fn() -> bool,
     visit: &mut dyn FnMut(usize, &BranchPoint),
 ) -> Vec<BranchPoint> {
+    follow_with(design, speeds, settings, branch, cancelled, visit, true)
+}
+
+/// [`follow`], with the fold checks of its steps (`check_folds`) or without them: the orbits
+/// are the same either way, only the jump flags of steps over a fold differ.
+pub fn follow_with(
+    design: &PreparedDesign,
+    speeds: &[f64],
+    settings: &RunSettings,
+    branch: Branch,
+    cancelled: &dyn Fn() -> bool,
+    visit: &mut dyn FnMut(usize, &BranchPoint),
+    check_folds: bool,
+) -> Vec<BranchPoint> {
     let order: Vec<usize> = match branch {
         Branch::Up => (0..speeds.len()).collect(),
         Branch::Down => (0..speeds.len()).rev().collect(),
@@ -111,11 +125,14 @@ pub fn follow(
     for i in order {
         let rpm = speeds[i];
         // The previous speed's orbit, where it was stable: the start of the fold check.
-        let before = last.as_ref().filter(|l| l.stable).map(|l| Before {
-            rpm: l.rpm,
-            z0: l.z0.clone(),
-            regime: l.regime,
-        });
+        let before = last
+            .as_ref()
+            .filter(|l| check_folds && l.stable)
+            .map(|l| Before {
+                rpm: l.rpm,
+                z0: l.z0.clone(),
+                regime: l.regime,
+            });
         let point = if cancelled() {
             BranchPoint::failed(SimError::Cancelled)
         } else {

@@ -47,5 +47,6 @@ pub use spec::{
     ShaftSpec,
 };
 pub use sweep::{
-    speed_grid, sweep, Branches, DesignSweep, PreparedDesign, ReducedModels, SweepObserver,
+    speed_grid, sweep, sweep_parts, Branches, DesignSweep, PreparedDesign, ReducedModels,
+    SweepObserver, SweepParts,
 };

@@ -251,6 +251,35 @@ impl<F: Fn(usize, usize) + Sync> SweepObserver for F {
     }
 }
 
+/// Which parts of a nonlinear design's sweep are computed (a linear design has one steady
+/// state per speed, always).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SweepParts {
+    /// The run-down (the down branch) beside the run-up.
+    pub down: bool,
+    /// The turning points: the fold checks of the branches' steps and the curves through the
+    /// jumps.
+    pub turning_points: bool,
+    /// The long runs where neither branch has a stable periodic orbit.
+    pub long_runs: bool,
+}
+
+impl SweepParts {
+    /// Everything: both branches, the turning points and the long runs.
+    pub const ALL: Self = Self {
+        down: true,
+        turning_points: true,
+        long_runs: true,
+    };
+    /// The run-up's orbits and their stability only (what a design map's metrics read: the
+    /// design's `points`).
+    pub const RUN_UP: Self = Self {
+        down: false,
+        turning_points: false,
+        long_runs: false,
+    };
+}
+
 /// Runs every design at every speed, in parallel; `observer` sees each point as it lands and
 /// may cancel.
 pub fn sweep(
@@ -258,6 +287,18 @@ pub fn sweep(
     speeds: &[f64],
     settings: &RunSettings,
     observer: &dyn SweepObserver,
+) -> Vec<DesignSweep> {
+    sweep_parts(designs, speeds, settings, observer, SweepParts::ALL)
+}
+
+/// [`sweep`] of the nonlinear designs' `parts` only (the parts left out are empty: no down
+/// branch, no curves, no long runs).
+pub fn sweep_parts(
+    designs: &[PreparedDesign],
+    speeds: &[f64],
+    settings: &RunSettings,
+    observer: &dyn SweepObserver,
+    parts: SweepParts,
 ) -> Vec<DesignSweep> {
     let nonlinear: Vec<bool> = designs
         .iter()
@@ -272,6 +313,7 @@ pub fn sweep(
     // in cost far more than a design's two do; by design, one core could draw the two long ones).
     let branch_jobs: Vec<(usize, Branch)> = [Branch::Up, Branch::Down]
         .into_iter()
+        .filter(|&b| b == Branch::Up || parts.down)
         .flat_map(|b| {
             (0..designs.len())
                 .filter(|&d| nonlinear[d])
@@ -293,13 +335,14 @@ pub fn sweep(
             };
             (
                 (d, b),
-                super::continuation::follow(
+                super::continuation::follow_with(
                     &designs[d],
                     speeds,
                     settings,
                     b,
                     &cancelled,
                     &mut visit,
+                    parts.turning_points,
                 ),
             )
         })
@@ -316,7 +359,7 @@ pub fn sweep(
         })
         .collect();
     // The curves through the turning points, from the branches' orbits.
-    let mut curves = if observer.cancelled() {
+    let mut curves = if observer.cancelled() || !parts.turning_points {
         Vec::new()
     } else {
         turning_curves(designs, speeds, settings, &followed)
@@ -325,7 +368,7 @@ pub fn sweep(
     // Where neither branch has a stable periodic orbit: the long run from the static state (one
     // per design and speed, shared by both branches).
     let unsettled: Vec<(usize, usize)> = (0..designs.len())
-        .filter(|&d| nonlinear[d])
+        .filter(|&d| nonlinear[d] && parts.long_runs)
         .flat_map(|d| (0..speeds.len()).map(move |i| (d, i)))
         .filter(|&(d, i)| {
             followed
