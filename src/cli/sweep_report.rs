@@ -604,12 +604,24 @@ fn nonlinear_paragraph(
         for (rpm, l) in &unsettled {
             let _ = writeln!(
                 out,
-                "      {rpm:>7.0} rpm  {:<13} DMF RMS {:>9.1} ± {:.1} N  P-P {:>9.1} N  free flight {}",
+                "      {rpm:>7.0} rpm  {:<13} DMF RMS {:>9.1} ± {:.1} N  P-P {:>9.1} N  free flight {}{}",
                 periodicity_text(l.periodicity),
                 l.dmf_rms,
                 l.dmf_rms_error,
                 l.dmf_pp,
-                pct(l.free_fraction)
+                pct(l.free_fraction),
+                l.torus.map_or_else(String::new, |t| format!(
+                    "  second frequency seen at {:.3} × the mesh frequency{}",
+                    t.line,
+                    if t.half_share > 0.5 {
+                        format!(
+                            ", about a period-2 orbit ({} of the power at half the mesh frequency)",
+                            pct(t.half_share).trim()
+                        )
+                    } else {
+                        String::new()
+                    }
+                ))
             );
         }
     }
@@ -684,12 +696,13 @@ fn ranges(speeds: &[f64]) -> String {
     parts.join(", ")
 }
 
-/// "period-2", "not periodic".
+/// "period-2", "torus", "not periodic".
 fn periodicity_text(p: Periodicity) -> String {
     match p {
         Periodicity::Period(n) => format!("period-{n}"),
         Periodicity::Settling(n) => format!("settling (period-{n})"),
         Periodicity::Growing => "growing".into(),
+        Periodicity::Torus => "torus".into(),
         Periodicity::NotPeriodic => "not periodic".into(),
     }
 }

@@ -649,3 +649,76 @@ fn the_run_down_impact_orbit_that_coexists_at_6000_rpm_is_stable_on_every_floque
         "stable by a margin above the grid's effect: {mu:?}"
     );
 }
+
+#[test]
+fn a_quasi_periodic_sequence_has_a_line_spectrum_and_a_chaotic_one_does_not() {
+    use hcr_explorer::sim::gearbox::nonlinear::{poincare_lines, TORUS_LINES, TORUS_RESIDUAL};
+    // A point turning on a smooth closed curve by an irrational angle each period (the golden
+    // mean): a pure point spectrum, lines at ρ, 2ρ, 3ρ folded into 0 to 0.5.
+    let rho = (5f64.sqrt() - 1.0) / 2.0;
+    let phase = |k: usize| std::f64::consts::TAU * rho * k as f64;
+    let torus: Vec<f64> = (0..400)
+        .map(|k| {
+            2.0 + phase(k).cos()
+                + 0.3 * (2.0 * phase(k) + 1.0).cos()
+                + 0.05 * (3.0 * phase(k)).sin()
+        })
+        .collect();
+    let t = poincare_lines(&torus, TORUS_LINES).unwrap();
+    assert!(t.residual < 0.1 * TORUS_RESIDUAL, "{t:?}");
+    // The strongest line is ρ folded: 1 − 0.618 = 0.382 cycles per period.
+    assert!((t.line - (1.0 - rho)).abs() < 1e-3, "{t:?}");
+    assert!(t.half_share < 1e-3);
+    // The logistic map at r = 4 (fully chaotic, a continuous spectrum): far from a few lines.
+    let mut x = 0.2345;
+    let chaos: Vec<f64> = (0..400)
+        .map(|_| {
+            x = 4.0 * x * (1.0 - x);
+            x
+        })
+        .collect();
+    let c = poincare_lines(&chaos, TORUS_LINES).unwrap();
+    assert!(c.residual > 100.0 * TORUS_RESIDUAL, "{c:?}");
+    // A period-2 sequence with a small quasi-periodic modulation: lines, most of the power at
+    // half the mesh frequency, the modulation's line at ρ folded.
+    let p2: Vec<f64> = (0..400)
+        .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 } * (1.0 + 0.01 * phase(k).cos()))
+        .collect();
+    let q = poincare_lines(&p2, TORUS_LINES).unwrap();
+    assert!(q.residual < TORUS_RESIDUAL && q.half_share > 0.99, "{q:?}");
+}
+
+#[test]
+fn where_the_orbit_lost_stability_by_a_complex_pair_the_long_run_is_a_torus_at_its_angle() {
+    use hcr_explorer::sim::floquet::multipliers;
+    use hcr_explorer::sim::gearbox::nonlinear::{long_run, Periodicity, LONG_RUN_PERIODS};
+    // HCR at 10,000 rpm, inside the band without a stable period-1 orbit: the orbit is unstable
+    // through a complex pair of Floquet multipliers outside the unit circle (a Neimark–Sacker
+    // bifurcation), after which theory expects the motion on a torus whose rotation once a mesh
+    // period is near arg μ / 2π. The long run from rest classifies its Poincaré samples without
+    // the multipliers: it must find the torus and its line there.
+    let s = RunSettings::default();
+    let d = design(1);
+    let rpm = 10_000.0;
+    let red = d.reduced(&s, rpm).unwrap();
+    let steady = nonlinear_steady_state(&red, &d.modes, rpm, &s, None, false).unwrap();
+    let grid = default_grid(&red, &d.modes, rpm, &s);
+    let period = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
+    let o = orbit(&period, &steady.z0).unwrap();
+    let mu = multipliers(&o.monodromy).unwrap();
+    let critical = mu[0];
+    assert!(
+        critical.norm() > 1.0 && critical.im.abs() > 1e-3,
+        "the least stable multiplier is a complex pair outside the unit circle: {:?}",
+        &mu[..4]
+    );
+    let angle = (critical.arg() / std::f64::consts::TAU).abs();
+    let folded = angle.min(1.0 - angle);
+    let run = long_run(&red, &d.modes, rpm, &s, red.static_z(), LONG_RUN_PERIODS).unwrap();
+    assert_eq!(run.periodicity, Periodicity::Torus, "{run:?}");
+    let line = run.torus.unwrap().line;
+    assert!(
+        (line - folded).abs() < 0.03,
+        "the torus's line at {line:.4} cycles per period, the critical multiplier's angle {folded:.4}"
+    );
+}

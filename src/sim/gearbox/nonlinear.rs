@@ -1353,12 +1353,125 @@ pub enum Periodicity {
     /// Growing at the end of the run: the period-1 samples move apart (their distance over the
     /// last quarter is above five times that over the first): an instability still developing.
     Growing,
-    /// No repetition up to [`MAX_PERIODICITY`] periods: quasi-periodic (a torus) or chaotic.
+    /// No repetition up to [`MAX_PERIODICITY`] periods, but the Poincaré samples' spectrum is
+    /// a few lines ([`poincare_lines`]): quasi-periodic, the motion on a torus (or a period
+    /// longer than the longest looked for).
+    Torus,
+    /// No repetition up to [`MAX_PERIODICITY`] periods and a broadband spectrum of the
+    /// Poincaré samples: chaotic, or a transient not yet over.
     NotPeriodic,
 }
 
 /// The longest period a long run looks for, mesh periods.
 pub const MAX_PERIODICITY: usize = 16;
+
+/// Spectral lines a quasi-periodic Poincaré sequence is allowed ([`poincare_lines`]).
+pub const TORUS_LINES: usize = 8;
+/// Share of the sequence's power that may lie away from those lines for a torus.
+pub const TORUS_RESIDUAL: f64 = 1e-3;
+
+/// The line spectrum of a Poincaré sequence `y` (one sample per mesh period; its mean
+/// removed, a Hann window applied), [`Lines`]: the share of its power outside ±2 bins of its
+/// `lines` largest peaks, and its strongest line away from half the mesh frequency.
+///
+/// A quasi-periodic sequence, x_k = g(kρ mod 1) with g smooth, has a pure point spectrum: lines
+/// at the multiples of ρ folded into 0 to 0.5, their power falling fast with the order. The
+/// window puts each line into its main lobe (±2 bins) but for about 1e-3 of its power or less,
+/// so a few lines hold all but about 1e-4 of it. A chaotic sequence has a continuous spectrum,
+/// and a share of its power spreads over every bin. `None` for fewer than 16 samples or a
+/// constant sequence.
+pub fn poincare_lines(y: &[f64], lines: usize) -> Option<Lines> {
+    let n = y.len();
+    if n < 16 {
+        return None;
+    }
+    let mean = y.iter().sum::<f64>() / n as f64;
+    let w: Vec<f64> = y
+        .iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let hann = 0.5 - 0.5 * (std::f64::consts::TAU * k as f64 / n as f64).cos();
+            (v - mean) * hann
+        })
+        .collect();
+    // The power of each bin 0..=n/2 (a plain DFT: a few hundred samples).
+    let bins = n / 2 + 1;
+    let power: Vec<f64> = (0..bins)
+        .map(|j| {
+            let (re, im) = w.iter().enumerate().fold((0.0, 0.0), |(re, im), (k, v)| {
+                let a = std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64;
+                (re + v * a.cos(), im - v * a.sin())
+            });
+            re * re + im * im
+        })
+        .collect();
+    let total: f64 = power.iter().sum();
+    if !(total.is_finite() && total > 0.0) {
+        return None;
+    }
+    let mut order: Vec<usize> = (0..bins).collect();
+    order.sort_by(|a, b| power[*b].total_cmp(&power[*a]));
+    let mut near = vec![false; bins];
+    let mut taken = 0;
+    for &j in &order {
+        if taken == lines {
+            break;
+        }
+        if near[j] {
+            continue;
+        }
+        taken += 1;
+        for b in near
+            .iter_mut()
+            .take((j + 2).min(bins - 1) + 1)
+            .skip(j.saturating_sub(2))
+        {
+            *b = true;
+        }
+    }
+    let rest: f64 = (0..bins).filter(|&j| !near[j]).map(|j| power[j]).sum();
+    // The line at half the mesh frequency (the last bins) is a period-2 part; the torus's own
+    // line is the strongest other one.
+    let half = bins - 1;
+    let half_share = power[half.saturating_sub(2)..].iter().sum::<f64>() / total;
+    let j = order
+        .iter()
+        .copied()
+        .find(|&j| j > 0 && j + 2 < half)
+        .unwrap_or(order[0]);
+    let offset = if j > 0 && j + 1 < bins {
+        let l = |i: usize| power[i].max(f64::MIN_POSITIVE).ln();
+        let (a, b, c) = (l(j - 1), l(j), l(j + 1));
+        let d = a - 2.0 * b + c;
+        if d < 0.0 {
+            (0.5 * (a - c) / d).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        }
+    } else {
+        0.0
+    };
+    Some(Lines {
+        residual: rest / total,
+        line: (j as f64 + offset) / n as f64,
+        half_share,
+    })
+}
+
+/// What [`poincare_lines`] finds in a Poincaré sequence.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Lines {
+    /// The share of the power away from its largest lines (±2 bins each).
+    pub residual: f64,
+    /// The strongest line other than at 0 and half the mesh frequency, cycles per mesh period
+    /// (0 to 0.5; by the parabola through the log power of the three bins around it): a
+    /// torus's second frequency f₂ seen once a period, f₂ = (m ± this) × the mesh frequency
+    /// for some whole m.
+    pub line: f64,
+    /// The share of the power at half the mesh frequency (the last three bins): above one
+    /// half, the torus lies about a period-2 orbit.
+    pub half_share: f64,
+}
 
 /// The response of a long run of the nonlinear mesh, measured after its transient.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -1379,6 +1492,8 @@ pub struct LongRun {
     pub free_fraction: f64,
     /// Share on the back flanks.
     pub back_fraction: f64,
+    /// For a [`Periodicity::Torus`]: the lines of the Poincaré samples of the mesh deflection.
+    pub torus: Option<Lines>,
 }
 
 /// Mesh periods of a long run (half transient, half measured).
@@ -1470,6 +1585,21 @@ pub fn long_run(
             break;
         }
     }
+    // Not periodic: the spectrum of the mesh deflection's samples tells a torus from chaos.
+    let mut torus = None;
+    if periodicity == Periodicity::NotPeriodic {
+        let f = red.basis().f();
+        let y: Vec<f64> = samples
+            .iter()
+            .map(|z| z.iter().zip(f).map(|(a, b)| a * b).sum())
+            .collect();
+        if let Some(l) = poincare_lines(&y, TORUS_LINES) {
+            if l.residual <= TORUS_RESIDUAL {
+                periodicity = Periodicity::Torus;
+                torus = Some(l);
+            }
+        }
+    }
     // RMS about the measured mean, and the standard error of ten block RMS values.
     let total = |v: &[(f64, f64, f64)]| {
         v.iter()
@@ -1497,5 +1627,6 @@ pub fn long_run(
         dmf_pp: fmax - fmin,
         free_fraction: free / t,
         back_fraction: back / t,
+        torus,
     })
 }
