@@ -205,7 +205,7 @@ fn branch_run(
     ),
     String,
 )> {
-    use crate::sim::gearbox::continuation::{follow, Branch, BranchPoint};
+    use crate::sim::gearbox::continuation::{follow_with, Branch, BranchPoint};
     let settings = &study.run_settings;
     let step = study.sweep.speed_step_rpm;
     let mut up: Vec<f64> = speed_grid(study.sweep.speed_min_rpm.min(speed), speed, step)
@@ -228,8 +228,9 @@ fn branch_run(
     );
     let never = || false;
     let mut quiet = |_: usize, _: &BranchPoint| {};
-    let up_end = follow(d, &up, settings, Branch::Up, &never, &mut quiet).pop();
-    let down_end = follow(d, &down, settings, Branch::Down, &never, &mut quiet)
+    // The orbits at the end of each branch only (no fold checks: they change jump flags).
+    let up_end = follow_with(d, &up, settings, Branch::Up, &never, &mut quiet, false).pop();
+    let down_end = follow_with(d, &down, settings, Branch::Down, &never, &mut quiet, false)
         .into_iter()
         .next();
     let (chosen, other) = match b {

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::continuation::{follow, Branch};
+use super::continuation::{follow_with, Branch};
 use super::model::GearboxModel;
 use super::newmark::SimError;
 use super::periodic::floquet;
@@ -173,13 +173,15 @@ fn nonlinear_row(
     speeds_rpm: &[f64],
     settings: &RunSettings,
 ) -> Vec<ChartPoint> {
-    follow(
+    // The orbits only: the fold checks change jump flags, which the stability map does not show.
+    follow_with(
         design,
         speeds_rpm,
         settings,
         Branch::Up,
         &|| false,
         &mut |_, _| {},
+        false,
     )
     .into_iter()
     .map(|p| match p.state {
