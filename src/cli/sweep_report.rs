@@ -611,7 +611,7 @@ fn nonlinear_paragraph(
                 l.dmf_pp,
                 pct(l.free_fraction),
                 l.torus.map_or_else(String::new, |t| format!(
-                    "  second frequency seen at {:.3} × the mesh frequency{}",
+                    "  second frequency seen once a period at {:.3} × the mesh frequency{}",
                     t.line,
                     if t.half_share > 0.5 {
                         format!(

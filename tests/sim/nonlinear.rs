@@ -686,6 +686,13 @@ fn a_quasi_periodic_sequence_has_a_line_spectrum_and_a_chaotic_one_does_not() {
         .collect();
     let q = poincare_lines(&p2, TORUS_LINES).unwrap();
     assert!(q.residual < TORUS_RESIDUAL && q.half_share > 0.99, "{q:?}");
+    // Equal mean squares in the period-2 part and the quasi-periodic one: half the power at
+    // half the mesh frequency (the one-sided spectrum counts each interior bin's ± pair).
+    let even: Vec<f64> = (0..400)
+        .map(|k| if k % 2 == 0 { 1.0 } else { -1.0 } + 2f64.sqrt() * phase(k).cos())
+        .collect();
+    let e = poincare_lines(&even, TORUS_LINES).unwrap();
+    assert!((e.half_share - 0.5).abs() < 0.02, "{e:?}");
 }
 
 #[test]

@@ -132,6 +132,7 @@ pub fn follow_with(
                 rpm: l.rpm,
                 z0: l.z0.clone(),
                 regime: l.regime,
+                dmf_rms: l.stable_rms.unwrap_or(f64::NAN),
             });
         let point = if cancelled() {
             BranchPoint::failed(SimError::Cancelled)
@@ -143,7 +144,7 @@ pub fn follow_with(
                     if let (Ok(_), Some(l)) = (&p.state, &last) {
                         p.z0.clone_from(&l.z0);
                     }
-                    if let Some(b) = &before {
+                    if let Some(b) = before.as_ref().filter(|_| !cancelled()) {
                         check_fold(design, settings, b, rpm, &mut p);
                     }
                     p
@@ -183,6 +184,8 @@ struct Before {
     rpm: f64,
     z0: Vec<f64>,
     regime: Regime,
+    /// Its DMF RMS on the measuring grid, N.
+    dmf_rms: f64,
 }
 
 /// Whether the teeth separate on an orbit, and whether they strike the back flank.
@@ -201,22 +204,27 @@ const CHECK_POINTS: usize = 24;
 /// orbits to round-off).
 const CHECK_TOLERANCE: f64 = 1e-6;
 
-/// Relative difference of DMF RMS within which a jump's orbit is the one the curve from the
-/// previous speed reaches (the curve is measured on the coarser Floquet grid of its start, and
-/// interpolated between its points).
+/// Relative difference of DMF RMS within which a point's orbit is the one the curve from the
+/// previous speed reaches, beside twice the coarse and the measuring grids' difference at the
+/// curve's start (the curve is measured on the coarse Floquet grid of its start, up to a few
+/// per cent off near a resonance with contact loss, and interpolated linearly between its
+/// points, which are up to a few rpm apart on a steep flank).
 const SAME_ON_CURVE: f64 = 0.03;
 
 /// Checks the step from the stable orbit `before` to the stable point `p` at `rpm` against
 /// the curve of orbits between the two speeds, traced by pseudo-arclength
 /// ([`super::arclength`]). Fixed-speed Newton can step over a fold without failing: past the
 /// fold it converges to the orbit of the branch beyond, a stable orbit as well, and the step
-/// looks continued. A fold sits only where the teeth separate, so a continued step is checked
-/// where the contact regime changes between its two ends (separation or back-side impacts
-/// begin or end): the curve turning on the way, or passing `rpm` on another orbit than `p`'s,
-/// the step is a jump. A flagged jump is checked too (Newton also loses an orbit where it only
-/// stalls, near grazing): the curve passing to `rpm` without turning and reaching `p`'s orbit
-/// there, there was no jump. A check whose trace fails or runs out of points leaves the point
-/// as it is.
+/// looks continued. A fold sits only where the teeth separate (the mesh is linear while they
+/// touch), and the branches a jump joins differ in how they separate, so a continued step is
+/// checked where the contact regime changes between its two ends (separation or back-side
+/// impacts begin or end): the curve turning on the way (or leaving behind the start, a turn
+/// within its first step), or passing `rpm` on another orbit than `p`'s, the step is a jump. A
+/// step whose two ends have the same regime is not checked (a fold between two separating
+/// orbits goes unflagged there unless Newton fails). A flagged jump is checked too (Newton also
+/// loses an orbit where it only stalls, near grazing): the curve passing to `rpm` without
+/// turning, stable there and on `p`'s orbit, there was no jump. A check whose trace fails or
+/// runs out of points leaves the point as it is.
 fn check_fold(
     design: &PreparedDesign,
     settings: &RunSettings,
@@ -252,7 +260,16 @@ fn check_fold(
     ) else {
         return;
     };
-    if !curve.folds.is_empty() {
+    // A turn: one the trace located, or one within its first step (the curve left the window
+    // behind its start, which a fold needs three points to be located by).
+    let behind = curve.points.last().is_some_and(|q| {
+        if upward {
+            q.speed_rpm < before.rpm
+        } else {
+            q.speed_rpm > before.rpm
+        }
+    });
+    if !curve.folds.is_empty() || behind {
         p.jumped = true;
         p.continued = false;
         return;
@@ -260,25 +277,38 @@ fn check_fold(
     if curve.end != super::arclength::TraceEnd::LeftWindow {
         return;
     }
-    // The curve passed `rpm` without turning: is `p`'s orbit where it passed (within the
-    // DMF RMS of the two points either side, widened by the grids' difference)?
+    // The curve passed `rpm` without turning: is `p`'s orbit where it passed (its DMF RMS
+    // interpolated in speed between the two points either side, within the interpolation's
+    // error and twice the grids' difference at the start: the curve is measured on the coarse
+    // grid, `p` on the measuring one), and is the curve stable there?
+    let grid = curve.points.first().map_or(0.0, |q| {
+        let d = (q.state.dmf.rms - before.dmf_rms).abs() / before.dmf_rms.abs();
+        if d.is_finite() {
+            d
+        } else {
+            0.0
+        }
+    });
+    let tolerance = SAME_ON_CURVE + 2.0 * grid;
     let reached = curve.points.windows(2).find_map(|w| {
-        let (a, b) = (w[0].speed_rpm, w[1].speed_rpm);
-        (a.min(b) <= rpm && rpm <= a.max(b)).then(|| {
-            let (fa, fb) = (w[0].state.dmf.rms, w[1].state.dmf.rms);
-            let widen = SAME_ON_CURVE * fa.abs().max(fb.abs());
-            fa.min(fb) - widen <= now.dmf.rms && now.dmf.rms <= fa.max(fb) + widen
+        let (a, b) = (&w[0], &w[1]);
+        let (lo, hi) = (a.speed_rpm.min(b.speed_rpm), a.speed_rpm.max(b.speed_rpm));
+        (lo <= rpm && rpm <= hi && hi > lo).then(|| {
+            let t = (rpm - a.speed_rpm) / (b.speed_rpm - a.speed_rpm);
+            let r = a.state.dmf.rms + t * (b.state.dmf.rms - a.state.dmf.rms);
+            let same = (r - now.dmf.rms).abs() <= tolerance * r.abs().max(now.dmf.rms.abs());
+            (same, a.is_stable() && b.is_stable())
         })
     });
     match reached {
         // Continued to another orbit than the curve's: the step left the branch (the curve
         // turns or loses stability further on).
-        Some(false) if continued => {
+        Some((false, _)) if continued => {
             p.jumped = true;
             p.continued = false;
         }
-        // A flagged jump to the orbit the curve reaches: no jump.
-        Some(true) if !continued => p.jumped = false,
+        // A flagged jump to the stable orbit the curve reaches: no jump.
+        Some((true, true)) if !continued => p.jumped = false,
         _ => {}
     }
 }
@@ -345,11 +375,13 @@ fn step(
 ) -> BranchPoint {
     let modes = &design.modes;
     let stable_rms = last.as_ref().and_then(|l| l.stable_rms);
-    let remember = |s: &NonlinearSteady, last: &mut Option<Last>| {
+    // `continued`: the orbit is the last one's, continued (the fine offsets of the two then
+    // belong to one orbit, and the next speed may extrapolate through both).
+    let remember = |s: &NonlinearSteady, last: &mut Option<Last>, continued: bool| {
         let st = stable(&s.state);
         let earlier = last
             .take()
-            .filter(|l| std::sync::Arc::ptr_eq(&l.model, red))
+            .filter(|l| continued && std::sync::Arc::ptr_eq(&l.model, red))
             .map(|l| (l.rpm, l.fine_offset));
         *last = Some(Last {
             model: red.clone(),
@@ -380,7 +412,7 @@ fn step(
     });
     match &continued {
         Some(Ok(s)) if stable(&s.state) => {
-            remember(s, last);
+            remember(s, last, true);
             return BranchPoint {
                 state: Ok(s.state.clone()),
                 continued: true,
@@ -435,7 +467,7 @@ fn step(
                     > JUMP_ACROSS_SPEEDS * r.abs().max(s.state.dmf.rms.abs())
             }),
         };
-        remember(s, last);
+        remember(s, last, false);
         return BranchPoint {
             state: Ok(s.state.clone()),
             continued: false,
@@ -467,7 +499,7 @@ fn step(
     };
     match found {
         Ok(s) => {
-            remember(&s, last);
+            remember(&s, last, from_branch);
             BranchPoint {
                 state: Ok(s.state),
                 continued: from_branch,

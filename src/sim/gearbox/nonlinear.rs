@@ -1234,10 +1234,11 @@ pub fn nonlinear_steady_state(
     nonlinear_steady_state_from(red, modes, speed_rpm, settings, (start, None), record)
 }
 
-/// [`nonlinear_steady_state`] from `(start, fine_offset)`: with `fine_offset` (a neighbouring
-/// speed's [`NonlinearSteady::fine_offset`] on the same reduced model and step counts) the
-/// chord iteration on the measuring grid starts from the coarse orbit moved by it, nearer the
-/// fine orbit than the coarse orbit itself (the grid's error changes slowly with the speed).
+/// [`nonlinear_steady_state`] from `(start, fine_offset)`: with `fine_offset` (from a
+/// neighbouring speed's [`NonlinearSteady::fine_offset`] on the same reduced model) the chord
+/// iteration on the measuring grid starts from the coarse orbit moved by it, nearer the fine
+/// orbit than the coarse orbit itself (the grid's error changes slowly with the speed); where
+/// it fails from there, it starts again from the coarse orbit.
 pub fn nonlinear_steady_state_from(
     red: &ReducedModel,
     modes: &Modes,
@@ -1263,7 +1264,15 @@ pub fn nonlinear_steady_state_from(
     let mut z = if settings.refinement <= 1 {
         orbit.z0.clone()
     } else {
-        refine_from(&fine, &orbit, fine_offset, FINE_TOLERANCE, FINE_ITERATIONS)?
+        match refine_from(&fine, &orbit, fine_offset, FINE_TOLERANCE, FINE_ITERATIONS) {
+            Ok(z) => z,
+            // The offset is a guess from other speeds: failing from it, start from the coarse
+            // orbit itself.
+            Err(_) if fine_offset.is_some() => {
+                refine_from(&fine, &orbit, None, FINE_TOLERANCE, FINE_ITERATIONS)?
+            }
+            Err(e) => return Err(e),
+        }
     };
     let fine_offset = z.iter().zip(&orbit.z0).map(|(f, c)| f - c).collect();
     let mu = multipliers(&orbit.monodromy)?;
@@ -1376,10 +1385,11 @@ pub const TORUS_RESIDUAL: f64 = 1e-3;
 ///
 /// A quasi-periodic sequence, x_k = g(kρ mod 1) with g smooth, has a pure point spectrum: lines
 /// at the multiples of ρ folded into 0 to 0.5, their power falling fast with the order. The
-/// window puts each line into its main lobe (±2 bins) but for about 1e-3 of its power or less,
-/// so a few lines hold all but about 1e-4 of it. A chaotic sequence has a continuous spectrum,
-/// and a share of its power spreads over every bin. `None` for fewer than 16 samples or a
-/// constant sequence.
+/// window keeps all but at most about 5e-4 of a line's power within its main lobe (±2 bins; less
+/// for a line on a bin), so a few lines hold all but a few 1e-4 of the power. A chaotic sequence
+/// has a continuous spectrum, and a share of its power spreads over every bin. A period longer
+/// than the sequence's resolution shows and a slowly decaying oscillation are line spectra too.
+/// `None` for fewer than 16 samples or a constant sequence.
 pub fn poincare_lines(y: &[f64], lines: usize) -> Option<Lines> {
     let n = y.len();
     if n < 16 {
@@ -1402,7 +1412,9 @@ pub fn poincare_lines(y: &[f64], lines: usize) -> Option<Lines> {
                 let a = std::f64::consts::TAU * ((j * k) % n) as f64 / n as f64;
                 (re + v * a.cos(), im - v * a.sin())
             });
-            re * re + im * im
+            // The one-sided spectrum: a bin strictly between 0 and n/2 holds its ± pair.
+            let pair = if j == 0 || 2 * j == n { 1.0 } else { 2.0 };
+            pair * (re * re + im * im)
         })
         .collect();
     let total: f64 = power.iter().sum();

@@ -260,7 +260,8 @@ pub struct SweepParts {
     /// The turning points: the fold checks of the branches' steps and the curves through the
     /// jumps.
     pub turning_points: bool,
-    /// The long runs where neither branch has a stable periodic orbit.
+    /// The long runs where neither branch followed has a stable periodic orbit (without the
+    /// down branch: where the run-up has none).
     pub long_runs: bool,
 }
 
@@ -308,9 +309,11 @@ pub fn sweep_parts(
         .filter(|&d| !nonlinear[d])
         .flat_map(|d| (0..speeds.len()).map(move |s| (d, s)))
         .collect();
-    // Every design's up branch, then every design's down branch: rayon halves the list between
-    // the cores, so each core follows one branch of every design (the designs' branches differ
-    // in cost far more than a design's two do; by design, one core could draw the two long ones).
+    // Every design's up branch, then every design's down branch. Rayon splits the list in
+    // halves and idle cores steal the halves not yet started; on two cores this order gives each
+    // core one branch of every design (the designs differ in cost far more than a design's two
+    // branches do; in the order by design one core drew both long branches). On more cores
+    // every branch gets its own.
     let branch_jobs: Vec<(usize, Branch)> = [Branch::Up, Branch::Down]
         .into_iter()
         .filter(|&b| b == Branch::Up || parts.down)
