@@ -281,14 +281,12 @@ fn check_fold(
     // interpolated in speed between the two points either side, within the interpolation's
     // error and twice the grids' difference at the start: the curve is measured on the coarse
     // grid, `p` on the measuring one), and is the curve stable there?
-    let grid = curve.points.first().map_or(0.0, |q| {
-        let d = (q.state.dmf.rms - before.dmf_rms).abs() / before.dmf_rms.abs();
-        if d.is_finite() {
-            d
-        } else {
-            0.0
-        }
-    });
+    let grid = curve
+        .points
+        .first()
+        .map(|q| (q.state.dmf.rms - before.dmf_rms).abs() / before.dmf_rms.abs())
+        .filter(|d| d.is_finite())
+        .unwrap_or(0.0);
     let tolerance = SAME_ON_CURVE + 2.0 * grid;
     let reached = curve.points.windows(2).find_map(|w| {
         let (a, b) = (&w[0], &w[1]);

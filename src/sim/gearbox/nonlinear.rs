@@ -1433,13 +1433,7 @@ pub fn poincare_lines(y: &[f64], lines: usize) -> Option<Lines> {
             continue;
         }
         taken += 1;
-        for b in near
-            .iter_mut()
-            .take((j + 2).min(bins - 1) + 1)
-            .skip(j.saturating_sub(2))
-        {
-            *b = true;
-        }
+        near[j.saturating_sub(2)..=(j + 2).min(bins - 1)].fill(true);
     }
     let rest: f64 = (0..bins).filter(|&j| !near[j]).map(|j| power[j]).sum();
     // The line at half the mesh frequency (the last bins) is a period-2 part; the torus's own
