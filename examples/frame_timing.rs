@@ -8,7 +8,7 @@
 //! back to back, and not at all). Prints a table; see the README for the numbers.
 //!
 //! `FRAMES=N` sets the frames per measurement (default 300); `RELEASES_ONLY=1` measures the
-//! slider releases alone.
+//! slider releases alone, `FRAMES_ONLY=1` the plain frames alone (after the start-up sweep).
 
 use std::sync::{Arc, Condvar, Mutex};
 use std::time::{Duration, Instant};
@@ -46,18 +46,30 @@ fn frames_until(
             // The release's own frame first; after it, wait for the runner (the window has
             // no other reason to draw: no input).
             if n > 0 {
+                // As the window on a software rasteriser: while a release's result is
+                // awaited, a wake only takes what the runner sent (`App::holds_frames`).
+                let holding = h.gpu.is_software() && h.app.holds_frames();
+                let wait = match (holding, h.app.hold_ends()) {
+                    (true, Some(end)) => end.saturating_duration_since(Instant::now()),
+                    _ => Duration::from_millis(500),
+                };
                 let (woken, cv) = &**wake;
                 let mut w = woken.lock().unwrap_or_else(|e| e.into_inner());
                 while !*w {
-                    let (g, timeout) = cv
-                        .wait_timeout(w, Duration::from_millis(500))
-                        .unwrap_or_else(|e| e.into_inner());
+                    let (g, timeout) = cv.wait_timeout(w, wait).unwrap_or_else(|e| e.into_inner());
                     w = g;
                     if timeout.timed_out() {
                         break;
                     }
                 }
                 *w = false;
+                drop(w);
+                if holding {
+                    h.app.pump();
+                    if h.app.holds_frames() {
+                        continue;
+                    }
+                }
             }
         }
         if let Schedule::NoFrames = schedule {
@@ -75,7 +87,9 @@ fn frames_until(
 #[derive(Clone, Copy)]
 enum Schedule {
     /// As the window: a frame for the release, then one each time the runner wakes the
-    /// window (its events and live frames, about 60 a second while a run streams).
+    /// window (its events and live frames, about 60 a second while a run streams), except
+    /// that on a software rasteriser the wakes draw nothing while the release's result is
+    /// awaited (at most `FRAME_HOLD`).
     OnWakes,
     /// One after the other, whatever the runner does.
     BackToBack,
@@ -177,7 +191,12 @@ fn main() -> anyhow::Result<()> {
     }
     // Slider releases, drawn as in the window (frames on the runner's wakes), then with frames
     // back to back (the most drawing the cores can be asked for).
-    for schedule in [Schedule::OnWakes, Schedule::BackToBack, Schedule::NoFrames] {
+    let schedules = if std::env::var("FRAMES_ONLY").is_ok() {
+        Vec::new()
+    } else {
+        vec![Schedule::OnWakes, Schedule::BackToBack, Schedule::NoFrames]
+    };
+    for schedule in schedules {
         let r = releases(&mut h, &wake, schedule);
         let line = |what: &str, v: &[f64]| {
             let max = v.iter().copied().fold(0.0, f64::max);
@@ -212,6 +231,9 @@ fn main() -> anyhow::Result<()> {
     let times: Vec<f64> = (0..frames).map(|_| timed_frame(&mut h)).collect();
     let (m, p95) = stats(times);
     println!("frame time at 1280×800, simulation running: median {m:.1} ms, p95 {p95:.1} ms");
+    if std::env::var("FRAMES_ONLY").is_ok() {
+        return Ok(());
+    }
 
     // Feathering on and off on alternate frames: one run, the same conditions for both.
     let (mut on, mut off) = (Vec::new(), Vec::new());

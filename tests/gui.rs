@@ -49,6 +49,18 @@ fn app(design: &str) -> App {
     .unwrap()
 }
 
+/// Runs the editor's harness until the Harris map asked for has come from its thread (at most
+/// 20 s): it is there, and nothing is pending.
+fn harris_arrives(h: &mut egui_kittest::Harness<'static, Driven>) {
+    let start = std::time::Instant::now();
+    while h.state().app.editor.harris_pending.is_some() && start.elapsed().as_secs() < 20 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+        h.run();
+    }
+    assert!(h.state().app.editor.harris_pending.is_none());
+    assert!(h.state().app.editor.harris.is_some());
+}
+
 /// The design editor's panel, drawn once: its intents applied to the app as the frame loop
 /// does.
 fn editor_pass(ctx: &egui::Context, a: &mut App) -> Vec<Intent> {
@@ -127,6 +139,8 @@ fn editor_harness(
             move |ui, s: &mut Driven| {
                 let names: Vec<String> =
                     s.app.study.designs.iter().map(|d| d.name.clone()).collect();
+                // As the frame loop: what the threads sent first (the Harris map).
+                s.app.pump();
                 let mut i = hcr_explorer::app::panels::editor_ui(
                     &mut s.app.editor,
                     &mut s.app.study.gearbox,
@@ -702,9 +716,15 @@ fn kittest_relief_sliders_and_optimise_drive_the_loaded_contact() {
         "{:?}",
         s.intents
     );
-    // Set by value (not dragged): a release, so the Harris map follows too.
+    // Set by value (not dragged): a release, so the Harris map follows too, from its thread.
     assert!(s.intents.contains(&Intent::ReliefEdited { map: true }));
-    assert!(s.app.editor.harris.is_some());
+    harris_arrives(&mut h);
+    let s = h.state();
+    // Two releases, two maps asked for: the one shown is the newer relief's (its family holds
+    // the relief of the loaded contact itself; the first release's had no length).
+    let own = &s.app.editor.loaded.as_ref().unwrap().relief;
+    let map = s.app.editor.harris.as_ref().unwrap();
+    assert!(map.curves.iter().any(|c| c.relief == *own), "{own:?}");
     let loaded = s.app.editor.loaded.as_ref().unwrap();
     let pair = s.app.editor.geometry.as_ref().unwrap();
     let expected = LoadedContact::compute(
@@ -739,7 +759,7 @@ fn kittest_relief_sliders_and_optimise_drive_the_loaded_contact() {
         best.ste.peak_to_peak,
         plain.ste.peak_to_peak
     );
-    assert!(h.state().app.editor.harris.is_some());
+    harris_arrives(&mut h);
     h.get_by_label("No relief").click();
     h.run();
     let back = h.state().app.editor.loaded.clone().unwrap();
@@ -1321,6 +1341,7 @@ fn every_plot_control_and_the_table_fit_the_window_at_three_sizes() {
             a.compare.designs.iter().all(|d| d.stats.is_some())
                 && a.live.frame.is_some()
                 && a.edited_column().is_none_or(|c| c.1.is_some())
+                && a.editor.harris_pending.is_none()
                 && t.back().zip(t.front()).is_some_and(|(b, f)| b - f >= 1e-3)
         });
         let mut harness = egui_kittest::Harness::builder()

@@ -115,7 +115,9 @@ impl Headless {
         loop {
             self.frame();
             let framed = self.app.live.frame.is_some();
-            let ready = self.app.compare.designs.iter().all(|d| d.stats.is_some()) && framed;
+            let ready = self.app.compare.designs.iter().all(|d| d.stats.is_some())
+                && framed
+                && self.app.editor.harris_pending.is_none();
             if framed && live_since.is_none() {
                 live_since = Some(Instant::now());
             }

@@ -93,8 +93,8 @@ pub enum Intent {
     /// Restart the simulation thread after a panic.
     RestartRunner,
     /// The editor's tip relief changed: the loaded contact follows at once (about 30 µs, so
-    /// while a slider is dragged), the Harris map (about 10 ms) with `map`, on release; the
-    /// dynamics do not use the relief yet.
+    /// while a slider is dragged), the Harris map (on its own thread) with `map`, on
+    /// release, and then the nonlinear mesh's run, which loads each pair with its relief.
     ReliefEdited {
         /// Recompute the Harris map too.
         map: bool,
@@ -152,6 +152,11 @@ pub struct DesignEditor {
     pub loaded: Option<LoadedContact>,
     /// Its Harris map (the relief's amounts scaled 0 to 2×, torques 0 to 2×).
     pub harris: Option<HarrisMap>,
+    /// The Harris map being computed on its own thread ([`Self::reload`]), taken by
+    /// [`App::pump`]; a newer reload drops it (its result is then thrown away).
+    pub harris_pending: Option<crossbeam_channel::Receiver<Option<HarrisMap>>>,
+    /// Wakes the window when the Harris map is done (the runner's waker).
+    wake: Wake,
     /// Why the relief cannot be used (too long for the path), if so.
     pub relief_error: Option<String>,
     /// The custom design while a study design is shown: "Custom" brings it back.
@@ -197,10 +202,14 @@ impl DesignEditor {
     }
 
     /// The loaded contact of the edited design with its relief at `torque` (N·m), and with
-    /// `map` its Harris map (about 10 ms; without, the map is dropped: it no longer matches).
+    /// `map` its Harris map, on a thread of its own at a lower priority (25–55 ms of a core on
+    /// the 2-core machine: on the window's thread it held back the frames and shared the cores
+    /// with the steady state a release waits for); without, the map is dropped: it no longer
+    /// matches.
     fn reload(&mut self, torque: f64, map: bool) {
         self.loaded = None;
         self.harris = None;
+        self.harris_pending = None;
         self.relief_error = None;
         let (Ok(pair), Some(t)) = (&self.geometry, &self.tvms) else {
             return;
@@ -220,13 +229,32 @@ impl DesignEditor {
         match LoadedContact::compute(pair, t, &relief, torque) {
             Ok(c) => {
                 if map {
-                    let family = relief_family(pair, &relief, c.ste.mean, MAP_RELIEFS);
-                    let torques = map_torques(torque, MAP_TORQUES);
-                    self.harris = harris_map(pair, t, &family, &torques).ok();
+                    self.harris_pending = Some(spawn_harris(
+                        pair.clone(),
+                        t.clone(),
+                        relief_family(pair, &relief, c.ste.mean, MAP_RELIEFS),
+                        map_torques(torque, MAP_TORQUES),
+                        self.wake.0.clone(),
+                    ));
                 }
                 self.loaded = Some(c);
             }
             Err(e) => self.relief_error = Some(e.to_string()),
+        }
+    }
+
+    /// Takes the Harris map from its thread once it is done.
+    fn take_harris(&mut self) {
+        let Some(rx) = &self.harris_pending else {
+            return;
+        };
+        match rx.try_recv() {
+            Ok(map) => {
+                self.harris = map;
+                self.harris_pending = None;
+            }
+            Err(crossbeam_channel::TryRecvError::Empty) => {}
+            Err(crossbeam_channel::TryRecvError::Disconnected) => self.harris_pending = None,
         }
     }
 
@@ -242,7 +270,7 @@ impl DesignEditor {
     }
 
     /// Validates the edited design and computes its mesh stiffness and loaded contact (under a
-    /// millisecond), with `map` its Harris map too (about 10 ms: on a slider's release).
+    /// millisecond), with `map` its Harris map too (on its own thread: on a slider's release).
     fn revalidate(&mut self, study: &Study, map: bool) {
         self.update_limits(map);
         self.geometry = self
@@ -310,6 +338,9 @@ pub struct Traces {
     /// The output channels ([`RunInfo::channels`]), m/s².
     pub channels: Vec<VecDeque<f64>>,
 }
+
+/// The longest the window holds its frames for a release's result ([`App::holds_frames`]).
+pub const FRAME_HOLD: std::time::Duration = std::time::Duration::from_millis(200);
 
 /// Samples kept in the live traces.
 pub const TRACE_LEN: usize = 1200;
@@ -533,6 +564,9 @@ pub struct App {
     pub map: design_map::MapView,
     /// Sweep ids handed out so far (the runner numbers them in order).
     sweeps_started: u64,
+    /// When a slider was last released with a new run or table asked for
+    /// ([`Self::holds_frames`]).
+    released_at: Option<std::time::Instant>,
     /// Tells the window that something arrived (the runner's and the map's threads call it).
     waker: Arc<dyn Fn() + Send + Sync>,
 }
@@ -612,6 +646,8 @@ impl App {
                 tvms: None,
                 loaded: None,
                 harris: None,
+                harris_pending: None,
+                wake: Wake(waker.clone()),
                 relief_error: None,
                 custom: None,
                 limits: Default::default(),
@@ -641,6 +677,7 @@ impl App {
             runner: Some(runner),
             map: design_map::MapView::default(),
             sweeps_started: 0,
+            released_at: None,
             waker,
             study,
         };
@@ -881,6 +918,12 @@ impl App {
 
     /// Acts on an intent: the one place that does. Returns what needs the renderer.
     pub fn apply(&mut self, intent: Intent) -> Followup {
+        if matches!(
+            intent,
+            Intent::DesignEdited { restart: true } | Intent::RunEdited { restart: true }
+        ) {
+            self.released_at = Some(std::time::Instant::now());
+        }
         match intent {
             Intent::SelectDesign(i) => {
                 if let Some(d) = self.study.designs.get(i) {
@@ -893,7 +936,7 @@ impl App {
                     self.editor.revalidate(&self.study, false);
                     self.editor.update_limits(true);
                     self.reconfigure();
-                    // The Harris map (about 10 ms) once the runner has the new design.
+                    // The Harris map (on its own thread) once the runner has the new design.
                     self.editor.reload(self.study.gearbox.input_torque, true);
                     self.refresh_map(false);
                 }
@@ -922,7 +965,7 @@ impl App {
                     self.begin_custom();
                 }
                 // The stiffness plot follows a slider at once; the dynamics on release, and
-                // the Harris map (about 10 ms) once the runner has the new design.
+                // the Harris map (on its own thread) once the runner has the new design.
                 self.editor.revalidate(&self.study, false);
                 if restart {
                     self.editor.update_limits(true);
@@ -934,7 +977,7 @@ impl App {
             Intent::RunEdited { restart } => {
                 if restart {
                     // Where the torque changed, the loaded contacts with it (the Harris map
-                    // costs about 10 ms: not on every speed change).
+                    // costs 25–55 ms of a core: not on every speed change).
                     let torque = self.study.gearbox.input_torque;
                     if self
                         .editor
@@ -1141,9 +1184,28 @@ impl App {
             .refresh(&self.study, &self.editor.params, design, &self.waker, force);
     }
 
+    /// Whether the window, woken by the runner, waits for a slider release's result instead
+    /// of drawing: for at most [`FRAME_HOLD`] after the release, while the steady state it
+    /// asked for (the run's, the table's) is not in. On a software rasteriser a frame takes
+    /// both cores for about 30 ms, and the computation the release waits for shares them
+    /// (on the 2-core machine it ran about half as fast while frames were drawn). The window
+    /// draws one frame after the release (it marks the numbers pending), and input draws at
+    /// once; an error from the run ends the hold.
+    pub fn holds_frames(&self) -> bool {
+        self.released_at.is_some_and(|t| t.elapsed() < FRAME_HOLD)
+            && self.live.error.is_none()
+            && (self.live.stats.is_none() || self.compare.designs.iter().any(|d| d.stats.is_none()))
+    }
+
+    /// When a held frame is due at the latest ([`Self::holds_frames`]).
+    pub fn hold_ends(&self) -> Option<std::time::Instant> {
+        self.released_at.map(|t| t + FRAME_HOLD)
+    }
+
     /// Takes what the runner sent: events (stale ones dropped by run id) and the newest frame.
     pub fn pump(&mut self) {
         self.map.pump();
+        self.editor.take_harris();
         let Some(runner) = &self.runner else { return };
         let current = runner.current_run();
         let events = runner.drain_events();
@@ -1772,4 +1834,38 @@ fn file_stem(design: &str) -> String {
 /// The local time as a file name part that reads and sorts: 2026-12-15_14-03-22.
 pub fn stamp() -> String {
     chrono::Local::now().format("%Y-%m-%d_%H-%M-%S").to_string()
+}
+
+/// The Harris map of `pair` for the relief `family` over `torques`, computed on a thread at
+/// the background sweeps' priority, then `wake`; the receiver gets it (None where it cannot
+/// be computed).
+fn spawn_harris(
+    pair: GearPair,
+    tvms: Tvms,
+    family: Vec<Relief>,
+    torques: Vec<f64>,
+    wake: Arc<dyn Fn() + Send + Sync>,
+) -> crossbeam_channel::Receiver<Option<HarrisMap>> {
+    let (tx, rx) = crossbeam_channel::bounded(1);
+    // A thread that cannot start drops its sender: the receiver reads disconnected, and
+    // `take_harris` ends the wait with no map.
+    let _ = std::thread::Builder::new()
+        .name("hcr-harris".into())
+        .spawn(move || {
+            crate::runner::lower_priority_of_this_thread();
+            // A newer reload has dropped the receiver: nothing to tell.
+            let _ = tx.send(harris_map(&pair, &tvms, &family, &torques).ok());
+            wake();
+        });
+    rx
+}
+
+/// A waker in a struct that prints (the editor is `Debug`).
+#[derive(Clone)]
+struct Wake(Arc<dyn Fn() + Send + Sync>);
+
+impl std::fmt::Debug for Wake {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Wake")
+    }
 }

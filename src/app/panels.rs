@@ -512,7 +512,17 @@ fn relief_ui(editor: &mut DesignEditor, nonlinear: bool, ui: &mut egui::Ui) -> V
 /// The Harris map of the design in the editor: STE P-P against torque for its relief scaled
 /// 0 to 2× (its own curve black), the torque marked.
 fn harris_ui(editor: &DesignEditor, torque: f64, ui: &mut egui::Ui) {
-    let Some(map) = &editor.harris else { return };
+    let Some(map) = &editor.harris else {
+        if editor.harris_pending.is_some() {
+            // Its place kept while its thread computes it, marked pending.
+            ui.label(
+                RichText::new("STE P-P over torque for the relief family: computing…")
+                    .color(Color32::from_gray(90)),
+            );
+            ui.add_space(130.0);
+        }
+        return;
+    };
     let n = map.curves.len();
     let shown = plot("harris")
         .height(150.0)
@@ -539,11 +549,11 @@ fn harris_ui(editor: &DesignEditor, torque: f64, ui: &mut egui::Ui) {
                     c.relief.pinion.amount * 1e6,
                     c.relief.gear.amount * 1e6
                 );
-                plot.line(
-                    Line::new(name, PlotPoints::from(pts))
-                        .color(color)
-                        .width(if own { 2.0 } else { 1.0 }),
-                );
+                plot.line(plot_line(plot, name, pts).color(color).width(if own {
+                    2.0
+                } else {
+                    1.0
+                }));
             }
             plot.vline(VLine::new("torque", torque).color(Color32::from_gray(120)));
         });
@@ -855,6 +865,65 @@ fn plot(id: &str) -> Plot<'_> {
         .y_axis_formatter(|mark, _| axis_number(mark.value, mark.step_size))
 }
 
+/// `pts` as a plot's points, less the points that draw nothing: those within a quarter of a
+/// pixel of the line through their neighbours ([`crate::output::simplify`]). The scale is the
+/// larger of the plot's last frame's and the plot's size over the line's own extent: at least
+/// the scale it is drawn at, except in the frame of a zoom (egui_plot applies it after this
+/// runs), which may be coarser by the zoom's factor until the next frame. A software
+/// rasteriser pays for every segment, and the stiffness and STE curves are long smooth runs.
+fn drawn(plot: &egui_plot::PlotUi<'_>, pts: Vec<[f64; 2]>) -> PlotPoints<'static> {
+    if every_point() {
+        return PlotPoints::from(pts);
+    }
+    let (lo, hi) = pts
+        .iter()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .fold(
+            ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+            |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1])],
+                    [hi[0].max(p[0]), hi[1].max(p[1])],
+                )
+            },
+        );
+    let size = plot.response().rect.size();
+    let last = plot.transform().dpos_dvalue();
+    let axis = |k: usize, px: f32| -> f64 {
+        let extent = hi[k] - lo[k];
+        if extent == 0.0 {
+            // Every point on one line across this axis: no distance along it.
+            return 1.0;
+        }
+        let own = f64::from(px) / extent;
+        [own, last[k].abs()]
+            .into_iter()
+            .filter(|s| s.is_finite() && *s > 0.0)
+            .fold(f64::NAN, f64::max)
+    };
+    let scale = [axis(0, size.x), axis(1, size.y)];
+    let tolerance = 0.25 / f64::from(plot.ctx().pixels_per_point());
+    PlotPoints::from(crate::output::simplify::simplify(&pts, scale, tolerance))
+}
+
+/// A line of `pts` in `plot` named `name`, [`drawn`]: without egui_plot's bands (a column of
+/// pixels drawn as one span), which the simplified points do not need and which draw a jump
+/// between two far-apart points as a slanted band.
+fn plot_line(
+    plot: &egui_plot::PlotUi<'_>,
+    name: impl Into<String>,
+    pts: Vec<[f64; 2]>,
+) -> Line<'static> {
+    Line::new(name, drawn(plot, pts)).allow_band(every_point())
+}
+
+/// `HCR_SIMPLIFY=0`: every point drawn, in egui_plot's bands where they are denser than the
+/// pixels (as before the simplification, to measure what it saves).
+fn every_point() -> bool {
+    static EVERY_POINT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *EVERY_POINT.get_or_init(|| std::env::var("HCR_SIMPLIFY").is_ok_and(|v| v == "0"))
+}
+
 /// The id of the window's plot named `name` ("tvms", "ste", "dmf", "accel", "sweep",
 /// "harris"): its egui_plot memory holds the frame it was drawn in.
 pub fn plot_id(name: &str) -> egui::Id {
@@ -1022,15 +1091,12 @@ pub fn tvms_ui(
         for ([total, single], (name, t, color)) in lines.into_iter().zip(&curves) {
             let (eps, color) = (t.contact_ratio, *color);
             plot.line(
-                Line::new(
-                    format!("{name} total (ε = {eps:.2})"),
-                    PlotPoints::from(total),
-                )
-                .color(color)
-                .width(2.5),
+                plot_line(plot, format!("{name} total (ε = {eps:.2})"), total)
+                    .color(color)
+                    .width(2.5),
             );
             plot.line(
-                Line::new(format!("{name} one pair"), PlotPoints::from(single))
+                plot_line(plot, format!("{name} one pair"), single)
                     .color(color.gamma_multiply(0.6))
                     .width(1.0),
             );
@@ -1194,11 +1260,7 @@ pub fn ste_ui(
     )
     .show(ui, |plot| {
         for (label, color, pts) in lines {
-            plot.line(
-                Line::new(label, PlotPoints::from(pts))
-                    .color(color)
-                    .width(2.0),
-            );
+            plot.line(plot_line(plot, label, pts).color(color).width(2.0));
         }
     });
     outline(ui, &shown.response);
@@ -1248,11 +1310,10 @@ pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: 
         .show(ui, |plot| {
             if let Some(s) = steady {
                 plot.line(
-                    Line::new("steady state (periodic solution)", PlotPoints::from(s))
-                        .color(STEADY_COLOR),
+                    plot_line(plot, "steady state (periodic solution)", s).color(STEADY_COLOR),
                 );
             }
-            plot.line(Line::new("live DMF", PlotPoints::from(dmf)).color(EDITED_COLOR));
+            plot.line(plot_line(plot, "live DMF", dmf).color(EDITED_COLOR));
         });
     outline(ui, &shown.response);
     let channels: &[Channel] = live.run.as_ref().map_or(&[], |(_, i)| &i.channels);
@@ -1279,10 +1340,7 @@ pub fn live_ui(live: &LiveRun, view: &mut ViewState, ui: &mut egui::Ui, height: 
             height * 0.8,
         )])
         .show(ui, |plot| {
-            plot.line(
-                Line::new("acceleration", PlotPoints::from(acc))
-                    .color(Color32::from_rgb(120, 80, 160)),
-            );
+            plot.line(plot_line(plot, "acceleration", acc).color(Color32::from_rgb(120, 80, 160)));
         });
     outline(ui, &shown.response);
 }
@@ -1732,7 +1790,7 @@ fn sweep_items(
     for ((name, color), pts) in styles.iter().zip(&sweep.points) {
         for piece in curve(pts) {
             plot.line(
-                Line::new(name.clone(), PlotPoints::from(piece))
+                plot_line(plot, name.clone(), piece)
                     .color(*color)
                     .width(2.0),
             );
@@ -1741,7 +1799,7 @@ fn sweep_items(
     for ((name, color), pts) in styles.iter().zip(&sweep.down) {
         for piece in curve(pts) {
             plot.line(
-                Line::new(format!("{name} (run-down)"), PlotPoints::from(piece))
+                plot_line(plot, format!("{name} (run-down)"), piece)
                     .color(color.gamma_multiply(0.45))
                     .width(2.0),
             );

@@ -4,8 +4,8 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use winit::application::ApplicationHandler;
-use winit::event::{ElementState, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, EventLoop, EventLoopProxy};
+use winit::event::{ElementState, StartCause, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop, EventLoopProxy};
 use winit::keyboard::{Key, NamedKey};
 use winit::window::{Window, WindowId};
 
@@ -213,10 +213,15 @@ impl Handler {
         r.egui_state.handle_platform_output(&r.window, out.platform);
         let mut export = self.export_next;
         self.export_next = false;
+        let hold = self.app.hold_ends();
         for i in out.intents {
             if self.app.apply(i) == Followup::ExportPng {
                 export = true;
             }
+        }
+        if self.app.hold_ends() != hold {
+            // A release: one frame that shows its numbers pending before wakes are held.
+            r.window.request_redraw();
         }
         if export {
             let raw = r.egui_state.take_egui_input(&r.window);
@@ -276,9 +281,32 @@ impl ApplicationHandler<Wake> for Handler {
         }
     }
 
-    fn user_event(&mut self, _el: &ActiveEventLoop, _event: Wake) {
-        if let Some(r) = &self.running {
-            r.window.request_redraw();
+    fn user_event(&mut self, el: &ActiveEventLoop, _event: Wake) {
+        let Some(r) = &self.running else { return };
+        // On a software rasteriser a release's result is awaited without drawing (see
+        // `App::holds_frames`): what the runner sent is taken, and the frame drawn once the
+        // result is in or the hold ends.
+        if r.gpu.is_software() && self.app.holds_frames() {
+            self.app.pump();
+            if self.app.holds_frames() {
+                if let Some(end) = self.app.hold_ends() {
+                    el.set_control_flow(ControlFlow::WaitUntil(end));
+                }
+                return;
+            }
+        }
+        // The hold is over (if there was one): no timer left to draw again.
+        el.set_control_flow(ControlFlow::Wait);
+        r.window.request_redraw();
+    }
+
+    fn new_events(&mut self, el: &ActiveEventLoop, cause: StartCause) {
+        // A hold's end (above): draw, and wait for events again.
+        if let StartCause::ResumeTimeReached { .. } = cause {
+            el.set_control_flow(ControlFlow::Wait);
+            if let Some(r) = &self.running {
+                r.window.request_redraw();
+            }
         }
     }
 

@@ -19,6 +19,8 @@ mod cache;
 pub mod map;
 mod thread;
 
+pub use thread::lower_priority_of_this_thread;
+
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;

@@ -512,7 +512,7 @@ fn start_stats(
 /// Lowers the calling thread's scheduling priority (nice 10 on Linux, a per-thread value there):
 /// a background sweep then yields the cores to the window's drawing, which on a software
 /// rasteriser needs both. Elsewhere a no-op.
-pub(super) fn lower_priority_of_this_thread() {
+pub fn lower_priority_of_this_thread() {
     #[cfg(target_os = "linux")]
     // SAFETY: gettid and setpriority take plain integers and touch no memory of ours; a failure
     // (e.g. a sandbox that forbids it) leaves the priority as it was, which is harmless.
