@@ -184,7 +184,8 @@ fn main() -> anyhow::Result<()> {
     );
     h.settle(Duration::from_millis(500), Duration::from_secs(120));
 
-    // The start-up sweep done first: the releases are measured with nothing else running.
+    // App::new starts no sweep (the window starts its own), so the releases below are measured
+    // with nothing else running; this loop only waits out a sweep that one did start.
     let start = Instant::now();
     while h.app.sweep.running && start.elapsed() < Duration::from_secs(120) {
         h.frame();
