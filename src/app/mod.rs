@@ -27,8 +27,8 @@ use crate::runner::{
 use crate::sim::gearbox::{speed_grid, History, RunStatus, SteadyState};
 use crate::sim::geometry::GearPair;
 use crate::sim::harris::{
-    default_bounds, harris_map, map_torques, optimise_relief, relief_family, HarrisMap, Objective,
-    MAP_RELIEFS, MAP_TORQUES,
+    default_bounds, harris_map_while, map_torques, optimise_relief, relief_family, HarrisMap,
+    Objective, MAP_RELIEFS, MAP_TORQUES,
 };
 use crate::sim::relief::Relief;
 use crate::sim::ste::LoadedContact;
@@ -134,7 +134,7 @@ pub enum DesignChoice {
 }
 
 /// The design being edited, its validation and its mesh stiffness, and the run's speed.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct DesignEditor {
     /// Which design.
     pub choice: DesignChoice,
@@ -153,8 +153,8 @@ pub struct DesignEditor {
     /// Its Harris map (the relief's amounts scaled 0 to 2×, torques 0 to 2×).
     pub harris: Option<HarrisMap>,
     /// The Harris map being computed on its own thread ([`Self::reload`]), taken by
-    /// [`App::pump`]; a newer reload drops it (its result is then thrown away).
-    pub harris_pending: Option<crossbeam_channel::Receiver<Option<HarrisMap>>>,
+    /// [`App::pump`]; a newer reload drops it, which stops its thread.
+    pub harris_pending: Option<PendingHarris>,
     /// Wakes the window when the Harris map is done (the runner's waker).
     wake: Wake,
     /// Why the relief cannot be used (too long for the path), if so.
@@ -245,10 +245,10 @@ impl DesignEditor {
 
     /// Takes the Harris map from its thread once it is done.
     fn take_harris(&mut self) {
-        let Some(rx) = &self.harris_pending else {
+        let Some(pending) = &self.harris_pending else {
             return;
         };
-        match rx.try_recv() {
+        match pending.rx.try_recv() {
             Ok(map) => {
                 self.harris = map;
                 self.harris_pending = None;
@@ -1836,28 +1836,57 @@ pub fn stamp() -> String {
     chrono::Local::now().format("%Y-%m-%d_%H-%M-%S").to_string()
 }
 
+/// A Harris map on its way from its thread ([`spawn_harris`]). Dropping it (a newer reload)
+/// tells the thread to stop after the curve it is on.
+#[derive(Debug)]
+pub struct PendingHarris {
+    rx: crossbeam_channel::Receiver<Option<HarrisMap>>,
+    wanted: Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl Drop for PendingHarris {
+    fn drop(&mut self) {
+        self.wanted
+            .store(false, std::sync::atomic::Ordering::Relaxed);
+    }
+}
+
 /// The Harris map of `pair` for the relief `family` over `torques`, computed on a thread at
 /// the background sweeps' priority, then `wake`; the receiver gets it (None where it cannot
-/// be computed).
+/// be computed). A map no longer wanted stops between two curves and sends nothing.
 fn spawn_harris(
     pair: GearPair,
     tvms: Tvms,
     family: Vec<Relief>,
     torques: Vec<f64>,
     wake: Arc<dyn Fn() + Send + Sync>,
-) -> crossbeam_channel::Receiver<Option<HarrisMap>> {
+) -> PendingHarris {
     let (tx, rx) = crossbeam_channel::bounded(1);
+    let wanted = Arc::new(std::sync::atomic::AtomicBool::new(true));
+    let go_on = wanted.clone();
     // A thread that cannot start drops its sender: the receiver reads disconnected, and
     // `take_harris` ends the wait with no map.
     let _ = std::thread::Builder::new()
         .name("hcr-harris".into())
         .spawn(move || {
             crate::runner::lower_priority_of_this_thread();
-            // A newer reload has dropped the receiver: nothing to tell.
-            let _ = tx.send(harris_map(&pair, &tvms, &family, &torques).ok());
-            wake();
+            let map = harris_map_while(&pair, &tvms, &family, &torques, || {
+                go_on.load(std::sync::atomic::Ordering::Relaxed)
+            });
+            match map {
+                // Stopped: a newer reload has dropped the receiver, nothing to tell.
+                Ok(None) => {}
+                Ok(Some(m)) => {
+                    let _ = tx.send(Some(m));
+                    wake();
+                }
+                Err(_) => {
+                    let _ = tx.send(None);
+                    wake();
+                }
+            }
         });
-    rx
+    PendingHarris { rx, wanted }
 }
 
 /// A waker in a struct that prints (the editor is `Debug`).

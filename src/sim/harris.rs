@@ -33,27 +33,45 @@ pub fn harris_map(
     reliefs: &[Relief],
     torques: &[f64],
 ) -> Result<HarrisMap, SteError> {
-    let curves = reliefs
-        .iter()
-        .map(|relief| {
-            let mut peak_to_peak = Vec::with_capacity(torques.len());
-            let mut first_harmonic = Vec::with_capacity(torques.len());
-            for &t in torques {
-                let c = LoadedContact::compute(pair, tvms, relief, t)?;
-                peak_to_peak.push(c.ste.peak_to_peak);
-                first_harmonic.push(c.ste.harmonics[0]);
-            }
-            Ok(HarrisCurve {
-                relief: *relief,
-                peak_to_peak,
-                first_harmonic,
-            })
-        })
-        .collect::<Result<Vec<_>, SteError>>()?;
-    Ok(HarrisMap {
+    // Never told to stop, so always a map; the empty one is not reached.
+    let map = harris_map_while(pair, tvms, reliefs, torques, || true)?;
+    Ok(map.unwrap_or(HarrisMap {
+        torques: torques.to_vec(),
+        curves: Vec::new(),
+    }))
+}
+
+/// [`harris_map`], asking `go_on` before each curve: `None` where it said stop (the explorer's
+/// map thread, once a newer release no longer wants its map).
+pub fn harris_map_while(
+    pair: &GearPair,
+    tvms: &Tvms,
+    reliefs: &[Relief],
+    torques: &[f64],
+    go_on: impl Fn() -> bool,
+) -> Result<Option<HarrisMap>, SteError> {
+    let mut curves = Vec::with_capacity(reliefs.len());
+    for relief in reliefs {
+        if !go_on() {
+            return Ok(None);
+        }
+        let mut peak_to_peak = Vec::with_capacity(torques.len());
+        let mut first_harmonic = Vec::with_capacity(torques.len());
+        for &t in torques {
+            let c = LoadedContact::compute(pair, tvms, relief, t)?;
+            peak_to_peak.push(c.ste.peak_to_peak);
+            first_harmonic.push(c.ste.harmonics[0]);
+        }
+        curves.push(HarrisCurve {
+            relief: *relief,
+            peak_to_peak,
+            first_harmonic,
+        });
+    }
+    Ok(Some(HarrisMap {
         torques: torques.to_vec(),
         curves,
-    })
+    }))
 }
 
 /// What the relief search minimises.

@@ -1,7 +1,9 @@
 //! The loaded tooth contact: STE, load sharing, tip relief and the Harris map, against
 //! F / K_total, the analytic long-relief result and the ISO 6336-2 pitch-point pressure.
 
-use hcr_explorer::sim::harris::{harris_map, optimise_relief, Objective, ReliefBounds};
+use hcr_explorer::sim::harris::{
+    harris_map, harris_map_while, optimise_relief, Objective, ReliefBounds,
+};
 use hcr_explorer::sim::relief::{Relief, ReliefShape};
 use hcr_explorer::sim::ste::{hertz_pressure, LoadedContact};
 use hcr_explorer::sim::stiffness::StiffnessOptions;
@@ -134,6 +136,18 @@ fn long_linear_relief_makes_the_ste_constant_at_its_design_load() {
         // ... and without relief the STE P-P grows in proportion to the load.
         let plain_pp = &map.curves[0].peak_to_peak;
         assert!((plain_pp[20] / plain_pp[10] - 2.0).abs() < 1e-9);
+        // Told to stop before its second curve, the map stops there and gives none; never
+        // told to, it is the same map.
+        let asked = std::cell::Cell::new(0);
+        let stopped = harris_map_while(&pair, &t, &[Relief::NONE, relief], &torques, || {
+            asked.set(asked.get() + 1);
+            asked.get() < 2
+        })
+        .unwrap();
+        assert!(stopped.is_none());
+        assert_eq!(asked.get(), 2);
+        let whole = harris_map_while(&pair, &t, &[Relief::NONE, relief], &torques, || true);
+        assert_eq!(whole.unwrap().as_ref(), Some(&map));
         // The search finds it without being told.
         let bounds = ReliefBounds {
             max_amount: 30e-6,
