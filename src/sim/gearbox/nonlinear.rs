@@ -700,6 +700,9 @@ impl<'r> NonlinearPeriod<'r> {
         let mut law = self.law_at(fy + d, 0, 0.0);
         let mut ev = PeriodEvents::default();
         let mut trial = vec![0.0; z.len()];
+        // (Bᵀf)ᵀz where the last whole step's dip check left it (each step's start is the
+        // step before's end: one dot product a step, not two).
+        let mut bz: Option<f64> = None;
         for (p, piece) in self.grid.pieces.iter().enumerate() {
             if self.relieved {
                 // The pairs change at a piece's start (one enters or leaves contact): the
@@ -728,12 +731,14 @@ impl<'r> NonlinearPeriod<'r> {
                     let mut x_end = fy_end + d;
                     let mut end = 1.0;
                     let mut beyond = self.law_at(x_end, p, at(1.0));
+                    let mut bz_end = None;
                     if beyond == law && events_here < EVENTS_PER_STEP {
                         // Both ends under one law: a dip across a threshold and back inside
                         // the step shows in the cubic through x and ẋ at the two ends.
-                        if let Some(tau) =
-                            self.dip(p, i, law, (z, fy), (&trial, fy_end), a, piece.dt)
-                        {
+                        let (dip, bz1) =
+                            self.dip(p, i, law, (z, fy, bz), (&trial, fy_end), a, piece.dt);
+                        bz_end = Some(bz1);
+                        if let Some(tau) = dip {
                             let mut probe = z.to_vec();
                             let fy_m = self.substep(p, i, (a, tau), law, &mut probe, fy, None)?;
                             let there = self.law_at(fy_m + d, p, at(tau));
@@ -766,6 +771,7 @@ impl<'r> NonlinearPeriod<'r> {
                         // tangent follows it).
                         z.copy_from_slice(&trial);
                         fy = fy_end;
+                        bz = bz_end;
                         if let Some(t) = tangent.as_mut() {
                             let (stepper, kappa, _) = self.prepare(p, i, (a, 1.0), law)?;
                             self.step_tangent(&stepper, kappa, law, t)?;
@@ -794,6 +800,7 @@ impl<'r> NonlinearPeriod<'r> {
                         continue;
                     }
                     fy = self.substep(p, i, (a, tau), law, z, fy, tangent.as_mut())?;
+                    bz = None;
                     self.account(law, (tau - a) * piece.dt, &mut ev);
                     let (m_before, m_after) = (
                         self.mesh_at(law, p, at(tau)),
@@ -927,28 +934,30 @@ impl<'r> NonlinearPeriod<'r> {
         Ok(0.5 * (lo + hi))
     }
 
-    /// ẋ at block state `z` under `law` (fᵀy = `fy`, stiffness and offset `mesh`).
-    fn rate(&self, law: Law, z: &[f64], fy: f64, mesh: (f64, f64)) -> f64 {
+    /// ẋ at block state `z` under `law` (fᵀy = `fy`, stiffness and offset `mesh`), with
+    /// `bz` = (Bᵀf)ᵀz, the part that does not depend on the law.
+    fn rate(&self, law: Law, (z, bz): (&[f64], f64), fy: f64, mesh: (f64, f64)) -> f64 {
         let sigma = self.values_of(law, z, fy, mesh).sigma;
-        dot(&self.bt_f, z) + self.fe * sigma + self.fb
+        bz + self.fe * sigma + self.fb
     }
 
     /// Where a sub-step of step `i` of piece `p` from fraction `a` to 1 (start `z0`, end `z1`,
     /// of step size `dt`) that ends under its starting `law` may have crossed one of the law's
     /// thresholds and come back: the fraction of the extreme of the cubic Hermite interpolant
     /// of x (its values and rates at both ends) when that extreme lies beyond the threshold.
-    /// The caller checks the state there.
+    /// The caller checks the state there. `bz0` is (Bᵀf)ᵀz0 where the caller has it (the
+    /// previous step's end); returned beside the fraction is (Bᵀf)ᵀz1, for the next step.
     #[allow(clippy::too_many_arguments)]
     fn dip(
         &self,
         p: usize,
         i: usize,
         law: Law,
-        (z0, fy0): (&[f64], f64),
+        (z0, fy0, bz0): (&[f64], f64, Option<f64>),
         (z1, fy1): (&[f64], f64),
         a: f64,
         dt: f64,
-    ) -> Option<f64> {
+    ) -> (Option<f64>, f64) {
         let d = self.red.basis().d();
         let (x0, x1) = (fy0 + d, fy1 + d);
         let (m0, m1) = if self.relieved {
@@ -968,9 +977,11 @@ impl<'r> NonlinearPeriod<'r> {
             (self.plain_mesh(law, k), self.plain_mesh(law, k))
         };
         let h = (1.0 - a) * dt;
+        let bz0 = bz0.unwrap_or_else(|| dot(&self.bt_f, z0));
+        let bz1 = dot(&self.bt_f, z1);
         let (v0, v1) = (
-            self.rate(law, z0, fy0, m0) * h,
-            self.rate(law, z1, fy1, m1) * h,
+            self.rate(law, (z0, bz0), fy0, m0) * h,
+            self.rate(law, (z1, bz1), fy1, m1) * h,
         );
         // Hermite cubic x(s), s ∈ [0, 1]: x' = 0 at the roots of a quadratic.
         let qa = 6.0 * x0 + 3.0 * v0 - 6.0 * x1 + 3.0 * v1;
@@ -990,11 +1001,12 @@ impl<'r> NonlinearPeriod<'r> {
             }
         }
         let cubic = |s: f64| hermite(s, [x0, v0], [x1, v1]);
-        roots
+        let found = roots
             .into_iter()
             .filter(|s| *s > 0.0 && *s < 1.0)
             .find(|&s| self.law_at(cubic(s), p, i as f64 + a + s * (1.0 - a)) != law)
-            .map(|s| a + s * (1.0 - a))
+            .map(|s| a + s * (1.0 - a));
+        (found, bz1)
     }
 
     /// One forced period from `z` without the tangent; returns the end state.
