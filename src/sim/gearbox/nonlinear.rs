@@ -1034,6 +1034,9 @@ pub struct Orbit {
     pub z0: Vec<f64>,
     /// DP at the orbit: its eigenvalues are the Floquet multipliers.
     pub monodromy: DMatrix<f64>,
+    /// The LU factors of I − `monodromy` where Newton's last step had them (it kept the
+    /// Jacobian of a period without events), for the chord iteration on the measuring grid.
+    pub factors: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
     /// Newton iterations used.
     pub iterations: usize,
     /// What one period of it does.
@@ -1101,13 +1104,14 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
                     && events.all() == 0
                     && period.law_of(j.z.as_slice()) == period.law_of(z.as_slice()))
             });
-            let monodromy = match reuse {
-                Some(j) => j.monodromy,
-                None => tangent_at(&z)?.0,
+            let (monodromy, factors) = match reuse {
+                Some(j) => (j.monodromy, Some(j.lu)),
+                None => (tangent_at(&z)?.0, None),
             };
             return Ok(Orbit {
                 z0: z.as_slice().to_vec(),
                 monodromy,
+                factors,
                 iterations: it - 1,
                 events,
             });
@@ -1159,6 +1163,7 @@ pub fn orbit(period: &NonlinearPeriod<'_>, start: &[f64]) -> Result<Orbit, SimEr
     if res <= NEWTON_TOLERANCE {
         return Ok(Orbit {
             monodromy: tangent_at(&z)?.0,
+            factors: None,
             z0: z.as_slice().to_vec(),
             iterations: NEWTON_ITERATIONS,
             events,
@@ -1191,7 +1196,14 @@ fn refine_from(
     max_iter: usize,
 ) -> Result<Vec<f64>, SimError> {
     let n = coarse.z0.len();
-    let lu = (DMatrix::<f64>::identity(n, n) - &coarse.monodromy).lu();
+    let own;
+    let lu = match &coarse.factors {
+        Some(f) => f,
+        None => {
+            own = (DMatrix::<f64>::identity(n, n) - &coarse.monodromy).lu();
+            &own
+        }
+    };
     let mut z = DVector::from_column_slice(&coarse.z0);
     if let Some(o) = offset.filter(|o| o.len() == n) {
         z += DVector::from_column_slice(o);
