@@ -321,3 +321,100 @@ fn monodromy_columns_are_exactly_the_homogeneous_runs_of_the_unit_vectors() {
     // And it is not the identity: the period did something.
     assert!((phi.clone() - DMatrix::identity(n, n)).norm() > 0.1);
 }
+
+/// A matrix of planted decoupled groups (1 × 1, a 2 × 2 rotation, a 2 × 2 with real
+/// eigenvalues and a dense 6 × 6), their indices shuffled, with entries of round-off size
+/// (10⁻¹⁵ of the largest) between the groups.
+fn planted() -> (DMatrix<f64>, Vec<Vec<usize>>) {
+    let order = [7, 2, 11, 0, 5, 9, 3, 1, 10, 4, 8, 6];
+    let mut m = DMatrix::<f64>::zeros(12, 12);
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    for i in 0..12 {
+        for j in 0..12 {
+            m[(i, j)] = 1e-15 * next();
+        }
+    }
+    let blocks: [&[usize]; 4] = [&[0], &[1, 2], &[3, 4], &[5, 6, 7, 8, 9, 10]];
+    let (r, th) = (0.97f64, 0.4f64);
+    for (b, idx) in blocks.iter().enumerate() {
+        for (a, &i) in idx.iter().enumerate() {
+            for (c, &j) in idx.iter().enumerate() {
+                let v = match b {
+                    0 => 0.3,
+                    1 => [[r * th.cos(), -r * th.sin()], [r * th.sin(), r * th.cos()]][a][c],
+                    2 => [[0.5, 0.2], [0.1, -0.4]][a][c],
+                    _ => next() + if a == c { 0.2 } else { 0.0 },
+                };
+                m[(order[i], order[j])] = v;
+            }
+        }
+    }
+    // Index 11 is its own group too (only round-off links it).
+    m[(order[11], order[11])] = -0.05;
+    let mut groups: Vec<Vec<usize>> = blocks
+        .iter()
+        .map(|idx| {
+            let mut g: Vec<usize> = idx.iter().map(|&i| order[i]).collect();
+            g.sort_unstable();
+            g
+        })
+        .chain(std::iter::once(vec![order[11]]))
+        .collect();
+    groups.sort_by_key(|g| g[0]);
+    (m, groups)
+}
+
+#[test]
+fn decoupled_groups_are_found_and_their_eigenvalues_are_the_whole_matrixs() {
+    use hcr_explorer::sim::floquet::{decoupled_groups, eigenvalues, DECOUPLED};
+    let (m, groups) = planted();
+    assert_eq!(decoupled_groups(&m, DECOUPLED), groups);
+    // Against nalgebra's own Schur form of the whole matrix, an independent implementation.
+    let sorted = |mut v: Vec<nalgebra::Complex<f64>>| {
+        v.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        v
+    };
+    let ours = sorted(eigenvalues(&m).unwrap());
+    let reference = sorted(m.complex_eigenvalues().iter().copied().collect());
+    assert_eq!(ours.len(), 12);
+    for (a, b) in ours.iter().zip(&reference) {
+        assert!((a - b).norm() < 1e-12, "{a} against {b}");
+    }
+    // The closed forms: the rotation's pair r e^{±iθ} (positive imaginary part first, as the
+    // Schur form orders a pair), the 2 × 2's real roots, exact zeros of the imaginary part.
+    let mu = eigenvalues(&m).unwrap();
+    let pair: Vec<_> = mu
+        .iter()
+        .filter(|c| (c.norm() - 0.97).abs() < 1e-12)
+        .collect();
+    assert_eq!(pair.len(), 2);
+    assert!(pair[0].im > 0.0 && (pair[0].arg() - 0.4).abs() < 1e-12);
+    let disc = (0.25 * 0.81 + 0.02f64).sqrt();
+    for root in [0.05 + disc, 0.05 - disc] {
+        assert!(
+            mu.iter()
+                .any(|c| c.im == 0.0 && (c.re - root).abs() < 1e-14),
+            "{root}"
+        );
+    }
+    // Coupled beyond round-off, the matrix is one group.
+    let mut linked = m.clone();
+    linked[(0, 1)] = 1e-6;
+    linked[(1, 2)] = 1e-6;
+    linked[(2, 3)] = 1e-6;
+    linked[(3, 4)] = 1e-6;
+    linked[(4, 5)] = 1e-6;
+    linked[(5, 6)] = 1e-6;
+    linked[(6, 7)] = 1e-6;
+    linked[(7, 8)] = 1e-6;
+    linked[(8, 9)] = 1e-6;
+    linked[(9, 10)] = 1e-6;
+    linked[(10, 11)] = 1e-6;
+    assert_eq!(decoupled_groups(&linked, DECOUPLED).len(), 1);
+}
