@@ -115,8 +115,8 @@ pub struct BlockBasis {
 /// one by the real Schur form of its submatrix. The entries left out between groups are of
 /// the size of round-off, so the eigenvalues change by about their square over the gap between
 /// eigenvalues, far below the Schur form's own error. A monodromy matrix has such groups: the
-/// modes that the mesh neither drives nor sees (the shafts' bending across the line of action,
-/// by symmetry; about 84 of the default model's 143 states) each make one, and their
+/// modes that the mesh neither drives nor sees (shapes that do not move the mesh along the line
+/// of action, kept for the housing outputs: 84 of the default model's 143 states) each make one, and their
 /// multipliers are their own decay over the period. The cost of the Schur form, O(n³), then
 /// falls with the cube of the coupled part's size. Without such groups (one group of all the
 /// indices) the matrix goes to the Schur form whole, as before.
