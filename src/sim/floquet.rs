@@ -107,105 +107,8 @@ pub struct BlockBasis {
     condition: f64,
 }
 
-/// Eigenvalues of a square real matrix (sequential), a decoupled part at a time.
-///
-/// The indices split into groups that no entry above [`DECOUPLED`] × max |a_ij| links in
-/// either direction (a_ij and a_ji both at most that for i and j in different groups), and
-/// each group's eigenvalues are computed alone: a 1 × 1 or 2 × 2 group in closed form, a larger
-/// one by the real Schur form of its submatrix. The entries left out between groups are of
-/// the size of round-off, so the eigenvalues change by about their square over the gap between
-/// eigenvalues, far below the Schur form's own error. A monodromy matrix has such groups: the
-/// modes that the mesh neither drives nor sees (shapes that do not move the mesh along the line
-/// of action, kept for the housing outputs: 84 of the default model's 143 states) each make one, and their
-/// multipliers are their own decay over the period. The cost of the Schur form, O(n³), then
-/// falls with the cube of the coupled part's size. Without such groups (one group of all the
-/// indices) the matrix goes to the Schur form whole, as before.
+/// Eigenvalues of a square real matrix (sequential).
 pub fn eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError> {
-    let n = a.nrows();
-    if a.ncols() != n {
-        return Err(FloquetError::Dimension("the matrix is not square"));
-    }
-    let groups = decoupled_groups(a, DECOUPLED);
-    if groups.len() <= 1 {
-        return whole_eigenvalues(a);
-    }
-    let mut out = Vec::with_capacity(n);
-    for g in groups {
-        match g.as_slice() {
-            [i] => out.push(Complex::new(a[(*i, *i)], 0.0)),
-            [i, j] => out.extend(eigenvalues_2x2([
-                [a[(*i, *i)], a[(*i, *j)]],
-                [a[(*j, *i)], a[(*j, *j)]],
-            ])),
-            _ => {
-                let sub = DMatrix::from_fn(g.len(), g.len(), |r, c| a[(g[r], g[c])]);
-                out.extend(whole_eigenvalues(&sub)?);
-            }
-        }
-    }
-    Ok(out)
-}
-
-/// Relative size (against the largest entry) below which an entry of a matrix and its
-/// transposed partner leave two indices in different groups of [`eigenvalues`].
-pub const DECOUPLED: f64 = 1e-11;
-
-/// The groups of indices of `a` that entries above `tol` × max |a_ij| (either a_ij or a_ji)
-/// link, each sorted, in the order of their smallest index.
-pub fn decoupled_groups(a: &DMatrix<f64>, tol: f64) -> Vec<Vec<usize>> {
-    let n = a.nrows().min(a.ncols());
-    let limit = tol * a.amax();
-    // Union–find over the links.
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    for j in 0..n {
-        for i in 0..j {
-            if a[(i, j)].abs() > limit || a[(j, i)].abs() > limit {
-                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-                if ri != rj {
-                    parent[ri.max(rj)] = ri.min(rj);
-                }
-            }
-        }
-    }
-    let mut index = vec![usize::MAX; n];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    for i in 0..n {
-        let r = root(&mut parent, i);
-        if index[r] == usize::MAX {
-            index[r] = groups.len();
-            groups.push(Vec::new());
-        }
-        groups[index[r]].push(i);
-    }
-    groups
-}
-
-/// The eigenvalues of a real 2 × 2 matrix: a conjugate pair (positive imaginary part first, as
-/// the Schur form gives them) or two real ones.
-fn eigenvalues_2x2([[a, b], [c, d]]: [[f64; 2]; 2]) -> [Complex<f64>; 2] {
-    let half = 0.5 * (a + d);
-    let disc = 0.25 * (a - d) * (a - d) + b * c;
-    if disc < 0.0 {
-        let w = (-disc).sqrt();
-        [Complex::new(half, w), Complex::new(half, -w)]
-    } else {
-        // The larger root without cancellation, the other from the determinant.
-        let big = half + disc.sqrt().copysign(half);
-        let det = a * d - b * c;
-        let small = if big != 0.0 { det / big } else { 0.0 };
-        [Complex::new(big, 0.0), Complex::new(small, 0.0)]
-    }
-}
-
-/// Eigenvalues of a square real matrix by its real Schur form, in one piece.
-fn whole_eigenvalues(a: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, FloquetError> {
     let (re, im, _) = evd(a, false)?;
     Ok(re
         .iter()
@@ -330,11 +233,6 @@ impl BlockBasis {
         })
     }
 
-    /// Number of complex pairs (the first 2 × that many block states).
-    pub fn pairs_len(&self) -> usize {
-        self.pairs.len()
-    }
-
     /// State dimension n.
     pub fn len(&self) -> usize {
         self.w.nrows()
@@ -425,40 +323,7 @@ impl BlockBasis {
     pub fn d(&self) -> f64 {
         self.d
     }
-
-    /// The block states that the mesh neither drives nor sees: ê and every row of `rows` (f̂
-    /// among them, with any other read-out of the mesh) at most [`DECOUPLED_STATE`] × their
-    /// largest entry there, on both states of a pair. Such a state only decays on its own
-    /// (ż_j = λ_j z_j + b̂_j), and a perturbation of it reaches nothing else.
-    pub fn decoupled(&self, rows: &[&[f64]]) -> Vec<bool> {
-        let n = self.len();
-        let small = |v: &[f64]| -> Vec<bool> {
-            let top = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            v.iter().map(|x| x.abs() <= DECOUPLED_STATE * top).collect()
-        };
-        let mut out = small(&self.e);
-        for r in rows {
-            if r.len() != n {
-                return vec![false; n];
-            }
-            for (o, s) in out.iter_mut().zip(small(r)) {
-                *o &= s;
-            }
-        }
-        for k in 0..self.pairs.len() {
-            let both = out[2 * k] && out[2 * k + 1];
-            out[2 * k] = both;
-            out[2 * k + 1] = both;
-        }
-        out
-    }
 }
-
-/// Relative size (against the largest entry of ê, f̂ or another read-out) at or below which a
-/// block state counts as decoupled from the mesh ([`BlockBasis::decoupled`]). The default
-/// model's decoupled states sit at 10⁻¹³ to 10⁻¹⁶ of the largest, round-off of a symmetry;
-/// the weakest coupled one at 10⁻⁵.
-pub const DECOUPLED_STATE: f64 = 1e-10;
 
 /// Multiplies the block-diagonal map (complex factors on pairs, real ones after) into `z`.
 #[inline]
@@ -610,25 +475,6 @@ impl<'b> Stepper<'b> {
             }
         }
         Ok(fr + s * self.gamma)
-    }
-}
-
-impl Stepper<'_> {
-    /// The homogeneous step of a column that only block state `j`'s block holds (a
-    /// [`BlockBasis::decoupled`] state): its block's factor of (I − hB)⁻¹(I + hB) on that
-    /// block's entries, the rest of the column left as it is (zero).
-    #[inline]
-    pub fn step_own(&self, z: &mut [f64], j: usize) {
-        let p = self.pm_pairs.len();
-        if j < 2 * p {
-            let k = j / 2;
-            let c = self.pm_pairs[k];
-            let (a, b) = (z[2 * k], z[2 * k + 1]);
-            z[2 * k] = c.re * a - c.im * b;
-            z[2 * k + 1] = c.im * a + c.re * b;
-        } else if let Some(r) = self.pm_reals.get(j - 2 * p) {
-            z[j] *= r;
-        }
     }
 }
 

@@ -99,50 +99,6 @@ fn where_the_teeth_stay_in_contact_the_nonlinear_answer_is_the_linear_one() {
 }
 
 #[test]
-fn the_tangent_run_carries_the_decoupled_states_alone_and_gives_the_linear_monodromy() {
-    // Where the teeth stay in contact the nonlinear period is the linear one, so its tangent
-    // run (which steps the columns of the states the mesh neither drives nor sees on their
-    // own block only) must give the linear map's monodromy (every column stepped whole).
-    use hcr_explorer::sim::floquet::{decoupled_groups, DECOUPLED};
-    for (i, rpm) in [(0, 6000.0), (1, 3000.0)] {
-        let (_d, red, grid, start) = setup(i, rpm);
-        let p = NonlinearPeriod::new(&red, &grid, red.backlash).unwrap();
-        let o = orbit(&p, &start).unwrap();
-        assert_eq!(o.events.all(), 0, "design {i} {rpm} rpm stays in contact");
-        let lin = red.period_map(&grid).unwrap().monodromy().unwrap();
-        let n = lin.nrows();
-        // The two runs order their sums differently: round-off over the period's steps.
-        let diff = (&o.monodromy - &lin).amax() / lin.amax();
-        assert!(diff < 1e-10, "design {i} {rpm} rpm: {diff:.1e}");
-        // There are decoupled states (else this checks nothing); in their columns the linear
-        // monodromy has round-off off their block, the tangent run exact zeros.
-        let groups = decoupled_groups(&lin, DECOUPLED);
-        let small: Vec<&Vec<usize>> = groups.iter().filter(|g| g.len() <= 2).collect();
-        assert!(
-            small.len() >= 20,
-            "design {i}: {} decoupled blocks of {n} states",
-            small.len()
-        );
-        assert!(groups.iter().map(Vec::len).max().unwrap() < n / 2);
-        for g in small {
-            for &j in g {
-                for r in (0..n).filter(|r| !g.contains(r)) {
-                    assert_eq!(o.monodromy[(r, j)], 0.0);
-                    assert!(lin[(r, j)].abs() < 1e-11 * lin.amax());
-                }
-                for &r in g {
-                    let d = (o.monodromy[(r, j)] - lin[(r, j)]).abs();
-                    assert!(
-                        d < 1e-13,
-                        "design {i}: own block entry ({r}, {j}) off by {d:.1e}"
-                    );
-                }
-            }
-        }
-    }
-}
-
-#[test]
 fn contact_loss_converges_at_second_order() {
     // Orbits that lose contact twice per period (Standard and HCR at 4,000 rpm, HCR at 10,000
     // rpm, an unstable orbit: shooting finds it all the same) on grids 2, 4, 8, 16 times finer

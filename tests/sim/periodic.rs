@@ -122,7 +122,9 @@ fn full_model_newmark_and_the_all_mode_reduced_model_agree_across_the_stiffness_
     // With every mode kept the reduced model is the full model in modal coordinates, and the
     // trapezoidal rule is Newmark's average acceleration: on one jump-aware grid the two runs
     // from the static state must agree to round-off, jumps included. This checks the full
-    // model's acceleration jump at each node where a pair enters or leaves contact.
+    // model's acceleration jump at each node where a pair enters or leaves contact. "Every
+    // mode" leaves out those that neither the mesh nor the load reaches (more than half of
+    // them): the housing accelerations agreeing to round-off too checks that they never move.
     let s = RunSettings::default();
     let d = design(0);
     let rpm = 5000.0;
@@ -136,23 +138,48 @@ fn full_model_newmark_and_the_all_mode_reduced_model_agree_across_the_stiffness_
             .unwrap();
     let mut state = nm.initial_state(d.static_state.u.clone()).unwrap();
     let scale = d.model.static_mesh_force();
+    assert!(
+        red.modes_decoupled > red.modes_total / 2,
+        "{} of {} modes left out",
+        red.modes_decoupled,
+        red.modes_total
+    );
+    let dofs: Vec<usize> = d.model.channels.iter().map(|c| c.dof).collect();
+    let acc_scale = h
+        .channels
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, a| m.max(a.abs()));
+    assert!(acc_scale > 0.0);
     let mut k = 0;
     let mut worst: f64 = 0.0;
+    let mut worst_acc: f64 = 0.0;
+    let mut compare = |state: &hcr_explorer::sim::gearbox::newmark::State, k: usize| {
+        for (c, &dof) in dofs.iter().enumerate() {
+            worst_acc = worst_acc.max((state.a[dof] - h.channels[c][k]).abs() / acc_scale);
+        }
+    };
     for _ in 0..periods * grid.steps() {
         if nm.at_piece_start(&state) {
             let out = nm.node_output(&mut state);
             worst = worst.max((out.force - h.force[k]).abs() / scale);
+            compare(&state, k);
             k += 1;
         }
         let out = nm.step(&mut state).unwrap();
         assert_eq!(state.t.to_bits(), h.t[k].to_bits(), "the same node times");
         worst = worst.max((out.force - h.force[k]).abs() / scale);
+        compare(&state, k);
         k += 1;
     }
     assert_eq!(k, h.force.len());
     assert!(
         worst < 1e-8,
         "largest difference {worst:e} of the static force"
+    );
+    assert!(
+        worst_acc < 1e-8,
+        "largest housing acceleration difference {worst_acc:e} of the largest"
     );
 }
 

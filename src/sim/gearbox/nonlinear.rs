@@ -176,9 +176,6 @@ pub struct MeshValues {
 struct Tangent<'m> {
     m: &'m mut DMatrix<f64>,
     readouts: Vec<f64>,
-    /// Columns carried by their own block's factor alone: a decoupled state's
-    /// ([`NonlinearPeriod::decoupled`]) that is zero outside its block at the start.
-    own: Vec<bool>,
     /// The flanks whose read-outs the columns carry (free flight's differ from contact's).
     contact: Option<Contact>,
 }
@@ -286,10 +283,6 @@ pub struct NonlinearPeriod<'r> {
     bt_f: Vec<f64>,
     fe: f64,
     fb: f64,
-    /// The block states that neither the mesh's force nor its read-outs (contact's and free
-    /// flight's) touch ([`crate::sim::floquet::BlockBasis::decoupled`]): a tangent column of
-    /// one stays on its own block, and is stepped there alone.
-    decoupled: Vec<bool>,
 }
 
 /// Sub-steps an event search may try.
@@ -332,9 +325,7 @@ impl<'r> NonlinearPeriod<'r> {
                     .collect(),
             );
         }
-        let decoupled = basis.decoupled(&[basis.f(), &f_free]);
         Ok(Self {
-            decoupled,
             red,
             grid: grid.clone(),
             backlash,
@@ -616,56 +607,19 @@ impl<'r> NonlinearPeriod<'r> {
             self.red.basis().f()
         };
         if t.contact != Some(law.contact()) {
-            for ((r, col), own) in t
-                .readouts
-                .iter_mut()
-                .zip(t.m.as_slice().chunks_exact(n))
-                .zip(&t.own)
-            {
-                *r = if *own { 0.0 } else { dot(out, col) };
+            for (r, col) in t.readouts.iter_mut().zip(t.m.as_slice().chunks_exact(n)) {
+                *r = dot(out, col);
             }
             t.contact = Some(law.contact());
         }
-        for (j, ((r, col), own)) in t
+        for (r, col) in t
             .readouts
             .iter_mut()
             .zip(t.m.as_mut_slice().chunks_exact_mut(n))
-            .zip(&t.own)
-            .enumerate()
         {
-            if *own {
-                stepper.step_own(col, j);
-            } else {
-                *r = stepper.step_affine(col, *r, kappa, [0.0, 0.0], false)?;
-            }
+            *r = stepper.step_affine(col, *r, kappa, [0.0, 0.0], false)?;
         }
         Ok(())
-    }
-
-    /// Which columns of a tangent `m` about to be carried through a period stay on their own
-    /// block: those of a decoupled state that are zero outside its block (the identity's, for
-    /// the monodromy). Their read-out and their part of an event's saltation are zero, so a
-    /// step multiplies their block by its factor and leaves the rest at zero; the entries they
-    /// leave out are of the size of round-off (10⁻¹³ of the largest).
-    fn own_columns(&self, m: &DMatrix<f64>) -> Vec<bool> {
-        let n = m.nrows();
-        let pairs = self.red.basis().pairs_len();
-        (0..m.ncols())
-            .map(|j| {
-                if n != self.decoupled.len() || !self.decoupled.get(j).copied().unwrap_or(false) {
-                    return false;
-                }
-                let block = if j < 2 * pairs {
-                    2 * (j / 2)..2 * (j / 2) + 2
-                } else {
-                    j..j + 1
-                };
-                m.column(j)
-                    .iter()
-                    .enumerate()
-                    .all(|(i, x)| block.contains(&i) || *x == 0.0)
-            })
-            .collect()
     }
 
     /// The saltation matrix of an event at `z` (fᵀy = `fy`) from `from` (stiffness and
@@ -682,7 +636,6 @@ impl<'r> NonlinearPeriod<'r> {
         tangent: &mut Tangent<'_>,
     ) {
         tangent.contact = None;
-        let own = &tangent.own;
         let tangent = &mut *tangent.m;
         let before = self.values_of(from, z, fy, before).sigma;
         let after = self.values_of(to, z, fy, after).sigma;
@@ -697,10 +650,7 @@ impl<'r> NonlinearPeriod<'r> {
         let n = tangent.nrows();
         let f = self.red.basis().f();
         let e = self.red.basis().e();
-        for (col, own) in tangent.as_mut_slice().chunks_exact_mut(n).zip(own) {
-            if *own {
-                continue;
-            }
+        for col in tangent.as_mut_slice().chunks_exact_mut(n) {
             let s = jump * dot(f, col);
             for (c, ei) in col.iter_mut().zip(e) {
                 *c += s * ei;
@@ -742,7 +692,6 @@ impl<'r> NonlinearPeriod<'r> {
     ) -> Result<PeriodEvents, SimError> {
         let mut tangent = tangent.map(|m| Tangent {
             readouts: vec![0.0; m.ncols()],
-            own: self.own_columns(m),
             m,
             contact: None,
         });

@@ -45,8 +45,8 @@ pub struct ReducedModel {
     pub cutoff_hz: f64,
     /// Elastic modes kept.
     pub modes_kept: usize,
-    /// Elastic modes below the cut-off left out because nothing couples them to the mesh or to
-    /// an output (the axial modes).
+    /// Elastic modes below the cut-off left out because neither the mesh nor the load reaches
+    /// them (the axial modes, and those whose shapes do not move the mesh).
     pub modes_decoupled: usize,
     /// Elastic modes of the full model.
     pub modes_total: usize,
@@ -121,16 +121,20 @@ impl ReducedModel {
         let f = DVector::from_column_slice(&model.force);
         let c_full = model.dense_damping();
         let two_pi = 2.0 * std::f64::consts::PI;
-        // Modes below the cut-off, less those no term of the model connects to the mesh or the
-        // outputs (the axial modes: the shafts' axial bars and the pedestals' z motion share no
-        // entry of M, K or C with the rest); dropping those changes no output at all.
+        // Modes below the cut-off, less those that neither the mesh nor the external load
+        // reaches, directly or through the damping: the axial modes (the shafts' axial bars
+        // and the pedestals' z motion share no entry of M, K or C with the rest) and the modes
+        // whose shapes do not move the mesh along the line of action (mostly lateral modes of
+        // one shaft; φᵀv at round-off). Nothing drives those, so their response is zero and
+        // dropping them changes no output; the housing points may see them, but they never
+        // move. Kept, they were 84 of the reference model's 143 first-order states: every
+        // step, monodromy column and eigenvalue problem carried them for nothing.
         let below: Vec<(usize, &super::modes::Mode)> = modes
             .elastic
             .iter()
             .enumerate()
             .filter(|(_, m)| m.frequency_hz <= cutoff_hz)
             .collect();
-        let outputs: Vec<usize> = model.channels.iter().map(|c| c.dof).collect();
         let c_phi: Vec<DVector<f64>> = below
             .iter()
             .map(|(_, m)| &c_full * DVector::from_column_slice(&m.shape))
@@ -140,8 +144,8 @@ impl ReducedModel {
             .iter()
             .map(|r| DVector::from_column_slice(&r.shape))
             .collect();
-        // Seeds: the modes the mesh or an output sees. Then every mode damping couples to a
-        // kept one, until nothing changes (the axial subsystem is coupled within itself only).
+        // Seeds: the modes the mesh sees or the load drives, and those damping couples to the
+        // rigid rotation. Then every mode damping couples to a kept one, until nothing changes.
         let tiny = |x: f64, scale: f64| x.abs() <= 1e-10 * scale;
         let shapes: Vec<DVector<f64>> = below
             .iter()
@@ -157,7 +161,7 @@ impl ReducedModel {
             .map(|phi| {
                 let peak = phi.amax();
                 !tiny(phi.dot(&v), peak * v.amax())
-                    || outputs.iter().any(|&d| !tiny(phi[d], peak))
+                    || !tiny(phi.dot(&f), peak * f.amax())
                     || rigid_shapes.iter().any(|r| {
                         let crr = r.dot(&(&c_full * r)).abs();
                         !tiny(
