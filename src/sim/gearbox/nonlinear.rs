@@ -987,17 +987,18 @@ impl<'r> NonlinearPeriod<'r> {
         let qa = 6.0 * x0 + 3.0 * v0 - 6.0 * x1 + 3.0 * v1;
         let qb = -6.0 * x0 - 4.0 * v0 + 6.0 * x1 - 2.0 * v1;
         let qc = v0;
-        let mut roots = Vec::with_capacity(2);
+        // Its roots (NaN where there is none: the filter below drops them), on the stack: this
+        // runs every step.
+        let mut roots = [f64::NAN; 2];
         if qa.abs() < 1e-300 {
             if qb != 0.0 {
-                roots.push(-qc / qb);
+                roots[0] = -qc / qb;
             }
         } else {
             let disc = qb * qb - 4.0 * qa * qc;
             if disc >= 0.0 {
                 let r = disc.sqrt();
-                roots.push((-qb - r) / (2.0 * qa));
-                roots.push((-qb + r) / (2.0 * qa));
+                roots = [(-qb - r) / (2.0 * qa), (-qb + r) / (2.0 * qa)];
             }
         }
         let cubic = |s: f64| hermite(s, [x0, v0], [x1, v1]);
