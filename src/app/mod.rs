@@ -1873,17 +1873,10 @@ fn spawn_harris(
             let map = harris_map_while(&pair, &tvms, &family, &torques, || {
                 go_on.load(std::sync::atomic::Ordering::Relaxed)
             });
-            match map {
-                // Stopped: a newer reload has dropped the receiver, nothing to tell.
-                Ok(None) => {}
-                Ok(Some(m)) => {
-                    let _ = tx.send(Some(m));
-                    wake();
-                }
-                Err(_) => {
-                    let _ = tx.send(None);
-                    wake();
-                }
+            // Stopped: a newer reload has dropped the receiver, nothing to tell.
+            if !matches!(map, Ok(None)) {
+                let _ = tx.send(map.ok().flatten());
+                wake();
             }
         });
     PendingHarris { rx, wanted }

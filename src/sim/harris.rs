@@ -33,12 +33,13 @@ pub fn harris_map(
     reliefs: &[Relief],
     torques: &[f64],
 ) -> Result<HarrisMap, SteError> {
-    // Never told to stop, so always a map; the empty one is not reached.
-    let map = harris_map_while(pair, tvms, reliefs, torques, || true)?;
-    Ok(map.unwrap_or(HarrisMap {
+    Ok(HarrisMap {
         torques: torques.to_vec(),
-        curves: Vec::new(),
-    }))
+        curves: reliefs
+            .iter()
+            .map(|relief| harris_curve(pair, tvms, relief, torques))
+            .collect::<Result<_, _>>()?,
+    })
 }
 
 /// [`harris_map`], asking `go_on` before each curve: `None` where it said stop (the explorer's
@@ -55,23 +56,33 @@ pub fn harris_map_while(
         if !go_on() {
             return Ok(None);
         }
-        let mut peak_to_peak = Vec::with_capacity(torques.len());
-        let mut first_harmonic = Vec::with_capacity(torques.len());
-        for &t in torques {
-            let c = LoadedContact::compute(pair, tvms, relief, t)?;
-            peak_to_peak.push(c.ste.peak_to_peak);
-            first_harmonic.push(c.ste.harmonics[0]);
-        }
-        curves.push(HarrisCurve {
-            relief: *relief,
-            peak_to_peak,
-            first_harmonic,
-        });
+        curves.push(harris_curve(pair, tvms, relief, torques)?);
     }
     Ok(Some(HarrisMap {
         torques: torques.to_vec(),
         curves,
     }))
+}
+
+/// One curve of a Harris map: the STE of `relief` at each of `torques`.
+fn harris_curve(
+    pair: &GearPair,
+    tvms: &Tvms,
+    relief: &Relief,
+    torques: &[f64],
+) -> Result<HarrisCurve, SteError> {
+    let mut peak_to_peak = Vec::with_capacity(torques.len());
+    let mut first_harmonic = Vec::with_capacity(torques.len());
+    for &t in torques {
+        let c = LoadedContact::compute(pair, tvms, relief, t)?;
+        peak_to_peak.push(c.ste.peak_to_peak);
+        first_harmonic.push(c.ste.harmonics[0]);
+    }
+    Ok(HarrisCurve {
+        relief: *relief,
+        peak_to_peak,
+        first_harmonic,
+    })
 }
 
 /// What the relief search minimises.
