@@ -139,7 +139,7 @@ pub fn six_figures(x: f64) -> String {
 /// Keeps glibc's threshold for serving an allocation by its own mapping at 128 KiB. Left to
 /// itself glibc raises it each time such a block is freed, and the per-speed temporaries of a
 /// sweep (the monodromy matrix and its factors: 160 KiB each when the reduced model had 143
-/// states, 27 KiB at today's 59) then stay in fragmented heap arenas: the 10 rpm sweep's peak
+/// states, 42 KiB at today's 73) then stay in fragmented heap arenas: the 10 rpm sweep's peak
 /// memory grew to 54 MB; with the threshold fixed it is
 /// 12 MB and does not grow with the number of speeds. For the command line only: the explorer
 /// builds buffers of that size every frame, and mapping them afresh each time (page faults)

@@ -127,8 +127,8 @@ impl ReducedModel {
         // whose shapes do not move the mesh along the line of action (mostly lateral modes of
         // one shaft; φᵀv at round-off). Nothing drives those, so their response is zero and
         // dropping them changes no output; the housing points may see them, but they never
-        // move. Kept, they were 84 of the reference model's 143 first-order states: every
-        // step, monodromy column and eigenvalue problem carried them for nothing.
+        // move. Kept, they were 70 of the reference model's 143 first-order states (73
+        // now): every step, monodromy column and eigenvalue problem carried them for nothing.
         let below: Vec<(usize, &super::modes::Mode)> = modes
             .elastic
             .iter()
